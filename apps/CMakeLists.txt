@@ -1,0 +1,11 @@
+add_executable(asapp_cli
+  asapp/main.cc
+  asapp/cli_common.cc
+  asapp/eval_command.cc
+)
+set_target_properties(asapp_cli PROPERTIES OUTPUT_NAME asapp)
+target_link_libraries(asapp_cli PRIVATE asapp::asapp CLI11::CLI11 nlohmann_json::nlohmann_json)
+asapp_target_warnings(asapp_cli)
+if(ASAPP_INSTALL)
+  install(TARGETS asapp_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()

@@ -1,0 +1,46 @@
+# The one library target. Sources are listed explicitly so a new file shows up in review.
+add_library(asapp
+  common/errors.cc
+  common/file_util.cc
+  common/logging.cc
+  geometry/alignment.cc
+  geometry/lifted.cc
+  geometry/rotation.cc
+  geometry/rounding.cc
+  geometry/stiefel.cc
+  graph/g2o_reader.cc
+  graph/g2o_writer.cc
+  graph/partition.cc
+  graph/pose_graph.cc
+  problem/connection_laplacian.cc
+  problem/evaluation.cc
+  problem/lifted_problem.cc
+  problem/local_problem.cc
+)
+add_library(asapp::asapp ALIAS asapp)
+
+target_compile_features(asapp PUBLIC cxx_std_17)
+set_target_properties(asapp PROPERTIES CXX_EXTENSIONS OFF POSITION_INDEPENDENT_CODE ON
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+target_include_directories(asapp PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(asapp PUBLIC Eigen3::Eigen PRIVATE SuiteSparse::CHOLMOD)
+if(ASAPP_WITH_MPI)
+  target_link_libraries(asapp PUBLIC MPI::MPI_CXX)
+endif()
+if(ASAPP_WITH_LCM)
+  target_link_libraries(asapp PRIVATE LCM::lcm)
+endif()
+
+include(AsappWarnings)
+asapp_target_warnings(asapp)
+
+if(ASAPP_INSTALL)
+  install(TARGETS asapp EXPORT asappTargets
+    LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+    INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+endif()

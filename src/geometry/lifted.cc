@@ -1,0 +1,114 @@
+#include "asapp/geometry/lifted.h"
+
+#include <algorithm>
+
+#include "asapp/common/check.h"
+#include "asapp/geometry/stiefel.h"
+
+namespace asapp {
+namespace {
+
+void CheckLiftedShape(const Matrix& X, int d) {
+  ASAPP_CHECK(d == 2 || d == 3) << "dimension must be 2 or 3, got " << d;
+  ASAPP_CHECK(X.cols() % (d + 1) == 0) << "lifted matrix has " << X.cols()
+                                       << " columns, not a multiple of d+1 = " << d + 1;
+  ASAPP_CHECK(X.rows() >= d) << "relaxation rank " << X.rows() << " below d = " << d;
+}
+
+}  // namespace
+
+Matrix LiftedTangentProjection(const Matrix& X, const Matrix& V, int d) {
+  CheckLiftedShape(X, d);
+  ASAPP_CHECK(X.rows() == V.rows() && X.cols() == V.cols()) << "tangent shape mismatch";
+  Matrix P = V;
+  const Index n = NumLiftedPoses(X, d);
+  for (Index k = 0; k < n; ++k) {
+    const Index c = k * (d + 1);
+    P.middleCols(c, d) = StiefelTangentProjection(X.middleCols(c, d), V.middleCols(c, d));
+  }
+  return P;
+}
+
+Matrix LiftedRetraction(const Matrix& X, const Matrix& V, int d) {
+  CheckLiftedShape(X, d);
+  ASAPP_CHECK(X.rows() == V.rows() && X.cols() == V.cols()) << "tangent shape mismatch";
+  Matrix Z = X + V;
+  const Index n = NumLiftedPoses(X, d);
+  for (Index k = 0; k < n; ++k) {
+    const Index c = k * (d + 1);
+    Z.middleCols(c, d) = ProjectToStiefel(Z.middleCols(c, d));
+  }
+  return Z;
+}
+
+Matrix ProjectToLifted(const Matrix& M, int d) {
+  CheckLiftedShape(M, d);
+  Matrix Z = M;
+  for (Index k = 0; k < NumLiftedPoses(M, d); ++k) {
+    const Index c = k * (d + 1);
+    Z.middleCols(c, d) = ProjectToStiefel(M.middleCols(c, d));
+  }
+  return Z;
+}
+
+double LiftedStiefelError(const Matrix& X, int d) {
+  CheckLiftedShape(X, d);
+  double err = 0.0;
+  for (Index k = 0; k < NumLiftedPoses(X, d); ++k)
+    err = std::max(err, StiefelError(X.middleCols(k * (d + 1), d)));
+  return err;
+}
+
+Matrix RandomLiftedPoint(int r, int d, Index n, std::mt19937& rng) {
+  std::normal_distribution<double> normal(0.0, 1.0);
+  Matrix X(r, (d + 1) * n);
+  for (Index k = 0; k < n; ++k) {
+    const Index c = k * (d + 1);
+    X.middleCols(c, d) = RandomStiefel(r, d, rng);
+    for (int i = 0; i < r; ++i) X(i, c + d) = normal(rng);
+  }
+  return X;
+}
+
+Matrix RandomLiftedTangent(const Matrix& X, int d, std::mt19937& rng) {
+  std::normal_distribution<double> normal(0.0, 1.0);
+  Matrix V(X.rows(), X.cols());
+  for (Index j = 0; j < V.cols(); ++j)
+    for (Index i = 0; i < V.rows(); ++i) V(i, j) = normal(rng);
+  return LiftedTangentProjection(X, V, d);
+}
+
+Matrix LiftPoses(const Poses& poses, const Matrix& lift) {
+  ASAPP_CHECK(!poses.empty()) << "no poses to lift";
+  const int d = poses.front().dim();
+  ASAPP_CHECK(lift.cols() == d) << "lift has " << lift.cols() << " columns, poses are " << d << "D";
+  Matrix X(lift.rows(), (d + 1) * static_cast<Index>(poses.size()));
+  for (std::size_t k = 0; k < poses.size(); ++k) {
+    const Index c = static_cast<Index>(k) * (d + 1);
+    X.middleCols(c, d) = lift * poses[k].R;
+    X.col(c + d) = lift * poses[k].t;
+  }
+  return X;
+}
+
+Matrix PosesToMatrix(const Poses& poses) {
+  ASAPP_CHECK(!poses.empty()) << "no poses";
+  const int d = poses.front().dim();
+  return LiftPoses(poses, Matrix::Identity(d, d));
+}
+
+Poses MatrixToPoses(const Matrix& T, int d) {
+  CheckLiftedShape(T, d);
+  ASAPP_CHECK(T.rows() == d) << "expected a " << d << "-row matrix, got " << T.rows();
+  Poses poses(static_cast<std::size_t>(NumLiftedPoses(T, d)));
+  for (std::size_t k = 0; k < poses.size(); ++k) {
+    const Index c = static_cast<Index>(k) * (d + 1);
+    poses[k].R = T.middleCols(c, d);
+    poses[k].t = T.col(c + d);
+  }
+  return poses;
+}
+
+Matrix RandomLift(int r, int d, std::mt19937& rng) { return RandomStiefel(r, d, rng); }
+
+}  // namespace asapp
