@@ -1,0 +1,1 @@
+# Filled in by the install test (find_package consumer).

@@ -1,0 +1,98 @@
+#include "testing/test_util.h"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace asapp::testing {
+namespace fs = std::filesystem;
+
+void ExpectRelativeClose(double actual, double expected, double tol, const std::string& what) {
+  const double scale = std::max(1.0, std::abs(expected));
+  EXPECT_LE(std::abs(actual - expected), tol * scale)
+      << what << ": actual " << actual << " expected " << expected << " (rel tol " << tol << ")";
+}
+
+std::string DataPath(const std::string& name) { return std::string(ASAPP_SOURCE_DIR) + "/data/" + name; }
+
+std::string CliPath() { return ASAPP_CLI_PATH; }
+
+std::string TempDir() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  std::string name = "asapp_test";
+  if (info != nullptr) name += std::string("_") + info->test_suite_name() + "_" + info->name();
+  std::replace(name.begin(), name.end(), '/', '_');
+  const fs::path dir = fs::temp_directory_path() / (name + "_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir.string();
+}
+
+bool DatasetsRequired() {
+  const char* req = std::getenv("ASAPP_REQUIRE_DATASETS");
+  return req != nullptr && std::string(req) == "1";
+}
+
+std::optional<std::string> DatasetDir() {
+  const char* dir = std::getenv("ASAPP_DATASETS");
+  if (dir == nullptr || std::string(dir).empty() || !fs::is_directory(dir)) return std::nullopt;
+  return fs::absolute(dir).string();
+}
+
+std::vector<std::string> DatasetNames() {
+  return {"CSAIL.g2o",      "input_INTEL_g2o.g2o", "intel.g2o",          "manhattan.g2o", "kitti_00.g2o",
+          "city10000.g2o",  "tinyGrid3D.g2o",      "smallGrid3D.g2o",    "parking-garage.g2o",
+          "sphere2500.g2o"};
+}
+
+namespace {
+
+std::string ReadAll(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+}  // namespace
+
+CommandResult RunCli(const std::vector<std::string>& args) {
+  const fs::path dir = fs::temp_directory_path();
+  const std::string tag = std::to_string(::getpid()) + "_" + std::to_string(std::rand());
+  const fs::path out_path = dir / ("asapp_cli_out_" + tag), err_path = dir / ("asapp_cli_err_" + tag);
+  CommandResult result;
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    std::vector<std::string> all{CliPath()};
+    all.insert(all.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (std::string& a : all) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    if (!std::freopen(out_path.c_str(), "w", stdout) || !std::freopen(err_path.c_str(), "w", stderr)) _exit(127);
+    ::execv(argv[0], argv.data());
+    _exit(127);
+  }
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  result.out = ReadAll(out_path);
+  result.err = ReadAll(err_path);
+  fs::remove(out_path);
+  fs::remove(err_path);
+  return result;
+}
+
+std::string WriteFile(const std::string& dir, const std::string& name, const std::string& contents) {
+  const fs::path p = fs::path(dir) / name;
+  std::ofstream out(p);
+  out << contents;
+  return p.string();
+}
+
+}  // namespace asapp::testing
