@@ -19,6 +19,9 @@ add_library(asapp
 )
 add_library(asapp::asapp ALIAS asapp)
 
+# Modules that grew their own source lists.
+add_subdirectory(solver)
+
 target_compile_features(asapp PUBLIC cxx_std_17)
 set_target_properties(asapp PROPERTIES CXX_EXTENSIONS OFF POSITION_INDEPENDENT_CODE ON
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})

@@ -1,0 +1,1 @@
+asapp_add_test(common_check_test SOURCES check_test.cc)

@@ -1,0 +1,1 @@
+asapp_add_test(solver_sparse_cholesky_test SOURCES sparse_cholesky_test.cc)
