@@ -2,6 +2,7 @@ add_executable(asapp_cli
   asapp/main.cc
   asapp/cli_common.cc
   asapp/eval_command.cc
+  asapp/simulate_command.cc
 )
 set_target_properties(asapp_cli PROPERTIES OUTPUT_NAME asapp)
 target_link_libraries(asapp_cli PRIVATE asapp::asapp CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -29,6 +29,8 @@ using CommandBody = std::function<int()>;
 
 /// Registers `asapp eval`; the body is stored in `body` when the subcommand is chosen.
 void RegisterEvalCommand(CLI::App& app, const GlobalOptions& global, CommandBody& body);
+/// Registers `asapp simulate` (the simulated multi-robot scenario), like RegisterEvalCommand.
+void RegisterSimulateCommand(CLI::App& app, const GlobalOptions& global, CommandBody& body);
 
 /// Prints a JSON object (pretty, 2 spaces) or `key: value` lines to stdout.
 void PrintResult(const nlohmann::json& result, bool as_json);
