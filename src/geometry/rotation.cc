@@ -7,6 +7,11 @@
 #include "asapp/common/check.h"
 
 namespace asapp {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+}  // namespace
 
 Matrix ProjectToSO(const Matrix& M) {
   ASAPP_CHECK(M.rows() == M.cols()) << "ProjectToSO needs a square matrix, got " << M.rows() << "x"
@@ -33,7 +38,9 @@ Matrix Rotation2D(double theta) {
 
 double Angle2D(const Matrix& R) {
   ASAPP_CHECK(R.rows() == 2 && R.cols() == 2) << "Angle2D needs a 2x2 matrix";
-  return std::atan2(R(1, 0), R(0, 0));
+  // atan2 gives -pi for a negative-zero (or tiny negative) sine, e.g. for -I: map it to +pi.
+  const double angle = std::atan2(R(1, 0), R(0, 0));
+  return angle == -kPi ? kPi : angle;
 }
 
 Matrix RotationFromQuaternion(const Eigen::Quaterniond& q) {

@@ -1,0 +1,5 @@
+asapp_add_test(apps_eval_cli_test SOURCES eval_cli_test.cc)
+target_link_libraries(apps_eval_cli_test PRIVATE nlohmann_json::nlohmann_json)
+asapp_add_test(apps_eval_dataset_test SOURCES eval_dataset_test.cc LABELS dataset TIMEOUT 600)
+target_link_libraries(apps_eval_dataset_test PRIVATE nlohmann_json::nlohmann_json)
+set_tests_properties(apps_eval_dataset_test PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")

@@ -1,0 +1,5 @@
+asapp_add_test(geometry_stiefel_test SOURCES stiefel_test.cc)
+asapp_add_test(geometry_lifted_test SOURCES lifted_test.cc)
+asapp_add_test(geometry_rotation_test SOURCES rotation_test.cc)
+asapp_add_test(geometry_rounding_test SOURCES rounding_test.cc)
+asapp_add_test(geometry_alignment_test SOURCES alignment_test.cc)

@@ -1,0 +1,6 @@
+asapp_add_test(graph_g2o_reader_test SOURCES g2o_reader_test.cc)
+asapp_add_test(graph_g2o_writer_test SOURCES g2o_writer_test.cc)
+asapp_add_test(graph_partition_test SOURCES partition_test.cc)
+asapp_add_test(graph_g2o_dataset_test SOURCES g2o_dataset_test.cc LABELS dataset)
+set_tests_properties(graph_g2o_dataset_test PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+asapp_add_test(graph_simulation_test SOURCES simulation_test.cc)

@@ -1,0 +1,5 @@
+asapp_add_test(problem_gradient_test SOURCES gradient_test.cc)
+asapp_add_test(problem_decomposition_test SOURCES decomposition_test.cc)
+asapp_add_test(problem_cost_test SOURCES cost_test.cc)
+asapp_add_test(problem_cost_dataset_test SOURCES cost_dataset_test.cc LABELS dataset)
+asapp_add_test(problem_evaluation_test SOURCES evaluation_test.cc)
