@@ -1,8 +1,11 @@
 add_executable(asapp_cli
   asapp/main.cc
+  asapp/certify_command.cc
   asapp/cli_common.cc
   asapp/eval_command.cc
   asapp/simulate_command.cc
+  asapp/solve_command.cc
+  asapp/solve_output.cc
 )
 set_target_properties(asapp_cli PROPERTIES OUTPUT_NAME asapp)
 target_link_libraries(asapp_cli PRIVATE asapp::asapp CLI11::CLI11 nlohmann_json::nlohmann_json)
@@ -10,3 +13,8 @@ asapp_target_warnings(asapp_cli)
 if(ASAPP_INSTALL)
   install(TARGETS asapp_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
+
+# Benchmark of the certifying solver on the dataset graphs (apps/bench/certify_bench.cc).
+add_executable(asapp_certify_bench bench/certify_bench.cc)
+target_link_libraries(asapp_certify_bench PRIVATE asapp::asapp)
+asapp_target_warnings(asapp_certify_bench)

@@ -12,6 +12,7 @@ add_library(asapp
   graph/g2o_writer.cc
   graph/partition.cc
   graph/pose_graph.cc
+  graph/simulation.cc
   problem/connection_laplacian.cc
   problem/evaluation.cc
   problem/lifted_problem.cc
@@ -21,6 +22,9 @@ add_library(asapp::asapp ALIAS asapp)
 
 # Modules that grew their own source lists.
 add_subdirectory(solver)
+add_subdirectory(agent)
+add_subdirectory(transport)
+add_subdirectory(engine)
 
 target_compile_features(asapp PUBLIC cxx_std_17)
 set_target_properties(asapp PROPERTIES CXX_EXTENSIONS OFF POSITION_INDEPENDENT_CODE ON

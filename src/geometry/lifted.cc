@@ -1,5 +1,6 @@
 #include "asapp/geometry/lifted.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 
 #include "asapp/common/check.h"
@@ -39,6 +40,65 @@ Matrix LiftedRetraction(const Matrix& X, const Matrix& V, int d) {
     Z.middleCols(c, d) = ProjectToStiefel(Z.middleCols(c, d));
   }
   return Z;
+}
+
+namespace {
+
+template <int D>
+void ProjectInPlaceFixed(const Matrix& X, Matrix* V) {
+  using Small = Eigen::Matrix<double, D, D>;
+  const Index n = X.cols() / (D + 1);
+  for (Index k = 0; k < n; ++k) {
+    const Index c = k * (D + 1);
+    auto Y = X.middleCols<D>(c);
+    auto W = V->middleCols<D>(c);
+    const Small S = Y.transpose().lazyProduct(W);
+    const Small sym = 0.5 * (S + S.transpose());
+    W -= Y.lazyProduct(sym);
+  }
+}
+
+template <int D>
+void RetractInPlaceFixed(Matrix* X, const Matrix& V, double scale) {
+  using Small = Eigen::Matrix<double, D, D>;
+  const Index n = X->cols() / (D + 1);
+  for (Index k = 0; k < n; ++k) {
+    const Index c = k * (D + 1);
+    auto M = X->middleCols<D>(c);
+    M += scale * V.middleCols<D>(c);
+    X->col(c + D) += scale * V.col(c + D);
+    const Small S = M.transpose().lazyProduct(M);
+    Eigen::SelfAdjointEigenSolver<Small> eig(S);
+    const Small inv_sqrt =
+        eig.eigenvectors() * eig.eigenvalues().cwiseMax(1e-300).cwiseSqrt().cwiseInverse().asDiagonal() *
+        eig.eigenvectors().transpose();
+    for (Index i = 0; i < M.rows(); ++i) {
+      const Eigen::Matrix<double, 1, D> row = M.row(i);
+      M.row(i) = row * inv_sqrt;
+    }
+  }
+}
+
+}  // namespace
+
+void LiftedTangentProjectionInPlace(const Matrix& X, Matrix* V, int d) {
+  ASAPP_DCHECK(X.rows() == V->rows() && X.cols() == V->cols()) << "tangent shape mismatch";
+  if (d == 2) {
+    ProjectInPlaceFixed<2>(X, V);
+  } else {
+    ASAPP_DCHECK(d == 3) << "dimension must be 2 or 3";
+    ProjectInPlaceFixed<3>(X, V);
+  }
+}
+
+void LiftedRetractionInPlace(Matrix* X, const Matrix& V, double scale, int d) {
+  ASAPP_DCHECK(X->rows() == V.rows() && X->cols() == V.cols()) << "tangent shape mismatch";
+  if (d == 2) {
+    RetractInPlaceFixed<2>(X, V, scale);
+  } else {
+    ASAPP_DCHECK(d == 3) << "dimension must be 2 or 3";
+    RetractInPlaceFixed<3>(X, V, scale);
+  }
 }
 
 Matrix ProjectToLifted(const Matrix& M, int d) {

@@ -24,6 +24,13 @@ Matrix LiftedTangentProjection(const Matrix& X, const Matrix& V, int d);
 /// Retraction of the tangent vector V at X: polar on the Y blocks, addition on the p columns.
 Matrix LiftedRetraction(const Matrix& X, const Matrix& V, int d);
 
+/// In place, allocation-free tangent projection for hot loops: V <- Proj_X(V).
+void LiftedTangentProjectionInPlace(const Matrix& X, Matrix* V, int d);
+
+/// In place, allocation-free retraction for hot loops: X <- Retr_X(scale * V), V tangent at X.
+/// Polar factor computed as M (M^T M)^{-1/2} with M = Y + scale V_Y (d x d eigendecomposition).
+void LiftedRetractionInPlace(Matrix* X, const Matrix& V, double scale, int d);
+
 /// Projects every Y block of an arbitrary r x (d+1)n matrix onto St(d, r) (p columns kept).
 Matrix ProjectToLifted(const Matrix& M, int d);
 

@@ -1,0 +1,177 @@
+// `asapp solve GRAPH --robots N [options]`: the distributed ASAPP solve (INTERFACES.md).
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "asapp/common/errors.h"
+#include "asapp/common/logging.h"
+#include "asapp/config.h"
+#include "asapp/engine/executors.h"
+#include "asapp/graph/g2o_io.h"
+#include "cli_common.h"
+#include "solve_output.h"
+
+namespace asapp::cli {
+namespace {
+
+std::atomic<bool> g_interrupted{false};
+
+extern "C" void OnSigint(int) { g_interrupted.store(true); }
+
+struct SolveCliOptions {
+  std::string graph;
+  std::string transport = "threads";
+  std::string init = "spanning-tree";
+  std::string initial;
+  std::string step = "auto";
+  std::string reference;
+  std::string out = "asapp-out";
+  int robot = -1;
+  double f_star = 0.0;
+  bool have_f_star = false;
+  bool no_precond = false;
+  bool json = false;
+  SolveOptions solve;
+};
+
+SolveOptions Resolve(SolveCliOptions& o) {
+  SolveOptions s = o.solve;
+  const auto executor = ParseExecutor(o.transport);
+  if (!executor) throw InvalidInput("expected --transport sim, threads, mpi or lcm, found '" + o.transport + "'");
+  s.executor = *executor;
+  if (s.executor == ExecutorKind::kMpi && !ASAPP_WITH_MPI)
+    throw InvalidInput("this build of asapp has no MPI transport (configured with -DASAPP_WITH_MPI=OFF)");
+  if (s.executor == ExecutorKind::kLcm && !ASAPP_WITH_LCM)
+    throw InvalidInput("this build of asapp has no LCM transport (configured with -DASAPP_WITH_LCM=OFF)");
+  if (s.executor == ExecutorKind::kMpi || s.executor == ExecutorKind::kLcm)
+    throw InvalidInput("the " + o.transport + " transport is not available yet in asapp " ASAPP_VERSION_STRING
+                       "; use --transport threads or sim");
+  if (o.robot >= 0) throw InvalidInput("--robot is for --transport lcm only");
+  if (o.init == "odometry") {
+    s.init = InitMethod::kOdometry;
+  } else if (o.init == "spanning-tree") {
+    s.init = InitMethod::kSpanningTree;
+  } else if (o.init == "chordal") {
+    throw InvalidInput("--init chordal (distributed chordal) is not available yet; use spanning-tree or odometry");
+  } else {
+    throw InvalidInput("expected --init odometry, spanning-tree or chordal, found '" + o.init + "'");
+  }
+  if (o.step != "auto") {
+    char* end = nullptr;
+    const double v = std::strtod(o.step.c_str(), &end);
+    if (o.step.empty() || end != o.step.c_str() + o.step.size() || !(v > 0.0))
+      throw InvalidInput("expected --step auto or a positive number, found '" + o.step + "'");
+    s.step = v;
+  }
+  s.precondition = !o.no_precond;
+  if (o.have_f_star) s.f_star = o.f_star;
+  std::string error;
+  if (!s.IsValid(&error)) throw InvalidInput(error);
+  return s;
+}
+
+void PrintProgress(const SolveProgress& p, const SolveOptions& s, int robots) {
+  std::ostringstream line;
+  char buf[256];
+  std::snprintf(buf, sizeof(buf), "[asapp] t=%7.2f s  updates=%9llu  lifted_cost=%.6g  gradnorm=%.3e", p.time_s,
+                static_cast<unsigned long long>(p.updates), p.lifted_cost, p.gradnorm);
+  line << buf;
+  if (s.f_star) {
+    std::snprintf(buf, sizeof(buf), "  lifted_gap=%.3e", p.lifted_cost - *s.f_star);
+    line << buf;
+  }
+  line << "  converged robots " << p.robots_done << "/" << robots;
+  Log(LogLevel::kSummary, line.str());
+}
+
+int RunSolve(SolveCliOptions& o) {
+  const SolveOptions s = Resolve(o);
+  const PoseGraph graph = ReadG2o(o.graph);
+  Poses initial, reference;
+  if (!o.initial.empty()) initial = ReadG2oEstimate(o.initial, graph);
+  if (!o.reference.empty()) reference = ReadG2oEstimate(o.reference, graph);
+  const Partition partition = PartitionGraph(graph, graph.HasSymbolKeys() ? 0 : s.robots);
+  {
+    std::ostringstream head;
+    head << "asapp solve " << o.graph << ": " << graph.num_poses() << " poses, " << graph.num_measurements()
+         << " edges, " << graph.dim() << "D, " << partition.num_robots << " robots\n  " << s;
+    Log(LogLevel::kSummary, head.str());
+  }
+  g_interrupted.store(false);
+  std::signal(SIGINT, OnSigint);
+  const SolveResult result = SolveInProcess(graph, s, o.initial.empty() ? nullptr : &initial,
+                                            [&](const SolveProgress& p) { PrintProgress(p, s, partition.num_robots); },
+                                            &g_interrupted);
+  std::signal(SIGINT, SIG_DFL);
+  const nlohmann::json summary = SolveSummaryJson(graph, s, result, o.reference.empty() ? nullptr : &reference);
+  if (result.termination == TerminationReason::kFailed && result.poses.empty()) {
+    std::cerr << "asapp: solve failed: " << result.message << std::endl;
+    return kExitSolverFailed;
+  }
+  WriteSolveOutputs(o.out, graph, partition, s, result, summary);
+  {
+    std::ostringstream tail;
+    tail << "step: " << (result.step_auto ? DescribeStep(result.step, result.step_inputs) : "gamma = " + std::to_string(result.step) + " (given)")
+         << "\ninit: " << result.init << ", " << result.init_rounds << " rounds, " << result.init_messages
+         << " messages; factorize " << result.seconds_factorize << " s\nwrote " << o.out
+         << "/{solution.g2o,robot_K.tum,trace.csv,summary.json}";
+    Log(LogLevel::kSummary, tail.str());
+  }
+  if (o.json) {
+    std::cout << summary.dump(2) << std::endl;
+  } else if (GetLogLevel() != LogLevel::kSilent) {
+    nlohmann::json brief;
+    for (const char* key : {"termination", "cost", "lifted_cost", "gradnorm", "optimality_gap", "lifted_gap",
+                            "initial_lifted_gap", "rotation_rmse_deg", "translation_rmse_m", "step", "rate_hz", "total_updates"})
+      brief[key] = summary[key];
+    brief["seconds_optimize"] = summary["seconds"]["optimize"];
+    PrintResult(brief, false);
+  }
+  if (result.termination == TerminationReason::kFailed) {
+    std::cerr << "asapp: solve failed: " << result.message << std::endl;
+    return kExitSolverFailed;
+  }
+  return result.termination == TerminationReason::kInterrupted ? kExitInterrupted : kExitSuccess;
+}
+
+}  // namespace
+
+void RegisterSolveCommand(CLI::App& app, const GlobalOptions& /*global*/, CommandBody& body) {
+  auto o = std::make_shared<SolveCliOptions>();
+  CLI::App* cmd = app.add_subcommand("solve", "Distributed ASAPP solve of a pose graph by a team of robots");
+  cmd->footer(
+      "Each robot owns a block of poses (contiguous, or by the robot letter of symbol keys), optimises\n"
+      "asynchronously on a Poisson clock with preconditioned Riemannian gradient steps, and shares\n"
+      "only its separator poses. Progress goes to stderr; results to DIR.\n\n"
+      "Examples:\n"
+      "  asapp solve data/sim5/graph.g2o --robots 5 --reference data/sim5/ground_truth.g2o\n"
+      "  asapp solve $ASAPP_DATASETS/CSAIL.g2o --robots 5 --transport sim --comm-period 0.1 --step 0.1 \\\n"
+      "      --f-star 31.703716 --time-limit 60 --out csail-out");
+  cmd->add_option("GRAPH", o->graph, "Pose graph (g2o, 2D or 3D)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--transport", o->transport, "Executor: sim (virtual time), threads, mpi, lcm")->capture_default_str();
+  cmd->add_option("--robots", o->solve.robots, "Team size")->capture_default_str();
+  cmd->add_option("--robot", o->robot, "This process's robot (lcm only)");
+  cmd->add_option("--rank", o->solve.rank, "Relaxation rank r")->capture_default_str();
+  cmd->add_option("--init", o->init, "Initialisation: odometry, spanning-tree, chordal")->capture_default_str();
+  cmd->add_option("--initial", o->initial, "Warm start from an estimate (g2o VERTEX lines)")->check(CLI::ExistingFile);
+  cmd->add_option("--step", o->step, "Step size, or auto (Theorem 1 bound)")->capture_default_str();
+  cmd->add_flag("--no-precond", o->no_precond, "Plain Riemannian gradient steps (no preconditioner)");
+  cmd->add_option("--rate", o->solve.rate_hz, "Poisson clock rate per robot, Hz; 0 = as fast as possible")->capture_default_str();
+  cmd->add_option("--comm-period", o->solve.comm_period, "Seconds between publications; 0 = every update")->capture_default_str();
+  cmd->add_option("--latency", o->solve.latency, "Added in-flight latency of every message, s")->capture_default_str();
+  cmd->add_option("--time-limit", o->solve.time_limit, "Stop after this many seconds (virtual for sim)")->capture_default_str();
+  cmd->add_option("--max-updates", o->solve.max_updates, "Stop when every robot did this many updates (0 = no limit)");
+  cmd->add_option("--grad-tol", o->solve.grad_tol, "Stop when every robot's local gradnorm is below this")->capture_default_str();
+  cmd->add_option("--f-star", o->f_star, "Reference optimum f* for optimality gaps")->each([o](const std::string&) { o->have_f_star = true; });
+  cmd->add_option("--reference", o->reference, "Reference poses (g2o VERTEX lines) for RMSEs")->check(CLI::ExistingFile);
+  cmd->add_option("--trace-period", o->solve.trace_period, "Seconds between trace.csv samples")->capture_default_str();
+  cmd->add_option("--seed", o->solve.seed, "Seed of all randomness (clocks, lift)")->capture_default_str();
+  cmd->add_option("--out", o->out, "Output directory")->capture_default_str();
+  cmd->add_flag("--json", o->json, "Print summary.json to stdout");
+  cmd->callback([o, &body] { body = [o] { return RunSolve(*o); }; });
+}
+
+}  // namespace asapp::cli

@@ -1,0 +1,131 @@
+#include "solve_output.h"
+
+#include <cstdio>
+#include <sstream>
+
+#include "asapp/common/file_util.h"
+#include "asapp/geometry/alignment.h"
+#include "asapp/geometry/rotation.h"
+#include "asapp/graph/g2o_io.h"
+#include "asapp/graph/symbol_key.h"
+#include "cli_common.h"
+
+namespace asapp::cli {
+namespace {
+
+std::string Number(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.17g", v);
+  return buf;
+}
+
+nlohmann::json Gap(double value, std::optional<double> f_star) {
+  return f_star ? JsonNumber(value - *f_star) : nlohmann::json(nullptr);
+}
+
+std::string TumLines(const PoseGraph& graph, const std::vector<std::size_t>& poses, const Poses& estimate) {
+  std::ostringstream out;
+  for (std::size_t k : poses) {
+    const Pose& p = estimate[k];
+    const std::uint64_t id = graph.id(k);
+    const std::uint64_t index = IsSymbolKey(id) ? SymbolIndex(id) : id;
+    Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+    Eigen::Vector3d t = Eigen::Vector3d::Zero();
+    R.topLeftCorner(p.dim(), p.dim()) = p.R;
+    t.head(p.dim()) = p.t;
+    const Eigen::Quaterniond q = QuaternionFromRotation(R);
+    out << index << ' ' << Number(t.x()) << ' ' << Number(t.y()) << ' ' << Number(t.z()) << ' ' << Number(q.x())
+        << ' ' << Number(q.y()) << ' ' << Number(q.z()) << ' ' << Number(q.w()) << '\n';
+  }
+  return out.str();
+}
+
+}  // namespace
+
+std::string TraceCsv(const SolveResult& result, std::optional<double> f_star) {
+  std::ostringstream out;
+  out << "time_s,updates,lifted_cost,gradnorm,lifted_gap\n";
+  for (const TraceSample& s : result.trace) {
+    out << Number(s.time_s) << ',' << s.updates << ',' << Number(s.lifted_cost) << ',' << Number(s.gradnorm) << ',';
+    if (f_star) out << Number(s.lifted_cost - *f_star);
+    out << '\n';
+  }
+  return out.str();
+}
+
+nlohmann::json SolveSummaryJson(const PoseGraph& graph, const SolveOptions& options, const SolveResult& r,
+                                const Poses* reference) {
+  nlohmann::json j;
+  j["cost"] = JsonNumber(r.cost);
+  j["lifted_cost"] = JsonNumber(r.lifted_cost);
+  j["gradnorm"] = JsonNumber(r.gradnorm);
+  j["optimality_gap"] = Gap(r.cost, options.f_star);
+  j["lifted_gap"] = Gap(r.lifted_cost, options.f_star);
+  j["f_star"] = options.f_star ? JsonNumber(*options.f_star) : nlohmann::json(nullptr);
+  if (reference != nullptr && !r.poses.empty()) {
+    const TrajectoryErrors e = ComputeTrajectoryErrors(r.poses, *reference);
+    j["rotation_rmse_deg"] = JsonNumber(e.rotation_rmse_deg);
+    j["translation_rmse_m"] = JsonNumber(e.translation_rmse_m);
+  } else {
+    j["rotation_rmse_deg"] = nullptr;
+    j["translation_rmse_m"] = nullptr;
+  }
+  j["initial_lifted_cost"] = JsonNumber(r.initial_lifted_cost);
+  j["initial_lifted_gap"] = Gap(r.initial_lifted_cost, options.f_star);
+  j["initial_gradnorm"] = JsonNumber(r.initial_gradnorm);
+  j["rounding"] = RoundingName(r.rounding);
+  j["step"] = JsonNumber(r.step);
+  j["step_rule"] = r.step_auto ? "auto (Theorem 1)" : "given";
+  j["step_inputs"] = {{"L", r.step_inputs.L}, {"alpha", r.step_inputs.alpha}, {"rho", r.step_inputs.rho},
+                      {"B", r.step_inputs.B}, {"rate_hz", r.step_inputs.rate_hz}, {"window_s", r.step_inputs.window_s},
+                      {"preconditioned", r.step_inputs.preconditioned}};
+  j["rate_hz"] = JsonNumber(r.rate_hz);
+  j["termination"] = TerminationName(r.termination);
+  if (!r.message.empty()) j["message"] = r.message;
+  j["executor"] = r.executor;
+  j["init"] = r.init;
+  j["init_rounds"] = r.init_rounds;
+  j["init_messages"] = r.init_messages;
+  j["total_updates"] = r.total_updates;
+  j["seconds"] = {{"init", r.seconds_init}, {"factorize", r.seconds_factorize}, {"optimize", r.seconds_optimize},
+                  {"optimize_wall", r.wall_seconds_optimize}};
+  j["poses"] = graph.num_poses();
+  j["edges"] = graph.num_measurements();
+  j["options"] = {{"robots", options.robots}, {"rank", options.rank}, {"rate_hz", options.rate_hz},
+                  {"comm_period", options.comm_period}, {"latency", options.latency}, {"time_limit", options.time_limit},
+                  {"grad_tol", options.grad_tol}, {"precondition", options.precondition}, {"seed", options.seed}};
+  nlohmann::json robots = nlohmann::json::array();
+  for (std::size_t a = 0; a < r.robots.size(); ++a) {
+    const RobotReport& t = r.robots[a];
+    robots.push_back({{"robot", a},
+                      {"updates", t.updates},
+                      {"messages_sent", t.messages_sent},
+                      {"messages_received", t.messages_received},
+                      {"messages_rejected", t.messages_rejected},
+                      {"bytes_sent", t.bytes_sent},
+                      {"bytes_received", t.bytes_received},
+                      {"init_messages_sent", t.init_messages_sent},
+                      {"staleness_updates", {{"median", t.staleness_updates_median}, {"p99", t.staleness_updates_p99}}},
+                      {"staleness_s", {{"median", t.staleness_s_median}, {"p99", t.staleness_s_p99}}},
+                      {"local_gradnorm", JsonNumber(t.final_local_gradnorm)}});
+  }
+  j["robots"] = robots;
+  return j;
+}
+
+void WriteSolveOutputs(const std::string& dir, const PoseGraph& graph, const Partition& partition,
+                       const SolveOptions& options, const SolveResult& result, const nlohmann::json& summary) {
+  CreateDirectories(dir);
+  if (!result.poses.empty()) {
+    std::ostringstream g2o;
+    WriteG2o(g2o, graph, result.poses);
+    WriteFileAtomically(dir + "/solution.g2o", g2o.str());
+    for (int a = 0; a < partition.num_robots; ++a)
+      WriteFileAtomically(dir + "/robot_" + std::to_string(a) + ".tum",
+                          TumLines(graph, partition.poses_of_robot[static_cast<std::size_t>(a)], result.poses));
+  }
+  WriteFileAtomically(dir + "/trace.csv", TraceCsv(result, options.f_star));
+  WriteFileAtomically(dir + "/summary.json", summary.dump(2) + "\n");
+}
+
+}  // namespace asapp::cli

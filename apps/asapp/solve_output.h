@@ -1,0 +1,29 @@
+// Writing the outputs of `asapp solve` (INTERFACES.md "Outputs of solve").
+#ifndef ASAPP_APPS_SOLVE_OUTPUT_H_
+#define ASAPP_APPS_SOLVE_OUTPUT_H_
+
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+
+#include "asapp/engine/solve_options.h"
+#include "asapp/engine/solve_result.h"
+#include "asapp/graph/partition.h"
+
+namespace asapp::cli {
+
+/// summary.json of a solve. `reference` (global order) gives the RMSEs when not null.
+nlohmann::json SolveSummaryJson(const PoseGraph& graph, const SolveOptions& options, const SolveResult& result,
+                                const Poses* reference);
+
+/// Writes solution.g2o, robot_K.tum, trace.csv and summary.json into `dir` (created; files
+/// replaced atomically).
+void WriteSolveOutputs(const std::string& dir, const PoseGraph& graph, const Partition& partition,
+                       const SolveOptions& options, const SolveResult& result, const nlohmann::json& summary);
+
+/// trace.csv text: time_s,updates,lifted_cost,gradnorm,lifted_gap (gap empty without f*).
+std::string TraceCsv(const SolveResult& result, std::optional<double> f_star);
+
+}  // namespace asapp::cli
+
+#endif  // ASAPP_APPS_SOLVE_OUTPUT_H_

@@ -1,0 +1,150 @@
+/// \file
+/// Agent: one robot running ASAPP (paper §IV, Algorithm 1 seen from one robot).
+///
+/// It knows only its RobotView (own poses and measurements, shared edges, the ids of neighbours'
+/// separators). Its state is X_a (r x (d+1)n_a); its cache holds the newest neighbour separators.
+/// The executor drives it: Poll its transport (OnSeparators / OnStatus), TryAlign during the
+/// spanning-tree initialisation, PublishSeparators every comm-period, Update on each Poisson
+/// clock tick once ready(), PublishStatus periodically (which runs the termination test).
+///
+/// Update = Read (copy the cache, own X), Compute (local Riemannian gradient, preconditioned),
+/// Update (retraction). It never waits for a peer.
+///
+/// Termination test: after each status period, the team is taken as converged when this robot's
+/// and every live peer's latest local gradnorm are below grad_tol for `convergence_checks`
+/// consecutive checks; a peer silent for `peer_timeout` seconds is left out (the robot continues
+/// on its last separators), and a peer that announced `done` ends the run for everyone.
+#ifndef ASAPP_AGENT_AGENT_H_
+#define ASAPP_AGENT_AGENT_H_
+
+#include <limits>
+#include <mutex>
+#include <optional>
+#include <ostream>
+#include <string>
+
+#include "asapp/agent/neighbour_cache.h"
+#include "asapp/agent/sample_reservoir.h"
+#include "asapp/geometry/pose.h"
+#include "asapp/problem/local_problem.h"
+#include "asapp/solver/local_gradient_step.h"
+#include "asapp/transport/transport.h"
+
+namespace asapp {
+
+/// How the team's first estimate is formed (all distributed).
+enum class InitMethod {
+  kOdometry,      ///< each robot's own odometry, frames between robots unknown
+  kSpanningTree,  ///< own odometry, then join robot 0's frame through shared loop closures
+  kWarmStart,     ///< poses given (e.g. --initial), already in one frame
+};
+
+/// "odometry", "spanning-tree", "warm-start".
+std::string InitMethodName(InitMethod method);
+
+/// Options of one agent.
+struct AgentOptions {
+  LocalStepOptions step;                     ///< The local update rule.
+  InitMethod init = InitMethod::kSpanningTree;  ///< Initialisation.
+  double grad_tol = 1e-3;                    ///< Termination threshold on local gradnorms.
+  int convergence_checks = 3;                ///< Consecutive passing checks needed.
+  double peer_timeout = 5.0;                 ///< Seconds of silence before a peer is left out.
+  double alignment_max_angle_deg = 10.0;     ///< Agreement radius (rotation) of alignment candidates.
+  double alignment_max_steps = 3.0;          ///< Agreement radius (translation) in typical odometry steps.
+  std::uint64_t seed = 1;                    ///< Telemetry sampling seed.
+
+  bool IsValid(std::string* error) const;
+};
+std::ostream& operator<<(std::ostream& os, const AgentOptions& o);
+
+/// Counters of one agent (INTERFACES.md summary.json "robots").
+struct AgentTelemetry {
+  std::uint64_t updates = 0;             ///< Local updates done.
+  std::uint64_t messages_sent = 0;       ///< Separator and status messages sent.
+  std::uint64_t messages_received = 0;   ///< Messages received (all kinds).
+  std::uint64_t messages_rejected = 0;   ///< Received messages that failed validation.
+  std::uint64_t bytes_sent = 0;          ///< Bytes sent.
+  std::uint64_t bytes_received = 0;      ///< Bytes received.
+  std::uint64_t init_messages_sent = 0;  ///< Messages sent before the robot was ready.
+  SampleReservoir staleness_updates;     ///< Per update and neighbour: team updates since the copy.
+  SampleReservoir staleness_s;           ///< Per update and neighbour: age of the copy, seconds.
+};
+
+/// One robot (see file comment).
+class Agent : public MessageHandler {
+ public:
+  /// `lift` is the team's common r x d lift (robot 0's, shared at start-up).
+  Agent(const RobotView& view, int num_robots, const AgentOptions& options, const Matrix& lift);
+
+  /// Local estimate (odometry tree or warm start from `global_estimate`), lifting, and the
+  /// preconditioner factorization. False with a message on failure.
+  bool Initialize(const Poses* global_estimate, std::string* error);
+
+  int robot() const { return view_.robot; }
+  const RobotView& view() const { return view_; }
+  const LocalProblem& problem() const { return problem_; }
+  const AgentOptions& options() const { return options_; }
+
+  // --- communication path -------------------------------------------------------------------
+  void OnSeparators(const SeparatorMessage& message) override;
+  void OnStatus(const StatusMessage& message) override;
+  /// Sends the separators (only once aligned). `global_stamp`: team update count, or 0.
+  void PublishSeparators(Transport& transport, double now, std::uint64_t global_stamp);
+  /// Runs the termination test, then sends the status.
+  void PublishStatus(Transport& transport, double now);
+
+  // --- optimisation loop --------------------------------------------------------------------
+  /// Spanning-tree step: aligns to the team frame once an aligned neighbour's separators arrived.
+  bool TryAlign();
+  bool aligned() const { return aligned_; }
+  /// Aligned and every neighbour separator received: Update may run.
+  bool ready() const;
+  /// One Read-Compute-Update step at time `now`; `global_updates`: team count (0 if unknown).
+  LocalStepResult Update(double now, std::uint64_t global_updates);
+  /// The team converged (own test or a peer's announcement).
+  bool done() const { return done_; }
+  /// Latest local gradnorm (infinity before the first update).
+  double last_gradnorm() const { return last_gradnorm_; }
+
+  // --- evaluation (in-process executors, final gather) ---------------------------------------
+  /// Thread-safe copy of X_a.
+  void CopyState(Matrix* X_a) const;
+  /// Overwrites X_a (tests, warm restarts). Not for use while Update runs in another thread.
+  void SetState(const Matrix& X_a);
+  const AgentTelemetry& telemetry() const { return telemetry_; }
+  /// Time of the first update (nan before).
+  double first_update_time() const { return first_update_time_; }
+
+ private:
+  void SetOwnPoses(const Poses& team_poses);
+
+  RobotView view_;
+  int num_robots_;
+  AgentOptions options_;
+  Matrix lift_;
+  LocalProblem problem_;
+  LocalGradientStepper stepper_;
+  NeighbourCache cache_;
+  Poses local_estimate_;   // own poses in the robot's own frame (initialisation)
+  bool aligned_ = false;
+  bool done_ = false;
+  int consecutive_passes_ = 0;
+  double last_gradnorm_ = std::numeric_limits<double>::infinity();
+  double clock_ = 0.0;      // latest time the executor gave us
+  double start_time_ = std::numeric_limits<double>::quiet_NaN();
+  double first_update_time_ = std::numeric_limits<double>::quiet_NaN();
+  std::uint64_t separator_sequence_ = 0, status_sequence_ = 0;
+  std::vector<std::optional<StatusMessage>> peer_status_;  // newest per robot
+  std::vector<double> peer_status_time_;                     // local clock at receipt
+
+  mutable std::mutex state_mutex_;  // guards X_a_ against concurrent CopyState
+  Matrix X_a_;
+  Matrix work_, Xhat_;
+  std::vector<NeighbourEntry> entries_;
+  SeparatorMessage outgoing_;
+  AgentTelemetry telemetry_;
+};
+
+}  // namespace asapp
+
+#endif  // ASAPP_AGENT_AGENT_H_

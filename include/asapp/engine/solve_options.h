@@ -1,0 +1,56 @@
+/// \file
+/// SolveOptions: everything `asapp solve` can set (INTERFACES.md "asapp solve options"), with the
+/// same defaults, shared by every executor.
+#ifndef ASAPP_ENGINE_SOLVE_OPTIONS_H_
+#define ASAPP_ENGINE_SOLVE_OPTIONS_H_
+
+#include <cstdint>
+#include <optional>
+#include <ostream>
+#include <string>
+
+#include "asapp/agent/agent.h"
+
+namespace asapp {
+
+/// Which executor runs the team.
+enum class ExecutorKind {
+  kSim,      ///< one thread, virtual time, deterministic for a seed
+  kThreads,  ///< one thread per robot, real clocks (default)
+  kMpi,      ///< one robot per MPI rank
+  kLcm,      ///< one robot per process over LCM
+};
+
+/// "sim", "threads", "mpi", "lcm"; and back (nullopt for an unknown name).
+std::string ExecutorName(ExecutorKind kind);
+std::optional<ExecutorKind> ParseExecutor(const std::string& name);
+
+/// Options of one distributed solve.
+struct SolveOptions {
+  ExecutorKind executor = ExecutorKind::kThreads;  ///< --transport
+  int robots = 5;                 ///< --robots: team size
+  int rank = 5;                   ///< --rank: relaxation rank r >= d
+  InitMethod init = InitMethod::kSpanningTree;  ///< --init (kWarmStart with --initial)
+  std::optional<double> step;     ///< --step X; nullopt = auto (Theorem 1)
+  bool precondition = true;       ///< false with --no-precond
+  double rate_hz = 1000.0;        ///< --rate: Poisson clock rate; 0 = as fast as possible (not sim)
+  double comm_period = 0.0;       ///< --comm-period: seconds between publications; 0 = every update
+  double latency = 0.0;           ///< --latency: added in-flight latency, seconds
+  double time_limit = 60.0;       ///< --time-limit: seconds (virtual seconds for sim)
+  std::uint64_t max_updates = 0;  ///< --max-updates: per-robot update limit, 0 = none
+  double grad_tol = 1e-3;         ///< --grad-tol: distributed stop threshold
+  int convergence_checks = 3;     ///< consecutive passing termination checks
+  double status_period = 0.02;    ///< seconds between status records (termination checks)
+  std::optional<double> f_star;   ///< --f-star: reference optimum for gaps
+  double trace_period = 0.05;     ///< --trace-period: seconds between trace samples
+  std::uint64_t seed = 1;         ///< --seed: Poisson clocks, lift
+  double progress_period = 1.0;   ///< seconds between progress reports (0 = none)
+
+  /// False with a reason when a value is out of range or a combination is unsupported.
+  bool IsValid(std::string* error) const;
+};
+std::ostream& operator<<(std::ostream& os, const SolveOptions& o);
+
+}  // namespace asapp
+
+#endif  // ASAPP_ENGINE_SOLVE_OPTIONS_H_

@@ -1,0 +1,81 @@
+/// \file
+/// SolveResult: what a distributed solve reports (INTERFACES.md "Outputs of solve").
+#ifndef ASAPP_ENGINE_SOLVE_RESULT_H_
+#define ASAPP_ENGINE_SOLVE_RESULT_H_
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "asapp/agent/step_size.h"
+#include "asapp/geometry/pose.h"
+#include "asapp/geometry/rounding.h"
+
+namespace asapp {
+
+/// Why a solve ended.
+enum class TerminationReason {
+  kConverged,       ///< distributed convergence test passed on every robot
+  kTimeLimit,       ///< --time-limit reached
+  kIterationLimit,  ///< --max-updates reached by every robot
+  kInterrupted,     ///< stop requested (Ctrl-C)
+  kFailed,          ///< setup failed or the iterate diverged (see message)
+};
+/// "converged", "time_limit", "iteration_limit", "interrupted", "failed".
+std::string TerminationName(TerminationReason reason);
+
+/// One sample of the global metrics (trace.csv row).
+struct TraceSample {
+  double time_s = 0.0;         ///< Since the first update (virtual seconds for sim).
+  std::uint64_t updates = 0;   ///< Team updates so far.
+  double lifted_cost = 0.0;    ///< tr(X Q X^T).
+  double gradnorm = 0.0;       ///< Global Riemannian gradient norm at X.
+};
+
+/// Per-robot telemetry of summary.json.
+struct RobotReport {
+  std::uint64_t updates = 0, messages_sent = 0, messages_received = 0, messages_rejected = 0;
+  std::uint64_t bytes_sent = 0, bytes_received = 0, init_messages_sent = 0;
+  double staleness_updates_median = 0, staleness_updates_p99 = 0;
+  double staleness_s_median = 0, staleness_s_p99 = 0;
+  double final_local_gradnorm = 0;
+};
+
+/// Everything a solve produced.
+struct SolveResult {
+  TerminationReason termination = TerminationReason::kFailed;
+  std::string message;                 ///< Details on failure.
+  Matrix X;                            ///< Final lifted iterate, r x (d+1)n, global order.
+  Poses poses;                         ///< Rounded SE(d) estimate (robot 0's frame).
+  RoundingMethod rounding = RoundingMethod::kAnchor;
+  double lifted_cost = 0.0, gradnorm = 0.0, cost = 0.0;
+  double initial_lifted_cost = 0.0;    ///< At the initial estimate (after initialisation).
+  double initial_gradnorm = 0.0;
+  double step = 0.0;                   ///< Step used.
+  bool step_auto = false;              ///< From Theorem 1.
+  StepSizeInputs step_inputs;          ///< Its inputs (when auto).
+  double seconds_init = 0.0, seconds_factorize = 0.0, seconds_optimize = 0.0;
+  double wall_seconds_optimize = 0.0;  ///< Wall-clock time of the optimisation (differs in sim).
+  double rate_hz = 0.0;                ///< Achieved per-robot updates per second.
+  std::uint64_t total_updates = 0;
+  std::uint64_t init_messages = 0;     ///< Messages sent during initialisation, all robots.
+  int init_rounds = 0;                 ///< Rounds of the spanning-tree initialisation.
+  std::vector<TraceSample> trace;
+  std::vector<RobotReport> robots;
+  std::string executor;                ///< Which executor produced it.
+  std::string init;                    ///< Initialisation used.
+};
+
+/// Progress report handed to a callback during a run; return false to stop.
+struct SolveProgress {
+  double time_s = 0.0;
+  std::uint64_t updates = 0;
+  double lifted_cost = 0.0;
+  double gradnorm = 0.0;
+  int robots_done = 0;
+};
+
+}  // namespace asapp
+
+#endif  // ASAPP_ENGINE_SOLVE_RESULT_H_

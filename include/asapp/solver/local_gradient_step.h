@@ -1,0 +1,90 @@
+/// \file
+/// LocalGradientStepper: one robot's ASAPP update (paper eq. (10)/(11)),
+///   X_a <- Retr_{X_a}(-gamma * eta),  eta = Proj_{X_a}(grad P)  or  grad,
+/// with grad = Proj_{X_a}(G) the Riemannian gradient of the local cost g_a (LocalProblem),
+/// G = 2 (X_a Q_aa + Xhat_s Q_sa), and P = (Q_aa + delta I)^{-1} the preconditioner applied on the
+/// right, then projected onto the tangent space. Proj P Proj is symmetric positive definite on the
+/// tangent space, so eta is a descent direction: <grad, eta> = tr(grad P grad^T) > 0. (Applying P
+/// to the Euclidean gradient G instead is not: its normal component, which the projection removes
+/// only afterwards, is scaled by P too; on data/tiny_2d.g2o that variant raised the cost from 87 to
+/// 980 in five steps.) The factor of Q_aa + delta I is computed once with CHOLMOD.
+///
+/// Safeguard (on by default, `safeguard = false` gives the paper's plain rule): the robot can
+/// evaluate its own local cost g_a with its current cache, so it backtracks (halves gamma) until
+/// g_a(X') <= g_a(X) - c gamma <grad, eta> (Armijo). This is purely local (no message, no
+/// waiting) and keeps a constant step whenever the step is safe; it is what lets one default step
+/// work across graphs: on data/sim5 the plain rule diverged for gamma >= 0.1 with delta = 1e-6.
+///
+/// delta = precond_delta_relative * max diag(Q_aa): Q_aa is positive definite whenever the robot has
+/// a shared edge (the neighbours' poses anchor it), and positive semidefinite with the global
+/// translation in its null space otherwise (a single robot); the gradient never has a component
+/// along that null space, so a small delta only guards the factorization.
+///
+/// After Initialize, Step performs no heap allocation (buffers are kept between calls).
+#ifndef ASAPP_SOLVER_LOCAL_GRADIENT_STEP_H_
+#define ASAPP_SOLVER_LOCAL_GRADIENT_STEP_H_
+
+#include <ostream>
+#include <string>
+
+#include "asapp/common/types.h"
+#include "asapp/problem/local_problem.h"
+#include "asapp/solver/sparse_cholesky.h"
+
+namespace asapp {
+
+/// Options of the local gradient step.
+struct LocalStepOptions {
+  double step = 0.1;                       ///< gamma, the constant step size (> 0).
+  bool precondition = true;                ///< Use P = (Q_aa + delta I)^{-1} (eq. (11)); else eq. (10).
+  double precond_delta_relative = 1e-6;    ///< delta as a fraction of max diag(Q_aa).
+  bool safeguard = true;                   ///< Backtrack when the local cost would rise (see above).
+  double armijo = 1e-4;                    ///< Sufficient-decrease constant of the safeguard.
+  int max_backtracks = 30;                 ///< Halvings before an update is skipped.
+
+  /// False with a reason when a field is out of range.
+  bool IsValid(std::string* error) const;
+};
+std::ostream& operator<<(std::ostream& os, const LocalStepOptions& o);
+
+/// What one step saw and did.
+struct LocalStepResult {
+  double gradnorm = 0.0;        ///< ||grad g_a(X_a)|| at the input X_a (unpreconditioned).
+  double direction_norm = 0.0;  ///< ||eta|| of the direction taken.
+  double step = 0.0;            ///< Step actually taken (0: update skipped by the safeguard).
+  int backtracks = 0;           ///< Halvings the safeguard needed.
+};
+
+/// The per-robot update rule (see file comment). Not thread-safe: one per robot.
+class LocalGradientStepper {
+ public:
+  /// Prepares buffers and (if preconditioning) factors Q_aa + delta I. False with a message when
+  /// the factorization fails.
+  bool Initialize(const LocalProblem& problem, const LocalStepOptions& options, std::string* message);
+
+  /// One update of X_a in place with the separators Xhat_s.
+  LocalStepResult Step(const Matrix& Xhat_s, Matrix* X_a);
+
+  /// Local Riemannian gradient norm only (no update).
+  double GradientNorm(const Matrix& X_a, const Matrix& Xhat_s);
+
+  const LocalStepOptions& options() const { return options_; }
+  /// Non-zeros of the Cholesky factor (0 without preconditioning).
+  std::size_t FactorNonZeros() const { return factor_.FactorNonZeros(); }
+
+ private:
+  /// G = 2 (X_a Q_aa + Xhat_s Q_sa) into G_ (keeping both products).
+  void EuclideanGradient(const Matrix& X_a, const Matrix& Xhat_s);
+  /// Local cost (up to the separators' constant) from X and X Q_aa, with the current Xhat Q_sa.
+  double LocalCostFromProducts(const Matrix& X, const Matrix& XQ) const;
+
+  const LocalProblem* problem_ = nullptr;
+  LocalStepOptions options_;
+  SparseCholesky factor_;
+  SparseMatrix Q_sa_;
+  Matrix G_, AX_, BX_, rgrad_, direction_, trial_, trial_Q_;
+};
+
+}  // namespace asapp
+
+#endif  // ASAPP_SOLVER_LOCAL_GRADIENT_STEP_H_

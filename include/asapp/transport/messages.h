@@ -1,0 +1,49 @@
+/// \file
+/// What crosses the transport seam (DESIGN.md "Layers"): a robot's separator poses and a small
+/// status record. Nothing else leaves a robot while it optimises; in particular private poses never
+/// appear in a SeparatorMessage.
+#ifndef ASAPP_TRANSPORT_MESSAGES_H_
+#define ASAPP_TRANSPORT_MESSAGES_H_
+
+#include <cstdint>
+#include <vector>
+
+#include "asapp/common/types.h"
+
+namespace asapp {
+
+/// A robot's public (separator) poses in the lifted space, stamped for staleness bookkeeping.
+struct SeparatorMessage {
+  int robot = -1;                 ///< Sender.
+  std::uint64_t sequence = 0;     ///< Sender's publication counter; receivers keep the newest.
+  double send_time = 0.0;         ///< Sender's clock when sent (seconds, executor clock).
+  std::uint64_t iteration = 0;    ///< Sender's update count when the values were taken.
+  std::uint64_t global_stamp = 0; ///< In-process executors: team update count at send (else 0).
+  bool aligned = true;            ///< Values are in the team frame (initialisation finished).
+  int d = 0;                      ///< Pose dimension.
+  int r = 0;                      ///< Relaxation rank.
+  std::vector<std::uint64_t> poses;  ///< Global pose indices, one per (d+1)-column block.
+  Matrix values;                  ///< r x (d+1)k lifted blocks [Y p], in `poses` order.
+
+  /// Approximate wire size in bytes (header + ids + values), for telemetry.
+  std::size_t ByteSize() const {
+    return 64 + poses.size() * sizeof(std::uint64_t) + static_cast<std::size_t>(values.size()) * sizeof(double);
+  }
+};
+
+/// A robot's progress record, for the distributed termination test.
+struct StatusMessage {
+  int robot = -1;               ///< Sender.
+  std::uint64_t sequence = 0;   ///< Sender's status counter; receivers keep the newest.
+  double send_time = 0.0;       ///< Sender's clock when sent.
+  std::uint64_t iteration = 0;  ///< Updates done so far.
+  double gradnorm = 0.0;        ///< Latest local Riemannian gradient norm (inf before the first).
+  bool ready = false;           ///< Initialised and optimising.
+  bool done = false;            ///< The sender concluded that the team converged.
+
+  std::size_t ByteSize() const { return 48; }
+};
+
+}  // namespace asapp
+
+#endif  // ASAPP_TRANSPORT_MESSAGES_H_

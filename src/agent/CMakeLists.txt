@@ -1,0 +1,8 @@
+# agent/: one robot's asynchronous loop, its cache, initialisation pieces and step size.
+target_sources(asapp PRIVATE
+  agent.cc
+  local_initialization.cc
+  neighbour_cache.cc
+  sample_reservoir.cc
+  step_size.cc
+)

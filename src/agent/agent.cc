@@ -1,0 +1,248 @@
+#include "asapp/agent/agent.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "asapp/agent/local_initialization.h"
+#include "asapp/common/check.h"
+#include "asapp/geometry/lifted.h"
+#include "asapp/geometry/rotation.h"
+
+namespace asapp {
+namespace {
+
+constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+
+}  // namespace
+
+std::string InitMethodName(InitMethod method) {
+  switch (method) {
+    case InitMethod::kOdometry:
+      return "odometry";
+    case InitMethod::kSpanningTree:
+      return "spanning-tree";
+    case InitMethod::kWarmStart:
+      return "warm-start";
+  }
+  return "unknown";
+}
+
+bool AgentOptions::IsValid(std::string* error) const {
+  if (!step.IsValid(error)) return false;
+  if (!(grad_tol >= 0.0)) {
+    if (error) *error = "grad_tol must be >= 0";
+    return false;
+  }
+  if (convergence_checks < 1) {
+    if (error) *error = "convergence_checks must be >= 1";
+    return false;
+  }
+  if (!(peer_timeout > 0.0)) {
+    if (error) *error = "peer_timeout must be > 0";
+    return false;
+  }
+  return true;
+}
+
+std::ostream& operator<<(std::ostream& os, const AgentOptions& o) {
+  return os << o.step << "; init " << InitMethodName(o.init) << "; grad-tol " << o.grad_tol << " x"
+            << o.convergence_checks << " checks; peer timeout " << o.peer_timeout << " s";
+}
+
+Agent::Agent(const RobotView& view, int num_robots, const AgentOptions& options, const Matrix& lift)
+    : view_(view),
+      num_robots_(num_robots),
+      options_(options),
+      lift_(lift),
+      problem_(view),
+      cache_(view.dim, static_cast<int>(lift.rows()), view.neighbour_poses, view.neighbour_pose_owner, view.neighbours),
+      peer_status_(static_cast<std::size_t>(num_robots)),
+      peer_status_time_(static_cast<std::size_t>(num_robots), 0.0) {
+  ASAPP_CHECK(lift.cols() == view.dim) << "lift must be r x d";
+  telemetry_.staleness_updates = SampleReservoir(1 << 15, options.seed * 7919 + static_cast<std::uint64_t>(view.robot));
+  telemetry_.staleness_s = SampleReservoir(1 << 15, options.seed * 104729 + static_cast<std::uint64_t>(view.robot));
+  outgoing_.robot = view.robot;
+  outgoing_.d = view.dim;
+  outgoing_.r = static_cast<int>(lift.rows());
+  outgoing_.poses.assign(view.separators.begin(), view.separators.end());
+}
+
+bool Agent::Initialize(const Poses* global_estimate, std::string* error) {
+  if (!options_.IsValid(error)) return false;
+  if (options_.init == InitMethod::kWarmStart) {
+    if (global_estimate == nullptr) {
+      if (error) *error = "warm start needs an estimate";
+      return false;
+    }
+    SetOwnPoses(EstimateFromGlobal(view_, *global_estimate));
+    aligned_ = true;
+  } else {
+    local_estimate_ = OdometryTreeEstimate(view_);
+    SetOwnPoses(local_estimate_);
+    // Robot 0's frame is the team frame; with odometry init every robot keeps its own frame.
+    aligned_ = options_.init == InitMethod::kOdometry || view_.robot == 0;
+  }
+  std::string message;
+  if (!stepper_.Initialize(problem_, options_.step, &message)) {
+    if (error) *error = "robot " + std::to_string(view_.robot) + ": preconditioner: " + message;
+    return false;
+  }
+  work_ = X_a_;
+  cache_.Read(&Xhat_, &entries_);
+  return true;
+}
+
+void Agent::SetOwnPoses(const Poses& team_poses) {
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  X_a_ = LiftPoses(team_poses, lift_);
+}
+
+void Agent::OnSeparators(const SeparatorMessage& m) {
+  ++telemetry_.messages_received;
+  telemetry_.bytes_received += m.ByteSize();
+  if (cache_.Apply(m) == CacheUpdate::kInvalid) ++telemetry_.messages_rejected;
+}
+
+void Agent::OnStatus(const StatusMessage& m) {
+  ++telemetry_.messages_received;
+  telemetry_.bytes_received += m.ByteSize();
+  if (m.robot < 0 || m.robot >= num_robots_ || !std::isfinite(m.send_time)) {
+    ++telemetry_.messages_rejected;
+    return;
+  }
+  auto& slot = peer_status_[static_cast<std::size_t>(m.robot)];
+  if (slot && m.sequence <= slot->sequence) return;
+  slot = m;
+  peer_status_time_[static_cast<std::size_t>(m.robot)] = clock_;
+}
+
+void Agent::PublishSeparators(Transport& transport, double now, std::uint64_t global_stamp) {
+  clock_ = now;
+  if (!aligned_ || view_.separators.empty()) return;
+  const Index b = view_.dim + 1;
+  outgoing_.sequence = ++separator_sequence_;
+  outgoing_.send_time = now;
+  outgoing_.iteration = telemetry_.updates;
+  outgoing_.global_stamp = global_stamp;
+  outgoing_.aligned = true;
+  outgoing_.values.resize(lift_.rows(), b * static_cast<Index>(view_.separators.size()));
+  {
+    std::lock_guard<std::mutex> lock(state_mutex_);
+    for (std::size_t k = 0; k < view_.separators.size(); ++k) {
+      const Index local = static_cast<Index>(
+          std::lower_bound(view_.own_poses.begin(), view_.own_poses.end(), view_.separators[k]) - view_.own_poses.begin());
+      outgoing_.values.middleCols(static_cast<Index>(k) * b, b) = X_a_.middleCols(local * b, b);
+    }
+  }
+  transport.PublishSeparators(outgoing_);
+  ++telemetry_.messages_sent;
+  telemetry_.bytes_sent += outgoing_.ByteSize() * view_.neighbours.size();
+  if (!ready()) ++telemetry_.init_messages_sent;
+}
+
+void Agent::PublishStatus(Transport& transport, double now) {
+  clock_ = now;
+  if (std::isnan(start_time_)) start_time_ = now;
+  if (!done_ && ready()) {
+    bool pass = last_gradnorm_ < options_.grad_tol;
+    for (int b = 0; b < num_robots_ && !done_; ++b) {
+      if (b == view_.robot) continue;
+      const auto& s = peer_status_[static_cast<std::size_t>(b)];
+      if (s && s->done) {
+        done_ = true;
+        break;
+      }
+      const double heard = s ? peer_status_time_[static_cast<std::size_t>(b)] : start_time_;
+      if (now - heard > options_.peer_timeout) continue;  // silent peer: left out
+      if (!s || !s->ready || !(s->gradnorm < options_.grad_tol)) pass = false;
+    }
+    consecutive_passes_ = pass ? consecutive_passes_ + 1 : 0;
+    if (consecutive_passes_ >= options_.convergence_checks) done_ = true;
+  }
+  StatusMessage s;
+  s.robot = view_.robot;
+  s.sequence = ++status_sequence_;
+  s.send_time = now;
+  s.iteration = telemetry_.updates;
+  s.gradnorm = last_gradnorm_;
+  s.ready = ready();
+  s.done = done_;
+  transport.PublishStatus(s);
+  ++telemetry_.messages_sent;
+  telemetry_.bytes_sent += s.ByteSize() * static_cast<std::size_t>(std::max(0, num_robots_ - 1));
+  if (!ready()) ++telemetry_.init_messages_sent;
+}
+
+bool Agent::TryAlign() {
+  if (aligned_) return true;
+  // Candidates T_team_local from every shared edge whose neighbour pose has an aligned value.
+  Matrix values;
+  std::vector<NeighbourEntry> entries;
+  cache_.Read(&values, &entries);
+  const int d = view_.dim;
+  const Index b = d + 1;
+  const std::vector<std::size_t>& nbr = cache_.poses();
+  Poses candidates;
+  for (const RelativeMeasurement& m : view_.shared_edges) {
+    const bool own_is_i = std::binary_search(view_.own_poses.begin(), view_.own_poses.end(), m.i);
+    const std::size_t own = own_is_i ? m.i : m.j, other = own_is_i ? m.j : m.i;
+    const auto slot_it = std::lower_bound(nbr.begin(), nbr.end(), other);
+    const Index slot = static_cast<Index>(slot_it - nbr.begin());
+    const int owner = view_.neighbour_pose_owner[static_cast<std::size_t>(slot)];
+    const auto e = std::lower_bound(view_.neighbours.begin(), view_.neighbours.end(), owner) - view_.neighbours.begin();
+    if (!entries[static_cast<std::size_t>(e)].received) continue;
+    const Pose team_other{ProjectToSO(lift_.transpose() * values.middleCols(slot * b, d)),
+                          lift_.transpose() * values.col(slot * b + d)};
+    const Pose meas{m.R, m.t};
+    const Pose team_own = own_is_i ? team_other * meas.Inverse() : team_other * meas;
+    const Index local = static_cast<Index>(
+        std::lower_bound(view_.own_poses.begin(), view_.own_poses.end(), own) - view_.own_poses.begin());
+    candidates.push_back(team_own * local_estimate_[static_cast<std::size_t>(local)].Inverse());
+  }
+  if (candidates.empty()) return false;
+  const std::size_t pick = ChooseByAgreement(candidates, options_.alignment_max_angle_deg * kDegToRad,
+                                             options_.alignment_max_steps * TypicalStepLength(view_));
+  Poses team;
+  team.reserve(local_estimate_.size());
+  for (const Pose& p : local_estimate_) team.push_back(candidates[pick] * p);
+  SetOwnPoses(team);
+  work_ = X_a_;
+  aligned_ = true;
+  return true;
+}
+
+bool Agent::ready() const { return aligned_ && cache_.Complete(); }
+
+LocalStepResult Agent::Update(double now, std::uint64_t global_updates) {
+  ASAPP_DCHECK(ready()) << "Update before the agent is ready";
+  clock_ = now;
+  if (std::isnan(first_update_time_)) first_update_time_ = now;
+  cache_.Read(&Xhat_, &entries_);
+  for (const NeighbourEntry& e : entries_) {
+    telemetry_.staleness_s.Add(now - e.send_time);
+    if (global_updates > 0) telemetry_.staleness_updates.Add(static_cast<double>(global_updates - std::min(global_updates, e.global_stamp)));
+  }
+  work_ = X_a_;  // same shape: no allocation
+  const LocalStepResult result = stepper_.Step(Xhat_, &work_);
+  {
+    std::lock_guard<std::mutex> lock(state_mutex_);
+    X_a_.swap(work_);
+  }
+  ++telemetry_.updates;
+  last_gradnorm_ = result.gradnorm;
+  return result;
+}
+
+void Agent::CopyState(Matrix* X_a) const {
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  *X_a = X_a_;
+}
+
+void Agent::SetState(const Matrix& X_a) {
+  ASAPP_CHECK(X_a.rows() == X_a_.rows() && X_a.cols() == X_a_.cols()) << "state shape mismatch";
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  X_a_ = X_a;
+  work_ = X_a_;
+}
+
+}  // namespace asapp

@@ -1,0 +1,8 @@
+# engine/: team set-up and the in-process executors (sim, threads).
+target_sources(asapp PRIVATE
+  sim_executor.cc
+  solve.cc
+  solve_options.cc
+  team.cc
+  threads_executor.cc
+)

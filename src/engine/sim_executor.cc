@@ -1,0 +1,169 @@
+// The `sim` executor: a discrete-event run of the team in virtual time (see executors.h).
+#include <memory>
+#include <queue>
+#include <random>
+
+#include "asapp/engine/executors_internal.h"
+
+namespace asapp {
+namespace {
+
+enum class EventKind { kTick, kPublish, kStatus, kDeliverSeparators, kDeliverStatus, kTrace };
+
+struct Event {
+  double time = 0.0;
+  std::uint64_t order = 0;  // creation order: breaks ties deterministically
+  EventKind kind = EventKind::kTick;
+  int robot = 0;
+  std::shared_ptr<const SeparatorMessage> separators;
+  std::shared_ptr<const StatusMessage> status;
+};
+
+struct Later {
+  bool operator()(const Event& a, const Event& b) const {
+    return a.time != b.time ? a.time > b.time : a.order > b.order;
+  }
+};
+
+/// The event queue plus the endpoints that turn publications into delivery events.
+class SimWorld {
+ public:
+  SimWorld(std::vector<std::vector<int>> neighbours, double latency)
+      : neighbours_(std::move(neighbours)), latency_(latency) {}
+
+  void Push(Event e) {
+    e.order = next_order_++;
+    queue_.push(std::move(e));
+  }
+  bool Empty() const { return queue_.empty(); }
+  Event Pop() {
+    Event e = queue_.top();
+    queue_.pop();
+    return e;
+  }
+  double now = 0.0;
+
+  class Endpoint : public Transport {
+   public:
+    Endpoint(SimWorld* world, int robot) : world_(world), robot_(robot) {}
+    void PublishSeparators(const SeparatorMessage& m) override {
+      auto shared = std::make_shared<const SeparatorMessage>(m);
+      for (int to : world_->neighbours_[static_cast<std::size_t>(robot_)]) {
+        Event e;
+        e.time = world_->now + world_->latency_;
+        e.kind = EventKind::kDeliverSeparators;
+        e.robot = to;
+        e.separators = shared;
+        world_->Push(std::move(e));
+      }
+    }
+    void PublishStatus(const StatusMessage& s) override {
+      auto shared = std::make_shared<const StatusMessage>(s);
+      for (int to = 0; to < static_cast<int>(world_->neighbours_.size()); ++to) {
+        if (to == robot_) continue;
+        Event e;
+        e.time = world_->now + world_->latency_;
+        e.kind = EventKind::kDeliverStatus;
+        e.robot = to;
+        e.status = shared;
+        world_->Push(std::move(e));
+      }
+    }
+    void Poll(MessageHandler&) override {}  // deliveries are events
+    double Now() const override { return world_->now; }
+
+   private:
+    SimWorld* world_;
+    int robot_;
+  };
+
+ private:
+  std::vector<std::vector<int>> neighbours_;
+  double latency_;
+  std::uint64_t next_order_ = 0;
+  std::priority_queue<Event, std::vector<Event>, Later> queue_;
+};
+
+}  // namespace
+
+void RunSimulated(Team& team, const SolveOptions& options, const ProgressCallback& progress,
+                  const std::atomic<bool>* interrupt, SolveResult* result) {
+  const int n = team.size();
+  std::mt19937_64 rng(options.seed);
+  std::exponential_distribution<double> interval(options.rate_hz);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  SimWorld world(team.NeighbourLists(), options.latency);
+  std::vector<std::unique_ptr<Transport>> endpoints;
+  for (int a = 0; a < n; ++a) endpoints.push_back(std::make_unique<SimWorld::Endpoint>(&world, a));
+  for (int a = 0; a < n; ++a) {
+    world.Push(Event{interval(rng), 0, EventKind::kTick, a, nullptr, nullptr});
+    if (options.comm_period > 0.0)
+      world.Push(Event{unit(rng) * options.comm_period, 0, EventKind::kPublish, a, nullptr, nullptr});
+    world.Push(Event{unit(rng) * options.status_period, 0, EventKind::kStatus, a, nullptr, nullptr});
+  }
+  world.Push(Event{0.0, 0, EventKind::kTrace, 0, nullptr, nullptr});
+
+  const WallTimer wall;
+  std::uint64_t updates = 0;
+  double next_progress = 0.0;
+  result->termination = TerminationReason::kTimeLimit;
+  while (!world.Empty()) {
+    Event e = world.Pop();
+    if (e.time > options.time_limit) break;
+    world.now = e.time;
+    Agent& agent = team.agent(e.robot);
+    switch (e.kind) {
+      case EventKind::kTick:
+        if (!agent.done() && (options.max_updates == 0 || agent.telemetry().updates < options.max_updates)) {
+          agent.Update(world.now, updates + 1);
+          ++updates;
+          if (options.comm_period == 0.0) agent.PublishSeparators(*endpoints[e.robot], world.now, updates);
+        }
+        world.Push(Event{world.now + interval(rng), 0, EventKind::kTick, e.robot, nullptr, nullptr});
+        break;
+      case EventKind::kPublish:
+        agent.PublishSeparators(*endpoints[e.robot], world.now, updates);
+        world.Push(Event{world.now + options.comm_period, 0, EventKind::kPublish, e.robot, nullptr, nullptr});
+        break;
+      case EventKind::kStatus:
+        agent.PublishStatus(*endpoints[e.robot], world.now);
+        world.Push(Event{world.now + options.status_period, 0, EventKind::kStatus, e.robot, nullptr, nullptr});
+        break;
+      case EventKind::kDeliverSeparators:
+        agent.OnSeparators(*e.separators);
+        break;
+      case EventKind::kDeliverStatus:
+        agent.OnStatus(*e.status);
+        break;
+      case EventKind::kTrace: {
+        const TraceSample s = team.Evaluate(team.Snapshot(), world.now, updates);
+        result->trace.push_back(s);
+        if (progress && options.progress_period > 0.0 && world.now >= next_progress) {
+          progress(MakeProgress(team, s));
+          next_progress = world.now + options.progress_period;
+        }
+        world.Push(Event{world.now + options.trace_period, 0, EventKind::kTrace, 0, nullptr, nullptr});
+        break;
+      }
+    }
+    if (AllDone(team)) {
+      result->termination = TerminationReason::kConverged;
+      break;
+    }
+    if (options.max_updates > 0 && AllReachedLimit(team, options.max_updates)) {
+      result->termination = TerminationReason::kIterationLimit;
+      break;
+    }
+    if (interrupt != nullptr && interrupt->load()) {
+      result->termination = TerminationReason::kInterrupted;
+      break;
+    }
+  }
+  const double end = std::min(world.now, options.time_limit);
+  result->seconds_optimize = end;
+  result->wall_seconds_optimize = wall.Seconds();
+  const Matrix X = team.Snapshot();
+  if (result->trace.empty() || result->trace.back().time_s < end) result->trace.push_back(team.Evaluate(X, end, updates));
+}
+
+}  // namespace asapp

@@ -1,0 +1,65 @@
+#include "asapp/engine/solve_options.h"
+
+#include <cmath>
+
+namespace asapp {
+
+std::string ExecutorName(ExecutorKind kind) {
+  switch (kind) {
+    case ExecutorKind::kSim:
+      return "sim";
+    case ExecutorKind::kThreads:
+      return "threads";
+    case ExecutorKind::kMpi:
+      return "mpi";
+    case ExecutorKind::kLcm:
+      return "lcm";
+  }
+  return "unknown";
+}
+
+std::optional<ExecutorKind> ParseExecutor(const std::string& name) {
+  for (ExecutorKind k : {ExecutorKind::kSim, ExecutorKind::kThreads, ExecutorKind::kMpi, ExecutorKind::kLcm})
+    if (ExecutorName(k) == name) return k;
+  return std::nullopt;
+}
+
+namespace {
+
+bool Fail(std::string* error, const std::string& message) {
+  if (error) *error = message;
+  return false;
+}
+
+bool NonNegativeFinite(double v) { return std::isfinite(v) && v >= 0.0; }
+
+}  // namespace
+
+bool SolveOptions::IsValid(std::string* error) const {
+  if (robots < 1) return Fail(error, "--robots must be at least 1, got " + std::to_string(robots));
+  if (rank < 2) return Fail(error, "--rank must be at least the pose dimension, got " + std::to_string(rank));
+  if (step && !(*step > 0.0 && std::isfinite(*step))) return Fail(error, "--step must be positive");
+  if (!NonNegativeFinite(rate_hz)) return Fail(error, "--rate must be >= 0");
+  if (executor == ExecutorKind::kSim && rate_hz == 0.0)
+    return Fail(error, "--rate 0 (as fast as possible) has no meaning in virtual time: give --rate > 0 with --transport sim");
+  if (!NonNegativeFinite(comm_period)) return Fail(error, "--comm-period must be >= 0");
+  if (!NonNegativeFinite(latency)) return Fail(error, "--latency must be >= 0");
+  if (!(time_limit > 0.0) || !std::isfinite(time_limit)) return Fail(error, "--time-limit must be > 0");
+  if (!NonNegativeFinite(grad_tol)) return Fail(error, "--grad-tol must be >= 0");
+  if (convergence_checks < 1) return Fail(error, "convergence checks must be >= 1");
+  if (!(status_period > 0.0)) return Fail(error, "status period must be > 0");
+  if (!(trace_period > 0.0) || !std::isfinite(trace_period)) return Fail(error, "--trace-period must be > 0");
+  if (f_star && !std::isfinite(*f_star)) return Fail(error, "--f-star must be finite");
+  return true;
+}
+
+std::ostream& operator<<(std::ostream& os, const SolveOptions& o) {
+  os << "transport " << ExecutorName(o.executor) << ", robots " << o.robots << ", rank " << o.rank << ", init "
+     << InitMethodName(o.init) << ", step " << (o.step ? std::to_string(*o.step) : std::string("auto"))
+     << (o.precondition ? ", preconditioned" : ", plain gradient") << ", rate " << o.rate_hz << " Hz, comm-period "
+     << o.comm_period << " s, latency " << o.latency << " s, time-limit " << o.time_limit << " s, grad-tol "
+     << o.grad_tol << ", seed " << o.seed;
+  return os;
+}
+
+}  // namespace asapp

@@ -1,0 +1,201 @@
+#include "asapp/engine/team.h"
+
+#include <algorithm>
+#include <chrono>
+#include <random>
+
+#include "asapp/agent/step_size.h"
+#include "asapp/common/check.h"
+#include "asapp/geometry/lifted.h"
+#include "asapp/problem/evaluation.h"
+
+namespace asapp {
+namespace {
+
+/// Collects what agents publish during the initialisation rounds.
+class CollectingTransport : public Transport {
+ public:
+  void PublishSeparators(const SeparatorMessage& m) override { separators.push_back(m); }
+  void PublishStatus(const StatusMessage&) override {}
+  void Poll(MessageHandler&) override {}
+  double Now() const override { return 0.0; }
+  std::vector<SeparatorMessage> separators;
+};
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+}  // namespace
+
+std::string TerminationName(TerminationReason reason) {
+  switch (reason) {
+    case TerminationReason::kConverged:
+      return "converged";
+    case TerminationReason::kTimeLimit:
+      return "time_limit";
+    case TerminationReason::kIterationLimit:
+      return "iteration_limit";
+    case TerminationReason::kInterrupted:
+      return "interrupted";
+    case TerminationReason::kFailed:
+      return "failed";
+  }
+  return "unknown";
+}
+
+Team::Team(const PoseGraph& graph, const Partition& partition, const SolveOptions& options, const Poses* warm_start)
+    : graph_(graph), partition_(partition), options_(options), warm_start_(warm_start), problem_(graph) {
+  ASAPP_CHECK(options.rank >= graph.dim()) << "rank below dimension";
+  for (int a = 0; a < partition.num_robots; ++a) views_.push_back(MakeRobotView(graph, partition, a));
+  std::mt19937 rng(static_cast<std::mt19937::result_type>(options.seed));
+  lift_ = RandomLift(options.rank, graph.dim(), rng);
+}
+
+std::vector<std::vector<int>> Team::NeighbourLists() const {
+  std::vector<std::vector<int>> lists;
+  for (const RobotView& v : views_) lists.push_back(v.neighbours);
+  return lists;
+}
+
+bool Team::Prepare(bool concurrent_executor, double measured_rate_hz, SolveResult* result) {
+  StepSizeInputs in;
+  in.preconditioned = options_.precondition;
+  in.alpha = 1.0;
+  in.rho = RobotGraphSparsity(views_);
+  in.rate_hz = measured_rate_hz > 0.0 ? measured_rate_hz : options_.rate_hz;
+  in.window_s = options_.comm_period + options_.latency;
+  in.B = DelayBound(size_or_robots(), in.rate_hz, in.window_s, concurrent_executor);
+  if (options_.precondition) {
+    in.L = 2.0;
+  } else {
+    double bound = 0.0;
+    for (const RobotView& v : views_) bound = std::max(bound, LocalGershgorinBound(v));
+    in.L = 2.0 * bound;
+  }
+  result->step_inputs = in;
+  result->step_auto = !options_.step.has_value();
+  result->step = options_.step ? *options_.step : TheoremOneStep(in);
+
+  AgentOptions ao;
+  ao.step.step = result->step;
+  ao.step.precondition = options_.precondition;
+  ao.init = warm_start_ != nullptr ? InitMethod::kWarmStart : options_.init;
+  ao.grad_tol = options_.grad_tol;
+  ao.convergence_checks = options_.convergence_checks;
+  ao.peer_timeout = std::max(5.0, 50.0 * options_.status_period);
+  ao.seed = options_.seed;
+  result->init = InitMethodName(ao.init);
+  const auto start = std::chrono::steady_clock::now();
+  agents_.clear();
+  for (const RobotView& v : views_) {
+    agents_.push_back(std::make_unique<Agent>(v, partition_.num_robots, ao, lift_));
+    std::string error;
+    if (!agents_.back()->Initialize(warm_start_, &error)) {
+      result->termination = TerminationReason::kFailed;
+      result->message = error;
+      return false;
+    }
+  }
+  result->seconds_factorize = Seconds(start);
+  return true;
+}
+
+int Team::size_or_robots() const { return partition_.num_robots; }
+
+bool Team::InitialiseByRounds(SolveResult* result) {
+  const auto start = std::chrono::steady_clock::now();
+  const int n = size();
+  int rounds = 0;
+  for (; rounds <= 2 * n + 2; ++rounds) {
+    bool all_ready = true;
+    for (int a = 0; a < n; ++a) all_ready = all_ready && agent(a).ready();
+    if (all_ready) break;
+    CollectingTransport wire;
+    std::vector<int> senders;
+    for (int a = 0; a < n; ++a) {
+      const std::size_t before = wire.separators.size();
+      agent(a).PublishSeparators(wire, 0.0, 0);
+      if (wire.separators.size() > before) senders.push_back(a);
+    }
+    for (std::size_t k = 0; k < wire.separators.size(); ++k) {
+      for (int to : views_[static_cast<std::size_t>(senders[k])].neighbours) agent(to).OnSeparators(wire.separators[k]);
+    }
+    for (int a = 0; a < n; ++a) agent(a).TryAlign();
+  }
+  result->init_rounds = rounds;
+  result->seconds_init = Seconds(start);
+  for (int a = 0; a < n; ++a) {
+    if (!agent(a).ready()) {
+      result->termination = TerminationReason::kFailed;
+      result->message = "robot " + std::to_string(a) + " could not join the team frame (no shared loop closure path to robot 0)";
+      return false;
+    }
+  }
+  const Matrix X = Snapshot();
+  const TraceSample s = Evaluate(X, 0.0, 0);
+  result->initial_lifted_cost = s.lifted_cost;
+  result->initial_gradnorm = s.gradnorm;
+  return true;
+}
+
+Matrix Team::Snapshot() const {
+  const int d = graph_.dim();
+  const Index b = d + 1;
+  Matrix X(options_.rank, b * static_cast<Index>(graph_.num_poses()));
+  Matrix X_a;
+  for (const auto& agent : agents_) {
+    agent->CopyState(&X_a);
+    const auto& own = agent->view().own_poses;
+    for (std::size_t k = 0; k < own.size(); ++k)
+      X.middleCols(static_cast<Index>(own[k]) * b, b) = X_a.middleCols(static_cast<Index>(k) * b, b);
+  }
+  return X;
+}
+
+TraceSample Team::Evaluate(const Matrix& X, double time_s, std::uint64_t updates) const {
+  TraceSample s;
+  s.time_s = time_s;
+  s.updates = updates;
+  const Matrix G = problem_.EuclideanGradient(X);
+  s.lifted_cost = 0.5 * G.cwiseProduct(X).sum();  // tr(X Q X^T) = <X, 2XQ>/2
+  s.gradnorm = problem_.RiemannianGradient(X, G).norm();
+  return s;
+}
+
+void Team::Finish(const Matrix& X, SolveResult* result) const {
+  result->X = X;
+  const TraceSample s = Evaluate(X, 0.0, 0);
+  result->lifted_cost = s.lifted_cost;
+  result->gradnorm = s.gradnorm;
+  const Index anchor = static_cast<Index>(partition_.poses_of_robot[0][0]);
+  result->poses = RoundWithAnchor(X, graph_.dim(), anchor);
+  result->rounding = RoundingMethod::kAnchor;
+  result->cost = MleCost(graph_, result->poses);
+  result->robots.clear();
+  result->init_messages = 0;
+  result->total_updates = 0;
+  for (const auto& agent : agents_) {
+    const AgentTelemetry& t = agent->telemetry();
+    RobotReport r;
+    r.updates = t.updates;
+    r.messages_sent = t.messages_sent;
+    r.messages_received = t.messages_received;
+    r.messages_rejected = t.messages_rejected;
+    r.bytes_sent = t.bytes_sent;
+    r.bytes_received = t.bytes_received;
+    r.init_messages_sent = t.init_messages_sent;
+    r.staleness_updates_median = t.staleness_updates.Quantile(0.5);
+    r.staleness_updates_p99 = t.staleness_updates.Quantile(0.99);
+    r.staleness_s_median = t.staleness_s.Quantile(0.5);
+    r.staleness_s_p99 = t.staleness_s.Quantile(0.99);
+    r.final_local_gradnorm = agent->last_gradnorm();
+    result->init_messages += t.init_messages_sent;
+    result->total_updates += t.updates;
+    result->robots.push_back(r);
+  }
+  if (result->seconds_optimize > 0.0 && !agents_.empty())
+    result->rate_hz = static_cast<double>(result->total_updates) / static_cast<double>(agents_.size()) / result->seconds_optimize;
+}
+
+}  // namespace asapp

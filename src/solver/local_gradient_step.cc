@@ -1,0 +1,104 @@
+#include "asapp/solver/local_gradient_step.h"
+
+#include <cmath>
+
+#include "asapp/common/check.h"
+#include "asapp/geometry/lifted.h"
+
+namespace asapp {
+
+bool LocalStepOptions::IsValid(std::string* error) const {
+  if (!(step > 0.0) || !std::isfinite(step)) {
+    if (error) *error = "step size must be positive and finite, got " + std::to_string(step);
+    return false;
+  }
+  if (!(precond_delta_relative > 0.0)) {
+    if (error) *error = "precond_delta_relative must be positive";
+    return false;
+  }
+  return true;
+}
+
+std::ostream& operator<<(std::ostream& os, const LocalStepOptions& o) {
+  return os << "step " << o.step << (o.safeguard ? " (safeguarded)" : "") << ", preconditioned " << (o.precondition ? "yes" : "no")
+            << ", delta " << o.precond_delta_relative << " x max diag(Q_aa)";
+}
+
+bool LocalGradientStepper::Initialize(const LocalProblem& problem, const LocalStepOptions& options,
+                                      std::string* message) {
+  problem_ = &problem;
+  options_ = options;
+  Q_sa_ = problem.Q_as().transpose();
+  Q_sa_.makeCompressed();
+  if (!options.precondition) return true;
+  const SparseMatrix& Q = problem.Q_aa();
+  const double delta = options.precond_delta_relative * Q.diagonal().maxCoeff();
+  SparseMatrix A = Q;
+  for (Index k = 0; k < A.rows(); ++k) A.coeffRef(k, k) += delta;
+  return factor_.Factorize(A, message);
+}
+
+void LocalGradientStepper::EuclideanGradient(const Matrix& X_a, const Matrix& Xhat_s) {
+  ASAPP_DCHECK(problem_ != nullptr) << "Step before Initialize";
+  if (G_.rows() != X_a.rows() || G_.cols() != X_a.cols()) G_.resize(X_a.rows(), X_a.cols());
+  AX_.noalias() = X_a * problem_->Q_aa();
+  if (Xhat_s.cols() > 0) {
+    BX_.noalias() = Xhat_s * Q_sa_;
+  } else {
+    BX_.setZero(X_a.rows(), X_a.cols());
+  }
+  G_ = AX_;
+  G_ += BX_;
+  G_ *= 2.0;
+}
+
+double LocalGradientStepper::LocalCostFromProducts(const Matrix& X, const Matrix& XQ) const {
+  // g_a(X) - const = tr(X Q_aa X^T) + 2 tr(X Q_as Xhat^T) = <X, X Q_aa> + 2 <X, Xhat Q_sa>.
+  return X.cwiseProduct(XQ).sum() + 2.0 * X.cwiseProduct(BX_).sum();
+}
+
+double LocalGradientStepper::GradientNorm(const Matrix& X_a, const Matrix& Xhat_s) {
+  EuclideanGradient(X_a, Xhat_s);
+  rgrad_ = G_;
+  LiftedTangentProjectionInPlace(X_a, &rgrad_, problem_->dim());
+  return rgrad_.norm();
+}
+
+LocalStepResult LocalGradientStepper::Step(const Matrix& Xhat_s, Matrix* X_a) {
+  const int d = problem_->dim();
+  LocalStepResult result;
+  result.gradnorm = GradientNorm(*X_a, Xhat_s);
+  if (options_.precondition) {
+    factor_.SolveRight(rgrad_, &direction_);
+    LiftedTangentProjectionInPlace(*X_a, &direction_, d);
+  } else {
+    direction_ = rgrad_;
+  }
+  result.direction_norm = direction_.norm();
+  if (!options_.safeguard) {
+    LiftedRetractionInPlace(X_a, direction_, -options_.step, d);
+    result.step = options_.step;
+    return result;
+  }
+  // Armijo backtracking on the local cost with the same separators: accept the first step
+  // gamma / 2^k with g(X') <= g(X) - c gamma <grad, eta>.
+  const double g0 = LocalCostFromProducts(*X_a, AX_);
+  const double slope = rgrad_.cwiseProduct(direction_).sum();
+  double gamma = options_.step;
+  for (int k = 0; k <= options_.max_backtracks; ++k, gamma *= 0.5) {
+    trial_ = *X_a;
+    LiftedRetractionInPlace(&trial_, direction_, -gamma, d);
+    trial_Q_.noalias() = trial_ * problem_->Q_aa();
+    if (LocalCostFromProducts(trial_, trial_Q_) <= g0 - options_.armijo * gamma * slope) {
+      X_a->swap(trial_);
+      result.step = gamma;
+      result.backtracks = k;
+      return result;
+    }
+  }
+  result.step = 0.0;  // no acceptable step: keep X_a
+  result.backtracks = options_.max_backtracks + 1;
+  return result;
+}
+
+}  // namespace asapp

@@ -1,0 +1,1 @@
+asapp_add_test(agent_local_step_test SOURCES local_step_test.cc)

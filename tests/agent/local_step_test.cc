@@ -1,0 +1,111 @@
+// The local update rule against the test's own dense implementation of preconditioned
+// Riemannian gradient descent (one robot, no delay), and its descent property.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <random>
+
+#include "asapp/geometry/lifted.h"
+#include "asapp/geometry/stiefel.h"
+#include "asapp/graph/g2o_io.h"
+#include "asapp/graph/partition.h"
+#include "asapp/problem/lifted_problem.h"
+#include "asapp/problem/local_problem.h"
+#include "asapp/solver/local_gradient_step.h"
+#include "testing/test_util.h"
+
+namespace asapp {
+namespace {
+
+constexpr double kIterateTolerance = 1e-9;
+constexpr int kSteps = 20;
+
+/// Tangent projection written out: per pose, V_Y - Y sym(Y^T V_Y); translations unchanged.
+Matrix DenseProject(const Matrix& X, const Matrix& V, int d) {
+  Matrix P = V;
+  for (Index k = 0; k < X.cols() / (d + 1); ++k) {
+    const Index c = k * (d + 1);
+    const Matrix Y = X.middleCols(c, d);
+    const Matrix S = Y.transpose() * V.middleCols(c, d);
+    P.middleCols(c, d) = V.middleCols(c, d) - Y * (0.5 * (S + S.transpose()));
+  }
+  return P;
+}
+
+/// Dense reference: one step X <- Retr_X(-gamma Proj_X(grad (Q + delta I)^{-1})), grad the
+/// projected 2 X Q, with the Stiefel blocks retracted by their polar factor (SVD).
+Matrix DenseStep(const Matrix& X, const Matrix& Q, double delta, double gamma, bool precondition, int d) {
+  const Matrix grad = DenseProject(X, 2.0 * X * Q, d);
+  const Matrix D = precondition
+                       ? DenseProject(X, grad * (Q + delta * Matrix::Identity(Q.rows(), Q.cols())).inverse(), d)
+                       : grad;
+  Matrix Z = X;
+  for (Index k = 0; k < X.cols() / (d + 1); ++k) {
+    const Index c = k * (d + 1);
+    const Matrix Y = X.middleCols(c, d);
+    const Matrix eta = D.middleCols(c, d);
+    Eigen::JacobiSVD<Matrix> svd(Y - gamma * eta, Eigen::ComputeThinU | Eigen::ComputeThinV);
+    Z.middleCols(c, d) = svd.matrixU() * svd.matrixV().transpose();
+    Z.col(c + d) = X.col(c + d) - gamma * D.col(c + d);
+  }
+  return Z;
+}
+
+class LocalStepTest : public ::testing::TestWithParam<std::tuple<std::string, bool>> {};
+
+TEST_P(LocalStepTest, MatchesDenseReferenceForOneRobot) {
+  const auto [file, precondition] = GetParam();
+  const PoseGraph graph = ReadG2o(testing::DataPath(file));
+  const Partition partition = PartitionContiguous(graph.num_poses(), 1);
+  const RobotView view = MakeRobotView(graph, partition, 0);
+  const LocalProblem local(view);
+  LocalStepOptions options;
+  options.precondition = precondition;
+  options.step = precondition ? 0.2 : 1e-4;
+  options.safeguard = false;  // the reference is the plain rule
+  LocalGradientStepper stepper;
+  std::string message;
+  ASSERT_TRUE(stepper.Initialize(local, options, &message)) << message;
+  const Matrix Q = Matrix(local.Q_aa());
+  const double delta = options.precond_delta_relative * Q.diagonal().maxCoeff();
+  std::mt19937 rng(5);
+  SCOPED_TRACE("seed 5, " + file);
+  Matrix X = RandomLiftedPoint(5, graph.dim(), static_cast<Index>(graph.num_poses()), rng);
+  Matrix X_ref = X;
+  const Matrix none(5, 0);
+  for (int k = 0; k < kSteps; ++k) {
+    stepper.Step(none, &X);
+    X_ref = DenseStep(X_ref, Q, delta, options.step, precondition, graph.dim());
+    ASSERT_LE((X - X_ref).norm(), kIterateTolerance * X_ref.norm()) << "step " << k;
+  }
+  EXPECT_LE(LiftedStiefelError(X, graph.dim()), 1e-12);
+}
+
+TEST_P(LocalStepTest, DecreasesTheCostFromTheInitialEstimate) {
+  const auto [file, precondition] = GetParam();
+  const PoseGraph graph = ReadG2o(testing::DataPath(file));
+  const Partition partition = PartitionContiguous(graph.num_poses(), 1);
+  const LocalProblem local(MakeRobotView(graph, partition, 0));
+  const LiftedProblem problem(graph);
+  LocalStepOptions options;
+  options.precondition = precondition;
+  options.step = precondition ? 0.2 : 1e-4;
+  LocalGradientStepper stepper;
+  ASSERT_TRUE(stepper.Initialize(local, options, nullptr));
+  std::mt19937 rng(9);
+  Matrix X = LiftPoses(graph.initial_estimate(), RandomStiefel(5, graph.dim(), rng));
+  double previous = problem.Cost(X);
+  const Matrix none(5, 0);
+  for (int k = 0; k < kSteps; ++k) {
+    stepper.Step(none, &X);
+    const double cost = problem.Cost(X);
+    EXPECT_LE(cost, previous + 1e-12) << "step " << k;
+    previous = cost;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(TinyGraphs, LocalStepTest,
+                         ::testing::Combine(::testing::Values("tiny_2d.g2o", "tiny_3d.g2o"), ::testing::Bool()));
+
+}  // namespace
+}  // namespace asapp
