@@ -1,5 +1,6 @@
 add_executable(asapp_cli
   asapp/main.cc
+  asapp/certify_command.cc
   asapp/cli_common.cc
   asapp/eval_command.cc
   asapp/simulate_command.cc
@@ -12,3 +13,8 @@ asapp_target_warnings(asapp_cli)
 if(ASAPP_INSTALL)
   install(TARGETS asapp_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
+
+# Benchmark of the certifying solver on the dataset graphs (apps/bench/certify_bench.cc).
+add_executable(asapp_certify_bench bench/certify_bench.cc)
+target_link_libraries(asapp_certify_bench PRIVATE asapp::asapp)
+asapp_target_warnings(asapp_certify_bench)

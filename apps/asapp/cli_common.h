@@ -29,6 +29,8 @@ using CommandBody = std::function<int()>;
 
 /// Registers `asapp eval`; the body is stored in `body` when the subcommand is chosen.
 void RegisterEvalCommand(CLI::App& app, const GlobalOptions& global, CommandBody& body);
+/// Registers `asapp certify` (the centralized certifiably correct solver), like RegisterEvalCommand.
+void RegisterCertifyCommand(CLI::App& app, const GlobalOptions& global, CommandBody& body);
 /// Registers `asapp solve` (the distributed solve), like RegisterEvalCommand.
 void RegisterSolveCommand(CLI::App& app, const GlobalOptions& global, CommandBody& body);
 /// Registers `asapp simulate` (the simulated multi-robot scenario), like RegisterEvalCommand.

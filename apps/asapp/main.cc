@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   app.footer(
       "Examples:\n"
       "  asapp eval data/tiny_3d.g2o data/tiny_3d.g2o     # cost and gradnorm of an estimate\n"
+      "  asapp certify data/tiny_3d.g2o --out out/tiny     # certified global optimum f*\n"
       "  asapp simulate --out data/sim5                    # the paper's 5-robot scenario\n"
       "Run 'asapp SUBCOMMAND --help' for the options and an example of each subcommand.\n"
       "Exit codes: 0 success, 1 solver failed, 2 bad input or usage, 130 interrupted.");
@@ -35,6 +36,7 @@ int main(int argc, char** argv) {
   CommandBody body;
   RegisterSolveCommand(app, global, body);
   RegisterEvalCommand(app, global, body);
+  RegisterCertifyCommand(app, global, body);
   RegisterSimulateCommand(app, global, body);
 
   try {

@@ -1,5 +1,16 @@
 # solver/: local steps, preconditioners (CHOLMOD lives only here), certifying solver.
 target_sources(asapp PRIVATE
+  certificate.cc
+  certificate_assembler.cc
+  certifying_solver.cc
+  chordal_initialization.cc
+  cholmod_factor.cc
+  lifted_kernels.cc
+  lifted_objective.cc
   local_gradient_step.cc
+  riemannian_trust_region.cc
   sparse_cholesky.cc
+  tangent_hessian.cc
 )
+# Spectra (header-only Lanczos eigensolvers) is used by certificate.cc only: include path, no link.
+target_include_directories(asapp PRIVATE ${SPECTRA_INCLUDE_DIR})

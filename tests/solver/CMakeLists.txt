@@ -1,1 +1,8 @@
 asapp_add_test(solver_sparse_cholesky_test SOURCES sparse_cholesky_test.cc)
+asapp_add_test(solver_lifted_objective_test SOURCES lifted_objective_test.cc)
+asapp_add_test(solver_riemannian_trust_region_test SOURCES riemannian_trust_region_test.cc)
+asapp_add_test(solver_chordal_initialization_test SOURCES chordal_initialization_test.cc)
+asapp_add_test(solver_certificate_test SOURCES certificate_test.cc)
+asapp_add_test(solver_certifying_solver_test SOURCES certifying_solver_test.cc)
+asapp_add_test(solver_certifying_solver_dataset_test SOURCES certifying_solver_dataset_test.cc LABELS dataset)
+asapp_add_test(solver_certify_cli_test SOURCES certify_cli_test.cc)

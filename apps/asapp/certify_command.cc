@@ -1,0 +1,181 @@
+// `asapp certify GRAPH [--rank r0] [--max-rank r] [--out DIR] [--json]`: the centralized
+// certifiably correct solver (Riemannian staircase + optimality certificate), INTERFACES.md.
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cmath>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "asapp/common/errors.h"
+#include "asapp/common/file_util.h"
+#include "asapp/common/logging.h"
+#include "asapp/geometry/rounding.h"
+#include "asapp/graph/g2o_io.h"
+#include "asapp/solver/certifying_solver.h"
+#include "cli_common.h"
+
+namespace asapp::cli {
+namespace {
+
+std::atomic<bool> g_interrupted{false};
+void OnSigint(int) { g_interrupted = true; }
+
+struct CertifyCommandOptions {
+  std::string graph;
+  std::string initial;
+  std::string out = "asapp-out";
+  int rank = 5;
+  int max_rank = 10;
+  double eta_relative = CertificateOptions{}.eta_relative;
+  double time_limit = 0.0;
+  bool json = false;
+  bool allow_unknown_tags = false;
+};
+
+nlohmann::json SummaryJson(const CertifySummary& s, double parse_s, const std::string& graph_path) {
+  nlohmann::json j;
+  j["f_star"] = s.certified ? JsonNumber(s.f_star) : nlohmann::json(nullptr);
+  j["certified"] = s.certified;
+  j["lambda_min"] = JsonNumber(s.lambda_min);
+  j["final_rank"] = s.final_rank;
+  j["suboptimality_bound"] = s.certified ? JsonNumber(s.suboptimality_bound) : nlohmann::json(nullptr);
+  j["seconds"] = JsonNumber(s.seconds + parse_s);
+  nlohmann::json stages;
+  stages["parse"] = JsonNumber(parse_s);
+  for (const auto& [name, seconds] : s.stages) stages[name] = JsonNumber(seconds);
+  j["stages"] = stages;
+  j["termination"] = CertifyTerminationName(s.termination);
+  j["cost"] = JsonNumber(s.f_star);
+  j["lifted_cost"] = JsonNumber(s.lifted_cost);
+  j["relative_suboptimality_bound"] =
+      s.certified && s.f_star != 0.0 ? JsonNumber(s.suboptimality_bound / std::abs(s.f_star)) : nlohmann::json(nullptr);
+  j["eta"] = JsonNumber(s.eta);
+  j["eta_relative"] = JsonNumber(s.eta_relative);
+  j["eta_scale"] = "max diagonal entry of Q";
+  j["gradnorm"] = JsonNumber(s.gradient_norm);
+  j["initial_rank"] = s.initial_rank;
+  j["initialization"] = s.initialization;
+  j["initial_cost"] = JsonNumber(s.initial_cost);
+  j["rounding"] = RoundingName(RoundingMethod::kTopSubspace);
+  j["preconditioner"] = s.preconditioner;
+  j["graph"] = graph_path;
+  j["poses"] = s.num_poses;
+  j["edges"] = s.num_measurements;
+  j["dim"] = s.dim;
+  nlohmann::json steps = nlohmann::json::array();
+  for (const StaircaseStep& step : s.staircase) {
+    nlohmann::json t;
+    t["rank"] = step.rank;
+    t["rtr_termination"] = RtrTerminationName(step.rtr.termination);
+    t["rtr_iterations"] = step.rtr.iterations;
+    t["tcg_iterations"] = step.rtr.inner_iterations;
+    t["lifted_cost"] = JsonNumber(step.rtr.final_cost);
+    t["gradnorm"] = JsonNumber(step.rtr.final_gradient_norm);
+    t["lambda_min"] = step.certificate.converged ? JsonNumber(step.certificate.lambda_min) : nlohmann::json(nullptr);
+    t["certified"] = step.certificate.certified;
+    t["escape_step"] = JsonNumber(step.escape_step);
+    steps.push_back(t);
+  }
+  j["staircase"] = steps;
+  if (!s.message.empty()) j["message"] = s.message;
+  return j;
+}
+
+int RunCertify(const CertifyCommandOptions& o, const GlobalOptions& global) {
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point start = Clock::now();
+  G2oReadOptions read;
+  read.allow_unknown_tags = o.allow_unknown_tags;
+  const PoseGraph graph = ReadG2o(o.graph, read);
+  const double parse_s = std::chrono::duration<double>(Clock::now() - start).count();
+  if (graph.num_measurements() == 0) throw InvalidInput(o.graph + ": the graph has no measurements to certify");
+  Log(LogLevel::kSummary, "asapp certify: " + o.graph + ": " + std::to_string(graph.num_poses()) + " poses, " +
+                              std::to_string(graph.num_measurements()) + " edges, " + std::to_string(graph.dim()) + "D");
+  Poses initial;
+  if (!o.initial.empty()) initial = ReadG2oEstimate(o.initial, graph);
+
+  CertifyOptions options;
+  options.initial_rank = o.rank;
+  options.max_rank = o.max_rank;
+  options.certificate.eta_relative = o.eta_relative;
+  if (o.time_limit > 0.0) options.time_limit_s = o.time_limit;
+  std::string error;
+  if (!options.IsValid(graph.dim(), &error)) throw InvalidInput("certify: " + error);
+  if (global.verbose) {
+    std::ostringstream os;
+    os << options;
+    Log(LogLevel::kPerIteration, "options:\n" + os.str());
+  }
+  // Progress: every RTR iteration with --verbose, else at most once a second after the first two.
+  double last_print = 2.0;
+  options.callback = [&](const CertifyProgress& p) {
+    if (global.verbose || p.elapsed_s - last_print >= 1.0) {
+      last_print = p.elapsed_s;
+      std::ostringstream os;
+      os << std::setprecision(10) << "[certify] rank " << p.rank << " iteration " << p.rtr.iteration << ": cost "
+         << p.rtr.cost << ", gradnorm " << std::setprecision(3) << p.rtr.gradient_norm << ", tCG "
+         << p.rtr.inner_iterations << ", " << std::setprecision(3) << p.elapsed_s << " s";
+      Log(LogLevel::kSummary, os.str());
+    }
+    return !g_interrupted.load();
+  };
+
+  g_interrupted = false;
+  std::signal(SIGINT, OnSigint);
+  const CertifySummary s = SolveCertified(graph, options, initial.empty() ? nullptr : &initial);
+  std::signal(SIGINT, SIG_DFL);
+  if (s.termination == CertifyTerminationReason::kInitializationFailed) {
+    std::cerr << "asapp: certify failed: " << s.message << std::endl;
+    return kExitSolverFailed;
+  }
+
+  CreateDirectories(o.out);
+  WriteG2o(o.out + "/solution.g2o", graph, s.poses);
+  const nlohmann::json summary = SummaryJson(s, parse_s, o.graph);
+  WriteFileAtomically(o.out + "/summary.json", summary.dump(2) + "\n");
+
+  if (o.json) {
+    std::cout << summary.dump(2) << std::endl;
+  } else if (global.quiet) {
+    std::cout << s.BriefReport() << std::endl;
+  } else {
+    std::cout << s.FullReport() << "wrote " << o.out << "/solution.g2o and " << o.out << "/summary.json" << std::endl;
+  }
+  if (!s.certified) {
+    std::cerr << "asapp: warning: the result is NOT certified (" << CertifyTerminationName(s.termination) << ")"
+              << std::endl;
+  }
+  return s.termination == CertifyTerminationReason::kUserStopped && g_interrupted ? kExitInterrupted : kExitSuccess;
+}
+
+}  // namespace
+
+void RegisterCertifyCommand(CLI::App& app, const GlobalOptions& global, CommandBody& body) {
+  auto opts = std::make_shared<CertifyCommandOptions>();
+  CLI::App* cmd = app.add_subcommand("certify", "Solve a pose graph to a certified global optimum (centralized)");
+  cmd->footer(
+      "Riemannian staircase from rank r0 with a trust-region solver, then the certificate\n"
+      "lambda_min(Q - Lambda) >= -eta, eta = eta-rel * max diag Q. Writes DIR/solution.g2o and\n"
+      "DIR/summary.json (f_star, certified, lambda_min, final_rank, suboptimality_bound, seconds,\n"
+      "stages). A result that is not certified exits 0 with certified: false and a warning.\n\n"
+      "Example:\n"
+      "  asapp certify $ASAPP_DATASETS/CSAIL.g2o --out out/csail\n"
+      "  asapp certify data/tiny_3d.g2o --rank 3 --max-rank 6 --json");
+  cmd->add_option("GRAPH", opts->graph, "Pose graph (g2o, 2D or 3D)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--rank", opts->rank, "Initial relaxation rank r0 (>= d)")->capture_default_str();
+  cmd->add_option("--max-rank", opts->max_rank, "Highest rank of the staircase")->capture_default_str();
+  cmd->add_option("--out", opts->out, "Output directory (created; files replaced atomically)")->capture_default_str();
+  cmd->add_option("--initial", opts->initial, "Start from this estimate (g2o VERTEX lines) instead of chordal")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--eta-rel", opts->eta_relative, "Certificate tolerance relative to max diag Q")
+      ->capture_default_str();
+  cmd->add_option("--time-limit", opts->time_limit, "Stop after this many seconds (0: no limit)");
+  cmd->add_flag("--json", opts->json, "Print summary.json to stdout instead of the report");
+  cmd->add_flag("--allow-unknown-tags", opts->allow_unknown_tags, "Skip unknown g2o tags with a warning");
+  cmd->callback([opts, &global, &body] { body = [opts, &global] { return RunCertify(*opts, global); }; });
+}
+
+}  // namespace asapp::cli

@@ -1,0 +1,89 @@
+// MinimizeTrustRegion on the lifted pose-graph cost: reaches a critical point with every
+// preconditioner, stops when asked, and validates its options.
+#include "asapp/solver/riemannian_trust_region.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "asapp/geometry/lifted.h"
+#include "asapp/solver/chordal_initialization.h"
+#include "asapp/solver/lifted_objective.h"
+#include "solver/solver_test_graphs.h"
+
+namespace asapp {
+namespace {
+
+constexpr double kRelativeGradientTolerance = 1e-5;  // final ||grad|| / initial ||grad||
+
+TEST(MinimizeTrustRegion, ReachesACriticalPointWithEveryPreconditioner) {
+  const PoseGraph graph = testing::NoisySurvey2D(30, 6, 21);
+  const Poses start = *ChordalInitialization(2, graph.num_poses(), graph.measurements());
+  double reference_cost = -1.0;
+  for (LiftedPreconditioner kind : {LiftedPreconditioner::kNone, LiftedPreconditioner::kDataMatrix,
+                                    LiftedPreconditioner::kTangentHessian, LiftedPreconditioner::kAdaptive}) {
+    SCOPED_TRACE(PreconditionerName(kind));
+    LiftedObjectiveOptions options;
+    options.preconditioner = kind;
+    LiftedObjective objective(2, graph.num_poses(), graph.measurements(), options);
+    ASSERT_TRUE(objective.Setup());
+    Matrix X = PosesToMatrix(start);
+    RtrOptions rtr;
+    rtr.relative_decrement_tolerance = 1e-14;
+    const RtrSummary s = MinimizeTrustRegion(objective, rtr, &X);
+    EXPECT_TRUE(s.termination == RtrTerminationReason::kDecrementTolerance ||
+                s.termination == RtrTerminationReason::kStagnation)
+        << s.FullReport();
+    EXPECT_LT(s.final_cost, s.initial_cost);
+    EXPECT_LE(s.final_gradient_norm, kRelativeGradientTolerance * s.initial_gradient_norm) << s.FullReport();
+    EXPECT_LE(LiftedStiefelError(X, 2), 1e-12);
+    if (reference_cost < 0.0) reference_cost = s.final_cost;
+    EXPECT_NEAR(s.final_cost, reference_cost, 1e-9 * reference_cost);
+  }
+}
+
+TEST(MinimizeTrustRegion, GradientToleranceAndCallbackStop) {
+  const PoseGraph graph = testing::NoisySurvey2D(30, 6, 22);
+  LiftedObjective objective(2, graph.num_poses(), graph.measurements());
+  ASSERT_TRUE(objective.Setup());
+  const Poses start = *ChordalInitialization(2, graph.num_poses(), graph.measurements());
+  RtrOptions rtr;
+  rtr.callback = [](const RtrIterationSummary& it) { return it.iteration < 1; };
+  Matrix X = PosesToMatrix(start);
+  const RtrSummary stopped = MinimizeTrustRegion(objective, rtr, &X);
+  EXPECT_EQ(stopped.termination, RtrTerminationReason::kUserStopped);
+  EXPECT_EQ(stopped.iterations, 1);
+
+  rtr.callback = nullptr;
+  rtr.gradient_tolerance = 1e30;
+  X = PosesToMatrix(start);
+  const RtrSummary immediate = MinimizeTrustRegion(objective, rtr, &X);
+  EXPECT_EQ(immediate.termination, RtrTerminationReason::kGradientTolerance);
+  EXPECT_EQ(immediate.iterations, 0);
+  EXPECT_EQ(immediate.final_cost, immediate.initial_cost);
+}
+
+TEST(RtrOptions, DefaultsAreValidAndBadFieldsAreNamed) {
+  RtrOptions o;
+  std::string error;
+  EXPECT_TRUE(o.IsValid(&error)) << error;
+  o.tcg_kappa = 1.5;
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_NE(error.find("tcg_kappa"), std::string::npos);
+  o = RtrOptions{};
+  o.max_inner_iterations = 0;
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_NE(error.find("max_inner_iterations"), std::string::npos);
+  o = RtrOptions{};
+  o.acceptance_ratio = 0.5;
+  EXPECT_FALSE(o.IsValid(&error));
+}
+
+TEST(RtrTerminationName, NamesEveryReason) {
+  EXPECT_EQ(RtrTerminationName(RtrTerminationReason::kDecrementTolerance), "decrement_tolerance");
+  EXPECT_EQ(RtrTerminationName(RtrTerminationReason::kUserStopped), "user_stopped");
+  EXPECT_EQ(RtrTerminationName(RtrTerminationReason::kTimeLimit), "time_limit");
+}
+
+}  // namespace
+}  // namespace asapp
