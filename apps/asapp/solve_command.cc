@@ -33,6 +33,7 @@ struct SolveCliOptions {
   double f_star = 0.0;
   bool have_f_star = false;
   bool no_precond = false;
+  bool no_safeguard = false;
   bool json = false;
   SolveOptions solve;
 };
@@ -67,6 +68,7 @@ SolveOptions Resolve(SolveCliOptions& o) {
     s.step = v;
   }
   s.precondition = !o.no_precond;
+  s.safeguard = !o.no_safeguard;
   if (o.have_f_star) s.f_star = o.f_star;
   std::string error;
   if (!s.IsValid(&error)) throw InvalidInput(error);
@@ -159,6 +161,7 @@ void RegisterSolveCommand(CLI::App& app, const GlobalOptions& /*global*/, Comman
   cmd->add_option("--initial", o->initial, "Warm start from an estimate (g2o VERTEX lines)")->check(CLI::ExistingFile);
   cmd->add_option("--step", o->step, "Step size, or auto (Theorem 1 bound)")->capture_default_str();
   cmd->add_flag("--no-precond", o->no_precond, "Plain Riemannian gradient steps (no preconditioner)");
+  cmd->add_flag("--no-safeguard", o->no_safeguard, "Never backtrack: the paper's constant step even if a robot's cost rises");
   cmd->add_option("--rate", o->solve.rate_hz, "Poisson clock rate per robot, Hz; 0 = as fast as possible")->capture_default_str();
   cmd->add_option("--comm-period", o->solve.comm_period, "Seconds between publications; 0 = every update")->capture_default_str();
   cmd->add_option("--latency", o->solve.latency, "Added in-flight latency of every message, s")->capture_default_str();

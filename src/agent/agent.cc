@@ -77,7 +77,8 @@ bool Agent::Initialize(const Poses* global_estimate, std::string* error) {
     SetOwnPoses(EstimateFromGlobal(view_, *global_estimate));
     aligned_ = true;
   } else {
-    local_estimate_ = OdometryTreeEstimate(view_);
+    local_estimate_ = options_.init == InitMethod::kSpanningTree && options_.local_chordal ? LocalChordalEstimate(view_)
+                                                                                         : OdometryTreeEstimate(view_);
     SetOwnPoses(local_estimate_);
     // Robot 0's frame is the team frame; with odometry init every robot keeps its own frame.
     aligned_ = options_.init == InitMethod::kOdometry || view_.robot == 0;
@@ -95,6 +96,7 @@ bool Agent::Initialize(const Poses* global_estimate, std::string* error) {
 void Agent::SetOwnPoses(const Poses& team_poses) {
   std::lock_guard<std::mutex> lock(state_mutex_);
   X_a_ = LiftPoses(team_poses, lift_);
+  stepper_.InvalidateCache();
 }
 
 void Agent::OnSeparators(const SeparatorMessage& m) {
@@ -182,7 +184,7 @@ bool Agent::TryAlign() {
   const int d = view_.dim;
   const Index b = d + 1;
   const std::vector<std::size_t>& nbr = cache_.poses();
-  Poses candidates;
+  Poses implied, local;  // per usable closure: own pose implied by the closure, and in the local frame
   for (const RelativeMeasurement& m : view_.shared_edges) {
     const bool own_is_i = std::binary_search(view_.own_poses.begin(), view_.own_poses.end(), m.i);
     const std::size_t own = own_is_i ? m.i : m.j, other = own_is_i ? m.j : m.i;
@@ -194,17 +196,17 @@ bool Agent::TryAlign() {
     const Pose team_other{ProjectToSO(lift_.transpose() * values.middleCols(slot * b, d)),
                           lift_.transpose() * values.col(slot * b + d)};
     const Pose meas{m.R, m.t};
-    const Pose team_own = own_is_i ? team_other * meas.Inverse() : team_other * meas;
-    const Index local = static_cast<Index>(
+    implied.push_back(own_is_i ? team_other * meas.Inverse() : team_other * meas);
+    const Index k = static_cast<Index>(
         std::lower_bound(view_.own_poses.begin(), view_.own_poses.end(), own) - view_.own_poses.begin());
-    candidates.push_back(team_own * local_estimate_[static_cast<std::size_t>(local)].Inverse());
+    local.push_back(local_estimate_[static_cast<std::size_t>(k)]);
   }
-  if (candidates.empty()) return false;
-  const std::size_t pick = ChooseByAgreement(candidates, options_.alignment_max_angle_deg * kDegToRad,
+  if (implied.empty()) return false;
+  const Pose T_team_local = AlignByAgreement(implied, local, options_.alignment_max_angle_deg * kDegToRad,
                                              options_.alignment_max_steps * TypicalStepLength(view_));
   Poses team;
   team.reserve(local_estimate_.size());
-  for (const Pose& p : local_estimate_) team.push_back(candidates[pick] * p);
+  for (const Pose& p : local_estimate_) team.push_back(T_team_local * p);
   SetOwnPoses(team);
   work_ = X_a_;
   aligned_ = true;
@@ -243,6 +245,7 @@ void Agent::SetState(const Matrix& X_a) {
   std::lock_guard<std::mutex> lock(state_mutex_);
   X_a_ = X_a;
   work_ = X_a_;
+  stepper_.InvalidateCache();
 }
 
 }  // namespace asapp

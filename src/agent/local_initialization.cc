@@ -6,7 +6,9 @@
 #include <unordered_map>
 
 #include "asapp/common/check.h"
+#include "asapp/geometry/alignment.h"
 #include "asapp/geometry/rotation.h"
+#include "asapp/solver/chordal_initialization.h"
 
 namespace asapp {
 namespace {
@@ -68,6 +70,22 @@ Poses OdometryTreeEstimate(const RobotView& view) {
   return poses;
 }
 
+Poses LocalChordalEstimate(const RobotView& view) {
+  std::unordered_map<std::size_t, std::size_t> local;
+  for (std::size_t k = 0; k < view.own_poses.size(); ++k) local.emplace(view.own_poses[k], k);
+  Measurements ms = view.private_edges;
+  for (RelativeMeasurement& m : ms) {
+    m.i = local.at(m.i);
+    m.j = local.at(m.j);
+  }
+  std::optional<Poses> poses = ChordalInitialization(view.dim, view.own_poses.size(), ms);
+  if (!poses) return OdometryTreeEstimate(view);
+  // Express in the frame of the first own pose (the chordal anchor of its component already).
+  const Pose inv = (*poses)[0].Inverse();
+  for (Pose& p : *poses) p = inv * p;
+  return *poses;
+}
+
 Poses EstimateFromGlobal(const RobotView& view, const Poses& global) {
   Poses poses;
   poses.reserve(view.own_poses.size());
@@ -93,6 +111,33 @@ std::size_t ChooseByAgreement(const Poses& candidates, double max_angle_rad, dou
     }
   }
   return best;
+}
+
+Pose AlignByAgreement(const Poses& implied, const Poses& local, double max_angle_rad, double max_distance) {
+  ASAPP_CHECK(!implied.empty() && implied.size() == local.size()) << "alignment needs matching closures";
+  auto explains = [&](const Pose& T, std::size_t e) {
+    const Pose predicted = T * local[e];
+    return GeodesicAngle(predicted.R, implied[e].R) <= max_angle_rad &&
+           (predicted.t - implied[e].t).norm() <= max_distance;
+  };
+  std::vector<std::size_t> best_inliers;
+  for (std::size_t c = 0; c < implied.size(); ++c) {
+    const Pose T = implied[c] * local[c].Inverse();
+    std::vector<std::size_t> inliers;
+    for (std::size_t e = 0; e < implied.size(); ++e)
+      if (explains(T, e)) inliers.push_back(e);
+    if (inliers.size() > best_inliers.size()) best_inliers = std::move(inliers);
+  }
+  if (best_inliers.size() < 2) {
+    const std::size_t e = best_inliers.empty() ? 0 : best_inliers.front();
+    return implied[e] * local[e].Inverse();
+  }
+  Poses from, to;
+  for (std::size_t e : best_inliers) {
+    from.push_back(local[e]);
+    to.push_back(implied[e]);
+  }
+  return AlignTrajectories(from, to);
 }
 
 double TypicalStepLength(const RobotView& view) {

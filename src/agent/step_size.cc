@@ -10,8 +10,10 @@ namespace asapp {
 
 double TheoremOneStep(const StepSizeInputs& in) {
   if (in.B <= 0.0) return 1.0 / in.L;
+  // (sqrt(1 + 8c) - 1) / (4 c L) rewritten as 2 / ((sqrt(1 + 8c) + 1) L): the same value without
+  // the cancellation that made the first form lose digits for small c (5 wrong digits at c = 1e-12).
   const double c = in.rho * in.alpha * in.alpha * in.B * in.B;
-  return (std::sqrt(1.0 + 8.0 * c) - 1.0) / (4.0 * c * in.L);
+  return 2.0 / ((std::sqrt(1.0 + 8.0 * c) + 1.0) * in.L);
 }
 
 double LocalGershgorinBound(const RobotView& view) {

@@ -56,7 +56,7 @@ bool SolveOptions::IsValid(std::string* error) const {
 std::ostream& operator<<(std::ostream& os, const SolveOptions& o) {
   os << "transport " << ExecutorName(o.executor) << ", robots " << o.robots << ", rank " << o.rank << ", init "
      << InitMethodName(o.init) << ", step " << (o.step ? std::to_string(*o.step) : std::string("auto"))
-     << (o.precondition ? ", preconditioned" : ", plain gradient") << ", rate " << o.rate_hz << " Hz, comm-period "
+     << (o.precondition ? ", preconditioned" : ", plain gradient") << (o.safeguard ? ", safeguarded" : "") << ", rate " << o.rate_hz << " Hz, comm-period "
      << o.comm_period << " s, latency " << o.latency << " s, time-limit " << o.time_limit << " s, grad-tol "
      << o.grad_tol << ", seed " << o.seed;
   return os;

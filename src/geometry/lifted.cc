@@ -44,6 +44,8 @@ Matrix LiftedRetraction(const Matrix& X, const Matrix& V, int d) {
 
 namespace {
 
+constexpr int kMaxStackRank = 16;  // ranks up to this use a stack buffer in the retraction
+
 template <int D>
 void ProjectInPlaceFixed(const Matrix& X, Matrix* V) {
   using Small = Eigen::Matrix<double, D, D>;
@@ -68,13 +70,19 @@ void RetractInPlaceFixed(Matrix* X, const Matrix& V, double scale) {
     M += scale * V.middleCols<D>(c);
     X->col(c + D) += scale * V.col(c + D);
     const Small S = M.transpose().lazyProduct(M);
+    // Iterative (QL) eigensolver: computeDirect's closed form leaves Y^T Y - I at ~1e-9.
     Eigen::SelfAdjointEigenSolver<Small> eig(S);
     const Small inv_sqrt =
         eig.eigenvectors() * eig.eigenvalues().cwiseMax(1e-300).cwiseSqrt().cwiseInverse().asDiagonal() *
         eig.eigenvectors().transpose();
-    for (Index i = 0; i < M.rows(); ++i) {
-      const Eigen::Matrix<double, 1, D> row = M.row(i);
-      M.row(i) = row * inv_sqrt;
+    if (M.rows() <= kMaxStackRank) {
+      Eigen::Matrix<double, Eigen::Dynamic, D, 0, kMaxStackRank, D> tmp = M.lazyProduct(inv_sqrt);
+      M = tmp;
+    } else {
+      for (Index i = 0; i < M.rows(); ++i) {
+        const Eigen::Matrix<double, 1, D> row = M.row(i);
+        M.row(i) = row * inv_sqrt;
+      }
     }
   }
 }

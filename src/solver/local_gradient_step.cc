@@ -28,6 +28,7 @@ bool LocalGradientStepper::Initialize(const LocalProblem& problem, const LocalSt
                                       std::string* message) {
   problem_ = &problem;
   options_ = options;
+  product_valid_ = false;
   Q_sa_ = problem.Q_as().transpose();
   Q_sa_.makeCompressed();
   if (!options.precondition) return true;
@@ -41,7 +42,10 @@ bool LocalGradientStepper::Initialize(const LocalProblem& problem, const LocalSt
 void LocalGradientStepper::EuclideanGradient(const Matrix& X_a, const Matrix& Xhat_s) {
   ASAPP_DCHECK(problem_ != nullptr) << "Step before Initialize";
   if (G_.rows() != X_a.rows() || G_.cols() != X_a.cols()) G_.resize(X_a.rows(), X_a.cols());
-  AX_.noalias() = X_a * problem_->Q_aa();
+  if (!product_valid_) AX_.noalias() = X_a * problem_->Q_aa();
+  ASAPP_DCHECK((AX_ - X_a * problem_->Q_aa()).norm() <= 1e-9 * (1.0 + AX_.norm()))
+      << "stale X Q_aa: InvalidateCache() missing after an outside change of X_a";
+  product_valid_ = false;
   if (Xhat_s.cols() > 0) {
     BX_.noalias() = Xhat_s * Q_sa_;
   } else {
@@ -52,12 +56,23 @@ void LocalGradientStepper::EuclideanGradient(const Matrix& X_a, const Matrix& Xh
   G_ *= 2.0;
 }
 
-double LocalGradientStepper::LocalCostFromProducts(const Matrix& X, const Matrix& XQ) const {
-  // g_a(X) - const = tr(X Q_aa X^T) + 2 tr(X Q_as Xhat^T) = <X, X Q_aa> + 2 <X, Xhat Q_sa>.
-  return X.cwiseProduct(XQ).sum() + 2.0 * X.cwiseProduct(BX_).sum();
+double LocalGradientStepper::LocalCostChange(const Matrix& X, const Matrix& X_new, const Matrix& X_new_Q) const {
+  // g_a(X) - const = <X, X Q_aa> + 2 <X, Xhat Q_sa>, so with Q_aa symmetric
+  //   g_a(X') - g_a(X) = <X' - X, X' Q_aa + X Q_aa + 2 Xhat Q_sa>.
+  // Subtracting two evaluations of g_a instead loses the change in rounding noise once it falls
+  // below ~1e-16 |<X, X Q_aa>| (on data/sim3_small every step was then rejected and the iterate
+  // stalled at gradnorm ~4e-4); this form stays accurate to the size of the change itself.
+  return (X_new - X).cwiseProduct(X_new_Q + AX_ + 2.0 * BX_).sum();
 }
 
+void LocalGradientStepper::InvalidateCache() { product_valid_ = false; }
+
 double LocalGradientStepper::GradientNorm(const Matrix& X_a, const Matrix& Xhat_s) {
+  InvalidateCache();
+  return ProjectedGradientNorm(X_a, Xhat_s);
+}
+
+double LocalGradientStepper::ProjectedGradientNorm(const Matrix& X_a, const Matrix& Xhat_s) {
   EuclideanGradient(X_a, Xhat_s);
   rgrad_ = G_;
   LiftedTangentProjectionInPlace(X_a, &rgrad_, problem_->dim());
@@ -67,7 +82,7 @@ double LocalGradientStepper::GradientNorm(const Matrix& X_a, const Matrix& Xhat_
 LocalStepResult LocalGradientStepper::Step(const Matrix& Xhat_s, Matrix* X_a) {
   const int d = problem_->dim();
   LocalStepResult result;
-  result.gradnorm = GradientNorm(*X_a, Xhat_s);
+  result.gradnorm = ProjectedGradientNorm(*X_a, Xhat_s);
   if (options_.precondition) {
     factor_.SolveRight(rgrad_, &direction_);
     LiftedTangentProjectionInPlace(*X_a, &direction_, d);
@@ -82,21 +97,23 @@ LocalStepResult LocalGradientStepper::Step(const Matrix& Xhat_s, Matrix* X_a) {
   }
   // Armijo backtracking on the local cost with the same separators: accept the first step
   // gamma / 2^k with g(X') <= g(X) - c gamma <grad, eta>.
-  const double g0 = LocalCostFromProducts(*X_a, AX_);
   const double slope = rgrad_.cwiseProduct(direction_).sum();
   double gamma = options_.step;
   for (int k = 0; k <= options_.max_backtracks; ++k, gamma *= 0.5) {
     trial_ = *X_a;
     LiftedRetractionInPlace(&trial_, direction_, -gamma, d);
     trial_Q_.noalias() = trial_ * problem_->Q_aa();
-    if (LocalCostFromProducts(trial_, trial_Q_) <= g0 - options_.armijo * gamma * slope) {
+    if (LocalCostChange(*X_a, trial_, trial_Q_) <= -options_.armijo * gamma * slope) {
       X_a->swap(trial_);
+      AX_.swap(trial_Q_);  // X_a Q_aa of the new iterate: reused by the next Step
+      product_valid_ = true;
       result.step = gamma;
       result.backtracks = k;
       return result;
     }
   }
-  result.step = 0.0;  // no acceptable step: keep X_a
+  result.step = 0.0;  // no acceptable step: keep X_a (AX_ still holds its product)
+  product_valid_ = true;
   result.backtracks = options_.max_backtracks + 1;
   return result;
 }

@@ -22,6 +22,9 @@ struct SparseCholesky::Impl {
     common.print = 0;
     common.error_handler = nullptr;
     common.final_ll = 1;  // LL^T: fails on a non-positive pivot instead of an indefinite LDL^T
+    // Simplicial: with the reference BLAS of Debian it factors and solves 2-3x faster than the
+    // supernodal method on pose graphs (measured for the certifying solver on the benchmarks).
+    common.supernodal = CHOLMOD_SIMPLICIAL;
   }
   ~Impl() {
     FreeFactor();

@@ -35,7 +35,7 @@ namespace asapp {
 /// How the team's first estimate is formed (all distributed).
 enum class InitMethod {
   kOdometry,      ///< each robot's own odometry, frames between robots unknown
-  kSpanningTree,  ///< own odometry, then join robot 0's frame through shared loop closures
+  kSpanningTree,  ///< own trajectory (local chordal or odometry), then join robot 0's frame through shared loop closures
   kWarmStart,     ///< poses given (e.g. --initial), already in one frame
 };
 
@@ -49,6 +49,7 @@ struct AgentOptions {
   double grad_tol = 1e-3;                    ///< Termination threshold on local gradnorms.
   int convergence_checks = 3;                ///< Consecutive passing checks needed.
   double peer_timeout = 5.0;                 ///< Seconds of silence before a peer is left out.
+  bool local_chordal = true;                 ///< Spanning tree: own trajectory by a local chordal solve (else odometry).
   double alignment_max_angle_deg = 10.0;     ///< Agreement radius (rotation) of alignment candidates.
   double alignment_max_steps = 3.0;          ///< Agreement radius (translation) in typical odometry steps.
   std::uint64_t seed = 1;                    ///< Telemetry sampling seed.

@@ -22,12 +22,26 @@ namespace asapp {
 /// Poses not reachable through private edges stay at the identity.
 Poses OdometryTreeEstimate(const RobotView& view);
 
+/// Own poses (in view.own_poses order) by a chordal solve of the private measurements (rotations
+/// by relaxed least squares projected to SO(d), then translations), first own pose at the
+/// identity; falls back to OdometryTreeEstimate if the solve fails.
+Poses LocalChordalEstimate(const RobotView& view);
+
 /// Own poses from a warm-start estimate of the whole graph (global index order).
 Poses EstimateFromGlobal(const RobotView& view, const Poses& global);
 
 /// Index of the candidate with the most agreeing candidates: two agree when their rotations are
 /// within `max_angle_rad` and translations within `max_distance`. Ties: lowest index.
 std::size_t ChooseByAgreement(const Poses& candidates, double max_angle_rad, double max_distance);
+
+/// The transform T_team_local that joins a robot to the team frame from its closures: closure e
+/// says own pose e is `implied[e]` in the team frame while it is `local[e]` in the robot's frame.
+/// Each closure proposes T_e = implied[e] * local[e]^{-1}; a proposal's inliers are the closures
+/// it explains at their own pose (rotation within max_angle_rad, position within max_distance),
+/// which removes the lever arm of comparing transforms at the origin. The proposal with most
+/// inliers wins (ties: lowest index), then T is refitted to all its inliers (rigid alignment of
+/// the local poses onto the implied ones), so one bad closure cannot break it.
+Pose AlignByAgreement(const Poses& implied, const Poses& local, double max_angle_rad, double max_distance);
 
 /// Median length of the robot's odometry translations (a length scale for agreement), > 0.
 double TypicalStepLength(const RobotView& view);

@@ -33,6 +33,7 @@ struct SolveOptions {
   InitMethod init = InitMethod::kSpanningTree;  ///< --init (kWarmStart with --initial)
   std::optional<double> step;     ///< --step X; nullopt = auto (Theorem 1)
   bool precondition = true;       ///< false with --no-precond
+  bool safeguard = true;          ///< false with --no-safeguard: the paper's plain constant step
   double rate_hz = 1000.0;        ///< --rate: Poisson clock rate; 0 = as fast as possible (not sim)
   double comm_period = 0.0;       ///< --comm-period: seconds between publications; 0 = every update
   double latency = 0.0;           ///< --latency: added in-flight latency, seconds

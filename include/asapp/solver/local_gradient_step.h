@@ -40,7 +40,7 @@ struct LocalStepOptions {
   double precond_delta_relative = 1e-6;    ///< delta as a fraction of max diag(Q_aa).
   bool safeguard = true;                   ///< Backtrack when the local cost would rise (see above).
   double armijo = 1e-4;                    ///< Sufficient-decrease constant of the safeguard.
-  int max_backtracks = 30;                 ///< Halvings before an update is skipped.
+  int max_backtracks = 10;                 ///< Halvings before an update is skipped.
 
   /// False with a reason when a field is out of range.
   bool IsValid(std::string* error) const;
@@ -68,6 +68,11 @@ class LocalGradientStepper {
   /// Local Riemannian gradient norm only (no update).
   double GradientNorm(const Matrix& X_a, const Matrix& Xhat_s);
 
+  /// With the safeguard, Step keeps X_a Q_aa of the iterate it returned and reuses it when the
+  /// next Step starts from that iterate (one sparse product per update instead of two). Call
+  /// this whenever X_a is changed by anything but Step (checked in debug builds).
+  void InvalidateCache();
+
   const LocalStepOptions& options() const { return options_; }
   /// Non-zeros of the Cholesky factor (0 without preconditioning).
   std::size_t FactorNonZeros() const { return factor_.FactorNonZeros(); }
@@ -75,14 +80,18 @@ class LocalGradientStepper {
  private:
   /// G = 2 (X_a Q_aa + Xhat_s Q_sa) into G_ (keeping both products).
   void EuclideanGradient(const Matrix& X_a, const Matrix& Xhat_s);
-  /// Local cost (up to the separators' constant) from X and X Q_aa, with the current Xhat Q_sa.
-  double LocalCostFromProducts(const Matrix& X, const Matrix& XQ) const;
+  /// grad = Proj(G) into rgrad_ and its norm (uses the cached X_a Q_aa when valid).
+  double ProjectedGradientNorm(const Matrix& X_a, const Matrix& Xhat_s);
+  /// g_a(X_new) - g_a(X) from X_new Q_aa, the current X Q_aa (AX_) and Xhat Q_sa (BX_), computed
+  /// from the difference X_new - X so that tiny decreases are not lost to rounding.
+  double LocalCostChange(const Matrix& X, const Matrix& X_new, const Matrix& X_new_Q) const;
 
   const LocalProblem* problem_ = nullptr;
   LocalStepOptions options_;
   SparseCholesky factor_;
   SparseMatrix Q_sa_;
   Matrix G_, AX_, BX_, rgrad_, direction_, trial_, trial_Q_;
+  bool product_valid_ = false;  // AX_ == X_a Q_aa for the X_a that the last Step returned
 };
 
 }  // namespace asapp

@@ -1,0 +1,80 @@
+// `asapp solve` refuses bad flags and impossible set-ups with exit code 2 and a message that names
+// the cause (INTERFACES.md "Exit codes"), before writing anything.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "testing/test_util.h"
+
+namespace asapp {
+namespace {
+
+constexpr int kExitBadInput = 2;
+
+struct BadCase {
+  std::string name;
+  std::vector<std::string> flags;  // after `solve GRAPH`
+  std::string graph;               // under data/
+  std::vector<std::string> expect_in_message;  // each must appear in stderr
+};
+
+class SolveCliRejects : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(SolveCliRejects, ExitsTwoNamingTheCause) {
+  const BadCase& c = GetParam();
+  const std::string out = testing::TempDir() + "/out";
+  std::vector<std::string> args = {"solve", testing::DataPath(c.graph), "--out", out};
+  args.insert(args.end(), c.flags.begin(), c.flags.end());
+  // Should a case be accepted by mistake, keep the run short.
+  if (std::find(c.flags.begin(), c.flags.end(), "--time-limit") == c.flags.end()) {
+    args.push_back("--time-limit");
+    args.push_back("0.2");
+  }
+  const testing::CommandResult r = testing::RunCli(args);
+  EXPECT_EQ(r.exit_code, kExitBadInput) << "stderr: " << r.err;
+  for (const std::string& word : c.expect_in_message) EXPECT_NE(r.err.find(word), std::string::npos) << "missing '" << word << "' in: " << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out + "/summary.json")) << "a rejected run wrote results";
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    BadFlags, SolveCliRejects,
+    ::testing::Values(
+        BadCase{"UnknownTransport", {"--transport", "carrier-pigeon"}, "tiny_2d.g2o", {"--transport", "carrier-pigeon"}},
+        BadCase{"NegativeStep", {"--step=-1"}, "tiny_2d.g2o", {"--step", "-1"}},
+        BadCase{"NegativeStepSeparateArgument", {"--step", "-1"}, "tiny_2d.g2o", {"--step"}},
+        BadCase{"ZeroStep", {"--step", "0"}, "tiny_2d.g2o", {"--step", "0"}},
+        BadCase{"NonNumericStep", {"--step", "big"}, "tiny_2d.g2o", {"--step", "big"}},
+        BadCase{"RateZeroInSimulation", {"--transport", "sim", "--rate", "0"}, "tiny_2d.g2o", {"--rate", "sim"}},
+        BadCase{"MoreRobotsThanPoses", {"--robots", "13"}, "tiny_2d.g2o", {"13", "12 poses"}},
+        BadCase{"RobotsMismatchSymbolKeys", {"--robots", "2"}, "sim3_small/graph.g2o", {"--robots 3", "symbol keys", "'2'"}},
+        BadCase{"ZeroRobots", {"--robots", "0"}, "tiny_2d.g2o", {"robot"}},
+        BadCase{"UnknownInit", {"--init", "guess"}, "tiny_2d.g2o", {"--init", "guess"}},
+        BadCase{"ChordalInitNotYet", {"--init", "chordal"}, "tiny_2d.g2o", {"chordal"}},
+        BadCase{"MpiNotAvailable", {"--transport", "mpi"}, "tiny_2d.g2o", {"mpi"}},
+        BadCase{"LcmNotAvailable", {"--transport", "lcm"}, "tiny_2d.g2o", {"lcm"}},
+        BadCase{"RobotFlagWithoutLcm", {"--robot", "1"}, "tiny_2d.g2o", {"--robot", "lcm"}},
+        BadCase{"RankBelowDimension", {"--rank", "2"}, "tiny_3d.g2o", {"--rank", "3"}},
+        BadCase{"NegativeCommPeriod", {"--comm-period=-0.1"}, "tiny_2d.g2o", {"--comm-period"}},
+        BadCase{"NegativeLatency", {"--latency=-1"}, "tiny_2d.g2o", {"--latency"}},
+        BadCase{"ZeroTimeLimit", {"--time-limit", "0"}, "tiny_2d.g2o", {"--time-limit"}},
+        BadCase{"ZeroTracePeriod", {"--trace-period", "0"}, "tiny_2d.g2o", {"--trace-period"}}),
+    [](const ::testing::TestParamInfo<BadCase>& info) { return info.param.name; });
+
+TEST(SolveCli, MissingGraphFileIsBadInput) {
+  const testing::CommandResult r = testing::RunCli({"solve", testing::DataPath("no_such_graph.g2o"), "--robots", "2"});
+  EXPECT_EQ(r.exit_code, kExitBadInput);
+  EXPECT_NE(r.err.find("no_such_graph.g2o"), std::string::npos) << r.err;
+}
+
+TEST(SolveCli, HelpShowsAnExample) {
+  const testing::CommandResult r = testing::RunCli({"solve", "--help"});
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.out.find("asapp solve"), std::string::npos);
+  EXPECT_NE(r.out.find("--comm-period"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace asapp

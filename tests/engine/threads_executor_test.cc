@@ -1,0 +1,150 @@
+// The `threads` executor (real clocks, one thread per robot): it converges to the same optimum as
+// the simulation, runs with --rate 0, and a Ctrl-C ends `asapp solve` with exit code 130 after
+// writing a valid solution. These tests use wall time by nature; every wait is bounded.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "asapp/engine/executors.h"
+#include "asapp/graph/g2o_io.h"
+#include "asapp/problem/evaluation.h"
+#include "testing/test_util.h"
+
+namespace asapp {
+namespace {
+
+constexpr double kThreadsTimeLimitS = 4.0;      // wall-clock cap of the convergence run
+constexpr double kThreadsGradTol = 1e-4;
+constexpr double kGradnormBound = 1e-3;
+constexpr double kCostAgreement = 1e-7;         // relative, threads against sim lifted cost
+constexpr double kInterruptAfterS = 1.5;
+constexpr double kChildDeadlineS = 60.0;        // kill the child and fail after this
+constexpr int kExitInterrupted = 130;
+
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+SolveOptions Sim3Options(ExecutorKind executor) {
+  SolveOptions o;
+  o.executor = executor;
+  o.robots = 3;
+  o.grad_tol = kThreadsGradTol;
+  o.time_limit = executor == ExecutorKind::kSim ? 100.0 : kThreadsTimeLimitS;
+  o.progress_period = 0.0;
+  o.seed = 5;
+  return o;
+}
+
+TEST(ThreadsExecutor, ConvergesToTheSimulatedResult) {
+  const PoseGraph graph = ReadG2o(testing::DataPath("sim3_small/graph.g2o"));
+  const SolveResult sim = SolveInProcess(graph, Sim3Options(ExecutorKind::kSim), nullptr);
+  ASSERT_EQ(TerminationName(sim.termination), "converged") << sim.message;
+  const SolveResult threads = SolveInProcess(graph, Sim3Options(ExecutorKind::kThreads), nullptr);
+  ::testing::Test::RecordProperty("threads_seconds", std::to_string(threads.seconds_optimize));
+  ::testing::Test::RecordProperty("threads_updates", std::to_string(threads.total_updates));
+  EXPECT_EQ(TerminationName(threads.termination), "converged") << threads.message;
+  EXPECT_EQ(threads.executor, "threads");
+  EXPECT_LT(threads.gradnorm, kGradnormBound);
+  EXPECT_NEAR(threads.lifted_cost, sim.lifted_cost, kCostAgreement * sim.lifted_cost);
+  EXPECT_NEAR(threads.cost, sim.cost, kCostAgreement * sim.cost);
+  ASSERT_EQ(threads.robots.size(), 3u);
+  for (const RobotReport& r : threads.robots) {
+    EXPECT_GT(r.updates, 0u);
+    EXPECT_GT(r.messages_received, 0u);
+    EXPECT_GE(r.staleness_s_p99, r.staleness_s_median);
+  }
+  EXPECT_FALSE(threads.trace.empty());
+}
+
+TEST(ThreadsExecutor, RunsAsFastAsPossibleWithRateZero) {
+  const std::string out = testing::TempDir() + "/out";
+  const testing::CommandResult r =
+      testing::RunCli({"solve", testing::DataPath("sim3_small/graph.g2o"), "--robots", "3", "--rate", "0",
+                       "--time-limit", "0.5", "--grad-tol", "0", "--out", out, "--quiet"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json s = nlohmann::json::parse(Slurp(out + "/summary.json"));
+  EXPECT_EQ(s["termination"], "time_limit");
+  EXPECT_GT(s["rate_hz"].get<double>(), 0.0);
+  EXPECT_GT(s["step_inputs"]["rate_hz"].get<double>(), 0.0) << "the step must use a measured rate, not 0";
+  EXPECT_GT(s["step"].get<double>(), 0.0);
+  EXPECT_TRUE(s["lifted_cost"].is_number());
+  for (const auto& robot : s["robots"]) EXPECT_GT(robot["updates"].get<long>(), 0);
+}
+
+/// Starts `asapp ARGS` with stdout and stderr going to files; returns the pid.
+pid_t Spawn(const std::vector<std::string>& args, const std::string& out_file, const std::string& err_file) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    std::vector<std::string> all{testing::CliPath()};
+    all.insert(all.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (std::string& a : all) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    if (!std::freopen(out_file.c_str(), "w", stdout) || !std::freopen(err_file.c_str(), "w", stderr)) _exit(127);
+    ::execv(argv[0], argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+TEST(ThreadsExecutor, CtrlCWritesTheCurrentSolutionAndExits130) {
+  const std::string dir = testing::TempDir();
+  const std::string out = dir + "/out", err_file = dir + "/stderr.txt";
+  const std::string graph_path = testing::DataPath("sim5/graph.g2o");
+  const auto start = std::chrono::steady_clock::now();
+  const pid_t pid = Spawn({"solve", graph_path, "--robots", "5", "--time-limit", "60", "--grad-tol", "0", "--out", out},
+                          dir + "/stdout.txt", err_file);
+  ASSERT_GT(pid, 0);
+  // Interrupt once the solve is optimising (its first progress line is printed after the SIGINT
+  // handler is installed) and at least kInterruptAfterS after the start.
+  bool optimising = false;
+  while (Seconds(start) < kChildDeadlineS) {
+    optimising = Slurp(err_file).find("[asapp] t=") != std::string::npos;
+    if (optimising && Seconds(start) >= kInterruptAfterS) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  EXPECT_TRUE(optimising) << "no progress line within " << kChildDeadlineS << " s: " << Slurp(err_file);
+  ::kill(pid, SIGINT);
+  const auto interrupted_at = std::chrono::steady_clock::now();
+  int status = 0;
+  pid_t done = 0;
+  while ((done = ::waitpid(pid, &status, WNOHANG)) == 0 && Seconds(start) < kChildDeadlineS + 10.0)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  if (done == 0) {
+    ::kill(pid, SIGKILL);
+    ::waitpid(pid, &status, 0);
+    FAIL() << "asapp solve did not stop after SIGINT";
+  }
+  const double stop_latency = Seconds(interrupted_at);
+  ::testing::Test::RecordProperty("seconds_from_sigint_to_exit", std::to_string(stop_latency));
+  ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+  EXPECT_EQ(WEXITSTATUS(status), kExitInterrupted) << Slurp(err_file);
+  EXPECT_LT(stop_latency, 10.0) << "Ctrl-C took long to take effect";
+
+  const PoseGraph graph = ReadG2o(graph_path);
+  const Poses solution = ReadG2oEstimate(out + "/solution.g2o", graph);
+  ASSERT_EQ(solution.size(), graph.num_poses());
+  const nlohmann::json s = nlohmann::json::parse(Slurp(out + "/summary.json"));
+  EXPECT_EQ(s["termination"], "interrupted");
+  EXPECT_LT(s["seconds"]["optimize"].get<double>(), 60.0);
+  EXPECT_NEAR(MleCost(graph, solution), s["cost"].get<double>(), 1e-9 * s["cost"].get<double>());
+  EXPECT_LT(s["lifted_cost"].get<double>(), s["initial_lifted_cost"].get<double>()) << "it did optimise";
+}
+
+}  // namespace
+}  // namespace asapp

@@ -1,0 +1,1 @@
+asapp_add_test(transport_in_process_network_test SOURCES in_process_network_test.cc TIMEOUT 60)
