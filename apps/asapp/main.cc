@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.footer(
       "Examples:\n"
+      "  asapp solve data/sim5/graph.g2o --robots 5        # 5 robots optimise asynchronously\n"
       "  asapp eval data/tiny_3d.g2o data/tiny_3d.g2o     # cost and gradnorm of an estimate\n"
       "  asapp certify data/tiny_3d.g2o --out out/tiny     # certified global optimum f*\n"
       "  asapp simulate --out data/sim5                    # the paper's 5-robot scenario\n"

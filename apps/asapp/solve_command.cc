@@ -11,6 +11,7 @@
 #include "asapp/config.h"
 #include "asapp/engine/executors.h"
 #include "asapp/graph/g2o_io.h"
+#include "asapp/solver/certifying_solver.h"
 #include "cli_common.h"
 #include "solve_output.h"
 
@@ -32,6 +33,7 @@ struct SolveCliOptions {
   int robot = -1;
   double f_star = 0.0;
   bool have_f_star = false;
+  bool certify = false;
   bool no_precond = false;
   bool no_safeguard = false;
   bool json = false;
@@ -95,6 +97,19 @@ int RunSolve(SolveCliOptions& o) {
   Poses initial, reference;
   if (!o.initial.empty()) initial = ReadG2oEstimate(o.initial, graph);
   if (!o.reference.empty()) reference = ReadG2oEstimate(o.reference, graph);
+  SolveOptions s_final = s;
+  if (o.certify) {
+    // The centralized certifying solver gives f* (and the reference for RMSEs unless one was given).
+    const CertifySummary c = SolveCertified(graph, CertifyOptions{});
+    Log(LogLevel::kSummary, "certify: " + c.BriefReport());
+    if (c.certified) {
+      s_final.f_star = c.f_star;
+      if (o.reference.empty()) reference = c.poses;
+    } else {
+      Log(LogLevel::kSummary, "certify: the optimum was not certified; gaps are not reported");
+    }
+  }
+  const bool have_reference = !reference.empty();
   const Partition partition = PartitionGraph(graph, graph.HasSymbolKeys() ? 0 : s.robots);
   {
     std::ostringstream head;
@@ -104,16 +119,16 @@ int RunSolve(SolveCliOptions& o) {
   }
   g_interrupted.store(false);
   std::signal(SIGINT, OnSigint);
-  const SolveResult result = SolveInProcess(graph, s, o.initial.empty() ? nullptr : &initial,
-                                            [&](const SolveProgress& p) { PrintProgress(p, s, partition.num_robots); },
+  const SolveResult result = SolveInProcess(graph, s_final, o.initial.empty() ? nullptr : &initial,
+                                            [&](const SolveProgress& p) { PrintProgress(p, s_final, partition.num_robots); },
                                             &g_interrupted);
   std::signal(SIGINT, SIG_DFL);
-  const nlohmann::json summary = SolveSummaryJson(graph, s, result, o.reference.empty() ? nullptr : &reference);
+  const nlohmann::json summary = SolveSummaryJson(graph, s_final, result, have_reference ? &reference : nullptr);
   if (result.termination == TerminationReason::kFailed && result.poses.empty()) {
     std::cerr << "asapp: solve failed: " << result.message << std::endl;
     return kExitSolverFailed;
   }
-  WriteSolveOutputs(o.out, graph, partition, s, result, summary);
+  WriteSolveOutputs(o.out, graph, partition, s_final, result, summary);
   {
     std::ostringstream tail;
     tail << "step: " << (result.step_auto ? DescribeStep(result.step, result.step_inputs) : "gamma = " + std::to_string(result.step) + " (given)")
@@ -169,6 +184,7 @@ void RegisterSolveCommand(CLI::App& app, const GlobalOptions& /*global*/, Comman
   cmd->add_option("--max-updates", o->solve.max_updates, "Stop when every robot did this many updates (0 = no limit)");
   cmd->add_option("--grad-tol", o->solve.grad_tol, "Stop when every robot's local gradnorm is below this")->capture_default_str();
   cmd->add_option("--f-star", o->f_star, "Reference optimum f* for optimality gaps")->each([o](const std::string&) { o->have_f_star = true; });
+  cmd->add_flag("--certify", o->certify, "Compute f* (and the reference poses) with the certifying solver first");
   cmd->add_option("--reference", o->reference, "Reference poses (g2o VERTEX lines) for RMSEs")->check(CLI::ExistingFile);
   cmd->add_option("--trace-period", o->solve.trace_period, "Seconds between trace.csv samples")->capture_default_str();
   cmd->add_option("--seed", o->solve.seed, "Seed of all randomness (clocks, lift)")->capture_default_str();
