@@ -28,6 +28,7 @@ struct SolveCliOptions {
   std::string init = "spanning-tree";
   std::string initial;
   std::string step = "auto";
+  std::string local_solver = "gradient";
   std::string reference;
   std::string out = "asapp-out";
   int robot = -1;
@@ -69,6 +70,9 @@ SolveOptions Resolve(SolveCliOptions& o) {
       throw InvalidInput("expected --step auto or a positive number, found '" + o.step + "'");
     s.step = v;
   }
+  const auto local_solver = ParseLocalSolver(o.local_solver);
+  if (!local_solver) throw InvalidInput("expected --local-solver gradient or rtr, found '" + o.local_solver + "'");
+  s.local_solver = *local_solver;
   s.precondition = !o.no_precond;
   s.safeguard = !o.no_safeguard;
   if (o.have_f_star) s.f_star = o.f_star;
@@ -177,6 +181,11 @@ void RegisterSolveCommand(CLI::App& app, const GlobalOptions& /*global*/, Comman
   cmd->add_option("--step", o->step, "Step size, or auto (Theorem 1 bound)")->capture_default_str();
   cmd->add_flag("--no-precond", o->no_precond, "Plain Riemannian gradient steps (no preconditioner)");
   cmd->add_flag("--no-safeguard", o->no_safeguard, "Never backtrack: the paper's constant step even if a robot's cost rises");
+  cmd->add_option("--local-solver", o->local_solver,
+                  "Update per clock tick: gradient (one ASAPP step) or rtr (a Riemannian trust-region solve of the local problem)")
+      ->capture_default_str();
+  cmd->add_option("--rtr-iterations", o->solve.rtr_iterations, "Outer RTR iterations per tick with --local-solver rtr")
+      ->capture_default_str();
   cmd->add_option("--rate", o->solve.rate_hz, "Poisson clock rate per robot, Hz; 0 = as fast as possible")->capture_default_str();
   cmd->add_option("--comm-period", o->solve.comm_period, "Seconds between publications; 0 = every update")->capture_default_str();
   cmd->add_option("--latency", o->solve.latency, "Added in-flight latency of every message, s")->capture_default_str();

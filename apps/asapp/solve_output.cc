@@ -84,6 +84,7 @@ nlohmann::json SolveSummaryJson(const PoseGraph& graph, const SolveOptions& opti
   if (!r.message.empty()) j["message"] = r.message;
   j["executor"] = r.executor;
   j["init"] = r.init;
+  j["local_solver"] = LocalSolverName(options.local_solver);
   j["init_rounds"] = r.init_rounds;
   j["init_messages"] = r.init_messages;
   j["total_updates"] = r.total_updates;

@@ -27,8 +27,28 @@ std::string InitMethodName(InitMethod method) {
   return "unknown";
 }
 
+std::string LocalSolverName(LocalSolver solver) {
+  switch (solver) {
+    case LocalSolver::kGradient:
+      return "gradient";
+    case LocalSolver::kTrustRegion:
+      return "rtr";
+  }
+  return "unknown";
+}
+
+std::optional<LocalSolver> ParseLocalSolver(const std::string& name) {
+  for (LocalSolver s : {LocalSolver::kGradient, LocalSolver::kTrustRegion})
+    if (LocalSolverName(s) == name) return s;
+  return std::nullopt;
+}
+
 bool AgentOptions::IsValid(std::string* error) const {
   if (!step.IsValid(error)) return false;
+  if (local_solver == LocalSolver::kTrustRegion && rtr_iterations < 1) {
+    if (error) *error = "rtr_iterations must be >= 1, got " + std::to_string(rtr_iterations);
+    return false;
+  }
   if (!(grad_tol >= 0.0)) {
     if (error) *error = "grad_tol must be >= 0";
     return false;
@@ -45,6 +65,7 @@ bool AgentOptions::IsValid(std::string* error) const {
 }
 
 std::ostream& operator<<(std::ostream& os, const AgentOptions& o) {
+  if (o.local_solver == LocalSolver::kTrustRegion) os << "local RTR x" << o.rtr_iterations << " per update; ";
   return os << o.step << "; init " << InitMethodName(o.init) << "; grad-tol " << o.grad_tol << " x"
             << o.convergence_checks << " checks; peer timeout " << o.peer_timeout << " s";
 }
@@ -84,7 +105,16 @@ bool Agent::Initialize(const Poses* global_estimate, std::string* error) {
     aligned_ = options_.init == InitMethod::kOdometry || view_.robot == 0;
   }
   std::string message;
-  if (!stepper_.Initialize(problem_, options_.step, &message)) {
+  if (options_.local_solver == LocalSolver::kTrustRegion) {
+    LocalRtrOptions rtr;
+    rtr.iterations = options_.rtr_iterations;
+    rtr.objective.precondition = options_.step.precondition;
+    rtr.objective.precond_delta_relative = options_.step.precond_delta_relative;
+    if (!rtr_stepper_.Initialize(problem_, rtr, &message)) {
+      if (error) *error = "robot " + std::to_string(view_.robot) + ": local RTR: " + message;
+      return false;
+    }
+  } else if (!stepper_.Initialize(problem_, options_.step, &message)) {
     if (error) *error = "robot " + std::to_string(view_.robot) + ": preconditioner: " + message;
     return false;
   }
@@ -225,7 +255,8 @@ LocalStepResult Agent::Update(double now, std::uint64_t global_updates) {
     if (global_updates > 0) telemetry_.staleness_updates.Add(static_cast<double>(global_updates - std::min(global_updates, e.global_stamp)));
   }
   work_ = X_a_;  // same shape: no allocation
-  const LocalStepResult result = stepper_.Step(Xhat_, &work_);
+  const LocalStepResult result = options_.local_solver == LocalSolver::kTrustRegion ? rtr_stepper_.Step(Xhat_, &work_)
+                                                                                    : stepper_.Step(Xhat_, &work_);
   {
     std::lock_guard<std::mutex> lock(state_mutex_);
     X_a_.swap(work_);

@@ -39,6 +39,7 @@ bool SolveOptions::IsValid(std::string* error) const {
   if (robots < 1) return Fail(error, "--robots must be at least 1, got " + std::to_string(robots));
   if (rank < 2) return Fail(error, "--rank must be at least the pose dimension, got " + std::to_string(rank));
   if (step && !(*step > 0.0 && std::isfinite(*step))) return Fail(error, "--step must be positive");
+  if (rtr_iterations < 1) return Fail(error, "--rtr-iterations must be at least 1, got " + std::to_string(rtr_iterations));
   if (!NonNegativeFinite(rate_hz)) return Fail(error, "--rate must be >= 0");
   if (executor == ExecutorKind::kSim && rate_hz == 0.0)
     return Fail(error, "--rate 0 (as fast as possible) has no meaning in virtual time: give --rate > 0 with --transport sim");
@@ -56,7 +57,8 @@ bool SolveOptions::IsValid(std::string* error) const {
 std::ostream& operator<<(std::ostream& os, const SolveOptions& o) {
   os << "transport " << ExecutorName(o.executor) << ", robots " << o.robots << ", rank " << o.rank << ", init "
      << InitMethodName(o.init) << ", step " << (o.step ? std::to_string(*o.step) : std::string("auto"))
-     << (o.precondition ? ", preconditioned" : ", plain gradient") << (o.safeguard ? ", safeguarded" : "") << ", rate " << o.rate_hz << " Hz, comm-period "
+     << (o.precondition ? ", preconditioned" : ", plain gradient") << (o.safeguard ? ", safeguarded" : "")
+     << (o.local_solver == LocalSolver::kTrustRegion ? ", local RTR x" + std::to_string(o.rtr_iterations) : std::string()) << ", rate " << o.rate_hz << " Hz, comm-period "
      << o.comm_period << " s, latency " << o.latency << " s, time-limit " << o.time_limit << " s, grad-tol "
      << o.grad_tol << ", seed " << o.seed;
   return os;

@@ -81,6 +81,8 @@ bool Team::Prepare(bool concurrent_executor, double measured_rate_hz, SolveResul
   ao.step.step = result->step;
   ao.step.precondition = options_.precondition;
   ao.step.safeguard = options_.safeguard;
+  ao.local_solver = options_.local_solver;
+  ao.rtr_iterations = options_.rtr_iterations;
   ao.init = warm_start_ != nullptr ? InitMethod::kWarmStart : options_.init;
   ao.grad_tol = options_.grad_tol;
   ao.convergence_checks = options_.convergence_checks;

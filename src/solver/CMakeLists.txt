@@ -8,6 +8,7 @@ target_sources(asapp PRIVATE
   lifted_kernels.cc
   lifted_objective.cc
   local_gradient_step.cc
+  local_objective.cc
   riemannian_trust_region.cc
   sparse_cholesky.cc
   tangent_hessian.cc

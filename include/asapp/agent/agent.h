@@ -28,6 +28,7 @@
 #include "asapp/geometry/pose.h"
 #include "asapp/problem/local_problem.h"
 #include "asapp/solver/local_gradient_step.h"
+#include "asapp/solver/local_objective.h"
 #include "asapp/transport/transport.h"
 
 namespace asapp {
@@ -42,9 +43,21 @@ enum class InitMethod {
 /// "odometry", "spanning-tree", "warm-start".
 std::string InitMethodName(InitMethod method);
 
+/// Which local update rule Update runs on each clock tick.
+enum class LocalSolver {
+  kGradient,     ///< One (safeguarded) preconditioned Riemannian gradient step: ASAPP (default).
+  kTrustRegion,  ///< rtr_iterations RTR iterations on the local problem: the paper's Fig. 2 baseline.
+};
+
+/// "gradient" or "rtr"; and back (nullopt for an unknown name).
+std::string LocalSolverName(LocalSolver solver);
+std::optional<LocalSolver> ParseLocalSolver(const std::string& name);
+
 /// Options of one agent.
 struct AgentOptions {
-  LocalStepOptions step;                     ///< The local update rule.
+  LocalStepOptions step;                     ///< The local gradient rule (also its preconditioner delta for RTR).
+  LocalSolver local_solver = LocalSolver::kGradient;  ///< Which local update rule Update runs.
+  int rtr_iterations = 10;                   ///< kTrustRegion: RTR outer iterations per update (>= 1).
   InitMethod init = InitMethod::kSpanningTree;  ///< Initialisation.
   double grad_tol = 1e-3;                    ///< Termination threshold on local gradnorms.
   int convergence_checks = 3;                ///< Consecutive passing checks needed.
@@ -124,7 +137,8 @@ class Agent : public MessageHandler {
   AgentOptions options_;
   Matrix lift_;
   LocalProblem problem_;
-  LocalGradientStepper stepper_;
+  LocalGradientStepper stepper_;    // kGradient
+  LocalRtrStepper rtr_stepper_;     // kTrustRegion
   NeighbourCache cache_;
   Poses local_estimate_;   // own poses in the robot's own frame (initialisation)
   bool aligned_ = false;

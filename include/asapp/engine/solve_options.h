@@ -34,6 +34,8 @@ struct SolveOptions {
   std::optional<double> step;     ///< --step X; nullopt = auto (Theorem 1)
   bool precondition = true;       ///< false with --no-precond
   bool safeguard = true;          ///< false with --no-safeguard: the paper's plain constant step
+  LocalSolver local_solver = LocalSolver::kGradient;  ///< --local-solver gradient|rtr: update rule per tick
+  int rtr_iterations = 10;        ///< --rtr-iterations: RTR outer iterations per tick (rtr only, >= 1)
   double rate_hz = 1000.0;        ///< --rate: Poisson clock rate; 0 = as fast as possible (not sim)
   double comm_period = 0.0;       ///< --comm-period: seconds between publications; 0 = every update
   double latency = 0.0;           ///< --latency: added in-flight latency, seconds
