@@ -146,16 +146,8 @@ void RunSimulated(Team& team, const SolveOptions& options, const ProgressCallbac
         break;
       }
     }
-    if (AllDone(team)) {
-      result->termination = TerminationReason::kConverged;
-      break;
-    }
-    if (options.max_updates > 0 && AllReachedLimit(team, options.max_updates)) {
-      result->termination = TerminationReason::kIterationLimit;
-      break;
-    }
-    if (interrupt != nullptr && interrupt->load()) {
-      result->termination = TerminationReason::kInterrupted;
+    if (const auto stop_reason = StopReason(team, options, interrupt)) {
+      result->termination = *stop_reason;
       break;
     }
   }

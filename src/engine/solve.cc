@@ -23,6 +23,13 @@ bool AllReachedLimit(Team& team, std::uint64_t limit) {
   return true;
 }
 
+std::optional<TerminationReason> StopReason(Team& team, const SolveOptions& options, const std::atomic<bool>* interrupt) {
+  if (AllDone(team)) return TerminationReason::kConverged;
+  if (options.max_updates > 0 && AllReachedLimit(team, options.max_updates)) return TerminationReason::kIterationLimit;
+  if (interrupt != nullptr && interrupt->load()) return TerminationReason::kInterrupted;
+  return std::nullopt;
+}
+
 SolveProgress MakeProgress(Team& team, const TraceSample& s) {
   SolveProgress p;
   p.time_s = s.time_s;

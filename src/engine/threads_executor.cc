@@ -74,16 +74,8 @@ void RunThreads(Team& team, const SolveOptions& options, const ProgressCallback&
       }
       next_trace += options.trace_period;
     }
-    if (AllDone(team)) {
-      result->termination = TerminationReason::kConverged;
-      break;
-    }
-    if (options.max_updates > 0 && AllReachedLimit(team, options.max_updates)) {
-      result->termination = TerminationReason::kIterationLimit;
-      break;
-    }
-    if (interrupt != nullptr && interrupt->load()) {
-      result->termination = TerminationReason::kInterrupted;
+    if (const auto stop_reason = StopReason(team, options, interrupt)) {
+      result->termination = *stop_reason;
       break;
     }
     if (now >= options.time_limit) break;

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <system_error>
 
 namespace asapp::testing {
 namespace fs = std::filesystem;
@@ -23,6 +24,24 @@ std::string DataPath(const std::string& name) { return std::string(ASAPP_SOURCE_
 
 std::string CliPath() { return ASAPP_CLI_PATH; }
 
+namespace {
+
+/// Directories made by TempDir(), removed when the test program exits (set
+/// ASAPP_KEEP_TEST_DIRS=1 to keep them for debugging).
+std::vector<fs::path>& TempDirs() {
+  static std::vector<fs::path> dirs;
+  return dirs;
+}
+
+void RemoveTempDirs() {
+  const char* keep = std::getenv("ASAPP_KEEP_TEST_DIRS");
+  if (keep != nullptr && std::string(keep) == "1") return;
+  std::error_code ec;
+  for (const fs::path& p : TempDirs()) fs::remove_all(p, ec);
+}
+
+}  // namespace
+
 std::string TempDir() {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
   std::string name = "asapp_test";
@@ -31,6 +50,8 @@ std::string TempDir() {
   const fs::path dir = fs::temp_directory_path() / (name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
+  if (TempDirs().empty()) std::atexit(RemoveTempDirs);
+  TempDirs().push_back(dir);
   return dir.string();
 }
 

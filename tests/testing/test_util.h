@@ -19,7 +19,8 @@ std::string DataPath(const std::string& name);
 /// Absolute path of the built `asapp` executable.
 std::string CliPath();
 
-/// A fresh empty directory under the system temp dir, named after the running test.
+/// A fresh empty directory under the system temp dir, named after the running test; removed when
+/// the test program exits (ASAPP_KEEP_TEST_DIRS=1 keeps it).
 std::string TempDir();
 
 /// The directory named by ASAPP_DATASETS, if it is set and exists. When it is not available and

@@ -4,6 +4,7 @@
 #define ASAPP_ENGINE_EXECUTORS_INTERNAL_H_
 
 #include <chrono>
+#include <optional>
 
 #include "asapp/engine/executors.h"
 #include "asapp/engine/team.h"
@@ -24,6 +25,9 @@ class WallTimer {
 bool AllDone(Team& team);
 /// Every agent did at least `limit` updates.
 bool AllReachedLimit(Team& team, std::uint64_t limit);
+/// Why the team should stop now (converged, update limit, interrupt), or nullopt to go on. The time
+/// limit is the executors' own business (virtual or wall clock).
+std::optional<TerminationReason> StopReason(Team& team, const SolveOptions& options, const std::atomic<bool>* interrupt);
 /// Progress record from a trace sample.
 SolveProgress MakeProgress(Team& team, const TraceSample& s);
 
