@@ -86,6 +86,9 @@ Agent::Agent(const RobotView& view, int num_robots, const AgentOptions& options,
   outgoing_.d = view.dim;
   outgoing_.r = static_cast<int>(lift.rows());
   outgoing_.poses.assign(view.separators.begin(), view.separators.end());
+  for (std::size_t s : view.separators)
+    separator_columns_.push_back(static_cast<Index>(
+        std::lower_bound(view.own_poses.begin(), view.own_poses.end(), s) - view.own_poses.begin()));
 }
 
 bool Agent::Initialize(const Poses* global_estimate, std::string* error) {
@@ -160,11 +163,8 @@ void Agent::PublishSeparators(Transport& transport, double now, std::uint64_t gl
   outgoing_.values.resize(lift_.rows(), b * static_cast<Index>(view_.separators.size()));
   {
     std::lock_guard<std::mutex> lock(state_mutex_);
-    for (std::size_t k = 0; k < view_.separators.size(); ++k) {
-      const Index local = static_cast<Index>(
-          std::lower_bound(view_.own_poses.begin(), view_.own_poses.end(), view_.separators[k]) - view_.own_poses.begin());
-      outgoing_.values.middleCols(static_cast<Index>(k) * b, b) = X_a_.middleCols(local * b, b);
-    }
+    for (std::size_t k = 0; k < separator_columns_.size(); ++k)
+      outgoing_.values.middleCols(static_cast<Index>(k) * b, b) = X_a_.middleCols(separator_columns_[k] * b, b);
   }
   transport.PublishSeparators(outgoing_);
   ++telemetry_.messages_sent;
@@ -175,9 +175,9 @@ void Agent::PublishSeparators(Transport& transport, double now, std::uint64_t gl
 void Agent::PublishStatus(Transport& transport, double now) {
   clock_ = now;
   if (std::isnan(start_time_)) start_time_ = now;
-  if (!done_ && ready()) {
+  if (!done() && ready()) {
     bool pass = last_gradnorm_ < options_.grad_tol;
-    for (int b = 0; b < num_robots_ && !done_; ++b) {
+    for (int b = 0; b < num_robots_ && !done(); ++b) {
       if (b == view_.robot) continue;
       const auto& s = peer_status_[static_cast<std::size_t>(b)];
       if (s && s->done) {
@@ -198,7 +198,7 @@ void Agent::PublishStatus(Transport& transport, double now) {
   s.iteration = telemetry_.updates;
   s.gradnorm = last_gradnorm_;
   s.ready = ready();
-  s.done = done_;
+  s.done = done();
   transport.PublishStatus(s);
   ++telemetry_.messages_sent;
   telemetry_.bytes_sent += s.ByteSize() * static_cast<std::size_t>(std::max(0, num_robots_ - 1));
@@ -262,6 +262,7 @@ LocalStepResult Agent::Update(double now, std::uint64_t global_updates) {
     X_a_.swap(work_);
   }
   ++telemetry_.updates;
+  update_count_.store(telemetry_.updates, std::memory_order_relaxed);
   last_gradnorm_ = result.gradnorm;
   return result;
 }

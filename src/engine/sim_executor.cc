@@ -114,7 +114,7 @@ void RunSimulated(Team& team, const SolveOptions& options, const ProgressCallbac
     Agent& agent = team.agent(e.robot);
     switch (e.kind) {
       case EventKind::kTick:
-        if (!agent.done() && (options.max_updates == 0 || agent.telemetry().updates < options.max_updates)) {
+        if (!agent.done() && (options.max_updates == 0 || agent.updates() < options.max_updates)) {
           agent.Update(world.now, updates + 1);
           ++updates;
           if (options.comm_period == 0.0) agent.PublishSeparators(*endpoints[e.robot], world.now, updates);

@@ -19,7 +19,7 @@ bool AllDone(Team& team) {
 
 bool AllReachedLimit(Team& team, std::uint64_t limit) {
   for (int a = 0; a < team.size(); ++a)
-    if (team.agent(a).telemetry().updates < limit) return false;
+    if (team.agent(a).updates() < limit) return false;
   return true;
 }
 

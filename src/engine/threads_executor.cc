@@ -26,7 +26,7 @@ void RobotLoop(Agent& agent, Transport& transport, const SolveOptions& options, 
       agent.PublishStatus(transport, now);
       next_status = now + options.status_period;
     }
-    const bool limit = options.max_updates > 0 && agent.telemetry().updates >= options.max_updates;
+    const bool limit = options.max_updates > 0 && agent.updates() >= options.max_updates;
     if (agent.done() || limit) {
       std::this_thread::sleep_for(std::chrono::milliseconds(1));
       continue;

@@ -17,6 +17,7 @@
 #ifndef ASAPP_AGENT_AGENT_H_
 #define ASAPP_AGENT_AGENT_H_
 
+#include <atomic>
 #include <limits>
 #include <mutex>
 #include <optional>
@@ -116,7 +117,9 @@ class Agent : public MessageHandler {
   /// One Read-Compute-Update step at time `now`; `global_updates`: team count (0 if unknown).
   LocalStepResult Update(double now, std::uint64_t global_updates);
   /// The team converged (own test or a peer's announcement).
-  bool done() const { return done_; }
+  bool done() const { return done_.load(std::memory_order_relaxed); }
+  /// Updates done so far; safe to read from another thread while the agent runs.
+  std::uint64_t updates() const { return update_count_.load(std::memory_order_relaxed); }
   /// Latest local gradnorm (infinity before the first update).
   double last_gradnorm() const { return last_gradnorm_; }
 
@@ -142,7 +145,9 @@ class Agent : public MessageHandler {
   NeighbourCache cache_;
   Poses local_estimate_;   // own poses in the robot's own frame (initialisation)
   bool aligned_ = false;
-  bool done_ = false;
+  std::atomic<bool> done_{false};              // read by the executor's monitor thread
+  std::atomic<std::uint64_t> update_count_{0};  // mirror of telemetry_.updates for other threads
+  std::vector<Index> separator_columns_;        // local block of each separator (publication)
   int consecutive_passes_ = 0;
   double last_gradnorm_ = std::numeric_limits<double>::infinity();
   double clock_ = 0.0;      // latest time the executor gave us
