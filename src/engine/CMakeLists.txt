@@ -2,6 +2,8 @@
 target_sources(asapp PRIVATE
   sim_executor.cc
   solve.cc
+  agent_loop.cc
+  agent_setup.cc
   solve_options.cc
   team.cc
   threads_executor.cc

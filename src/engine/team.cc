@@ -4,7 +4,7 @@
 #include <chrono>
 #include <random>
 
-#include "asapp/agent/step_size.h"
+#include "asapp/engine/agent_setup.h"
 #include "asapp/common/check.h"
 #include "asapp/geometry/lifted.h"
 #include "asapp/problem/evaluation.h"
@@ -59,35 +59,8 @@ std::vector<std::vector<int>> Team::NeighbourLists() const {
 }
 
 bool Team::Prepare(bool concurrent_executor, double measured_rate_hz, SolveResult* result) {
-  StepSizeInputs in;
-  in.preconditioned = options_.precondition;
-  in.alpha = 1.0;
-  in.rho = RobotGraphSparsity(views_);
-  in.rate_hz = measured_rate_hz > 0.0 ? measured_rate_hz : options_.rate_hz;
-  in.window_s = options_.comm_period + options_.latency;
-  in.B = DelayBound(size_or_robots(), in.rate_hz, in.window_s, concurrent_executor);
-  if (options_.precondition) {
-    in.L = 2.0;
-  } else {
-    double bound = 0.0;
-    for (const RobotView& v : views_) bound = std::max(bound, LocalGershgorinBound(v));
-    in.L = 2.0 * bound;
-  }
-  result->step_inputs = in;
-  result->step_auto = !options_.step.has_value();
-  result->step = options_.step ? *options_.step : TheoremOneStep(in);
-
-  AgentOptions ao;
-  ao.step.step = result->step;
-  ao.step.precondition = options_.precondition;
-  ao.step.safeguard = options_.safeguard;
-  ao.local_solver = options_.local_solver;
-  ao.rtr_iterations = options_.rtr_iterations;
-  ao.init = warm_start_ != nullptr ? InitMethod::kWarmStart : options_.init;
-  ao.grad_tol = options_.grad_tol;
-  ao.convergence_checks = options_.convergence_checks;
-  ao.peer_timeout = std::max(5.0, 50.0 * options_.status_period);
-  ao.seed = options_.seed;
+  ChooseStep(options_, ComputeTeamStepFacts(views_), concurrent_executor, measured_rate_hz, result);
+  const AgentOptions ao = MakeAgentOptions(options_, result->step, warm_start_ != nullptr);
   result->init = InitMethodName(ao.init);
   const auto start = std::chrono::steady_clock::now();
   agents_.clear();
@@ -104,7 +77,6 @@ bool Team::Prepare(bool concurrent_executor, double measured_rate_hz, SolveResul
   return true;
 }
 
-int Team::size_or_robots() const { return partition_.num_robots; }
 
 bool Team::InitialiseByRounds(SolveResult* result) {
   const auto start = std::chrono::steady_clock::now();
@@ -157,48 +129,13 @@ Matrix Team::Snapshot() const {
 }
 
 TraceSample Team::Evaluate(const Matrix& X, double time_s, std::uint64_t updates) const {
-  TraceSample s;
-  s.time_s = time_s;
-  s.updates = updates;
-  const Matrix G = problem_.EuclideanGradient(X);
-  s.lifted_cost = 0.5 * G.cwiseProduct(X).sum();  // tr(X Q X^T) = <X, 2XQ>/2
-  s.gradnorm = problem_.RiemannianGradient(X, G).norm();
-  return s;
+  return EvaluateLifted(problem_, X, time_s, updates);
 }
 
 void Team::Finish(const Matrix& X, SolveResult* result) const {
-  result->X = X;
-  const TraceSample s = Evaluate(X, 0.0, 0);
-  result->lifted_cost = s.lifted_cost;
-  result->gradnorm = s.gradnorm;
-  const Index anchor = static_cast<Index>(partition_.poses_of_robot[0][0]);
-  result->poses = RoundWithAnchor(X, graph_.dim(), anchor);
-  result->rounding = RoundingMethod::kAnchor;
-  result->cost = MleCost(graph_, result->poses);
   result->robots.clear();
-  result->init_messages = 0;
-  result->total_updates = 0;
-  for (const auto& agent : agents_) {
-    const AgentTelemetry& t = agent->telemetry();
-    RobotReport r;
-    r.updates = t.updates;
-    r.messages_sent = t.messages_sent;
-    r.messages_received = t.messages_received;
-    r.messages_rejected = t.messages_rejected;
-    r.bytes_sent = t.bytes_sent;
-    r.bytes_received = t.bytes_received;
-    r.init_messages_sent = t.init_messages_sent;
-    r.staleness_updates_median = t.staleness_updates.Quantile(0.5);
-    r.staleness_updates_p99 = t.staleness_updates.Quantile(0.99);
-    r.staleness_s_median = t.staleness_s.Quantile(0.5);
-    r.staleness_s_p99 = t.staleness_s.Quantile(0.99);
-    r.final_local_gradnorm = agent->last_gradnorm();
-    result->init_messages += t.init_messages_sent;
-    result->total_updates += t.updates;
-    result->robots.push_back(r);
-  }
-  if (result->seconds_optimize > 0.0 && !agents_.empty())
-    result->rate_hz = static_cast<double>(result->total_updates) / static_cast<double>(agents_.size()) / result->seconds_optimize;
+  for (const auto& agent : agents_) result->robots.push_back(MakeRobotReport(agent->telemetry(), agent->last_gradnorm()));
+  FinishResult(graph_, partition_, problem_, X, result);
 }
 
 }  // namespace asapp

@@ -1,47 +1,12 @@
 // The `threads` executor: one thread per robot with real clocks (see executors.h).
 #include <algorithm>
-#include <random>
 #include <thread>
 
+#include "asapp/engine/agent_loop.h"
 #include "asapp/engine/executors_internal.h"
 #include "asapp/transport/in_process_network.h"
 
 namespace asapp {
-namespace {
-
-/// One robot's loop: poll, publish when due, update on its Poisson clock. Never waits for a peer.
-void RobotLoop(Agent& agent, Transport& transport, const SolveOptions& options, std::atomic<std::uint64_t>& team_updates,
-               const std::atomic<bool>& stop) {
-  std::mt19937_64 rng(options.seed * 1000003ULL + static_cast<std::uint64_t>(agent.robot()));
-  std::exponential_distribution<double> interval(options.rate_hz > 0.0 ? options.rate_hz : 1.0);
-  double next_publish = transport.Now(), next_status = next_publish, next_tick = next_publish;
-  while (!stop.load(std::memory_order_relaxed)) {
-    const double now = transport.Now();
-    transport.Poll(agent);
-    if (options.comm_period > 0.0 && now >= next_publish) {
-      agent.PublishSeparators(transport, now, team_updates.load(std::memory_order_relaxed));
-      next_publish = std::max(next_publish + options.comm_period, now);
-    }
-    if (now >= next_status) {
-      agent.PublishStatus(transport, now);
-      next_status = now + options.status_period;
-    }
-    const bool limit = options.max_updates > 0 && agent.updates() >= options.max_updates;
-    if (agent.done() || limit) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(1));
-      continue;
-    }
-    agent.Update(now, team_updates.fetch_add(1, std::memory_order_relaxed) + 1);
-    if (options.comm_period == 0.0) agent.PublishSeparators(transport, transport.Now(), team_updates.load(std::memory_order_relaxed));
-    if (options.rate_hz > 0.0) {
-      next_tick += interval(rng);
-      const double wait = next_tick - transport.Now();
-      if (wait > 0.0) std::this_thread::sleep_for(std::chrono::duration<double>(wait));
-    }
-  }
-}
-
-}  // namespace
 
 void RunThreads(Team& team, const SolveOptions& options, const ProgressCallback& progress,
                 const std::atomic<bool>* interrupt, SolveResult* result) {
@@ -54,10 +19,16 @@ void RunThreads(Team& team, const SolveOptions& options, const ProgressCallback&
   std::atomic<std::uint64_t> team_updates{0};
   std::atomic<bool> stop{false};
   const WallTimer timer;
+  const AgentLoopOptions loop = LoopOptionsFrom(options, /*own_stop=*/false);
+  AgentLoopHooks hooks;
+  hooks.stop = &stop;
+  hooks.team_updates = &team_updates;
   std::vector<std::thread> threads;
-  for (int a = 0; a < n; ++a)
-    threads.emplace_back(RobotLoop, std::ref(team.agent(a)), std::ref(*endpoints[static_cast<std::size_t>(a)]),
-                         std::cref(options), std::ref(team_updates), std::cref(stop));
+  for (int a = 0; a < n; ++a) {
+    Transport* endpoint = endpoints[static_cast<std::size_t>(a)].get();
+    Agent* agent = &team.agent(a);
+    threads.emplace_back([agent, endpoint, &loop, &hooks] { RunAgentLoop(*agent, *endpoint, loop, hooks); });
+  }
 
   // Monitor: trace samples, progress, termination.
   result->termination = TerminationReason::kTimeLimit;

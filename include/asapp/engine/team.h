@@ -47,8 +47,6 @@ class Team {
   void Finish(const Matrix& X, SolveResult* result) const;
 
  private:
-  int size_or_robots() const;
-
   const PoseGraph& graph_;
   Partition partition_;
   SolveOptions options_;

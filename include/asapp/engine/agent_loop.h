@@ -1,0 +1,72 @@
+/// \file
+/// RunAgentLoop: one robot's life on any Transport, the loop every concurrent executor runs
+/// (a thread of `threads`, an MPI rank, an LCM process). It never waits for a peer:
+///
+///   repeat until stopped:
+///     Poll (messages -> cache, statuses)
+///     not aligned yet: TryAlign (spanning tree: join the team frame through a shared closure)
+///     publish separators when due: every comm_period (0 = after every update); while the robot
+///       is aligned but not ready, every init_publish_period so late or lossy peers still get them
+///     publish status when due (runs the distributed termination test)
+///     ready and not finished: Update on the Poisson clock (rate 0 = as fast as possible);
+///       --straggle F sleeps (F - 1) times the update's duration after it
+///
+/// A loop in process mode (own_stop = true) ends by itself: when the team converged (after
+/// lingering `linger` seconds so peers hear the done flag), at max_updates, or at time_limit
+/// (counted from the loop's start, so it bounds a robot that never joins). In team mode
+/// (own_stop = false, the threads executor) only hooks.stop ends it; a robot that finished keeps
+/// answering with publications until then.
+#ifndef ASAPP_ENGINE_AGENT_LOOP_H_
+#define ASAPP_ENGINE_AGENT_LOOP_H_
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <limits>
+
+#include "asapp/agent/agent.h"
+#include "asapp/engine/solve_options.h"
+#include "asapp/engine/solve_result.h"
+#include "asapp/transport/transport.h"
+
+namespace asapp {
+
+/// Options of RunAgentLoop; LoopOptionsFrom fills them from a solve's options.
+struct AgentLoopOptions {
+  double rate_hz = 1000.0;            ///< Poisson clock rate; 0 = as fast as possible.
+  double comm_period = 0.0;           ///< Seconds between separator publications; 0 = after every update.
+  double status_period = 0.02;        ///< Seconds between status records.
+  double init_publish_period = 0.05;  ///< Aligned but not ready: re-publish separators this often.
+  double time_limit = 60.0;           ///< Process mode: seconds from the loop's start.
+  std::uint64_t max_updates = 0;      ///< Stop updating after this many (0 = no limit).
+  std::uint64_t seed = 1;             ///< Poisson clock seed (mixed with the robot id).
+  double straggle = 1.0;              ///< >= 1: slow-down factor of this robot's updates.
+  bool own_stop = true;               ///< Process mode (see file comment).
+  double linger = 0.25;               ///< Process mode: seconds of status after done.
+};
+AgentLoopOptions LoopOptionsFrom(const SolveOptions& options, bool own_stop);
+
+/// What the caller may plug in.
+struct AgentLoopHooks {
+  const std::atomic<bool>* stop = nullptr;             ///< Ends the loop when set (interrupt, monitor).
+  std::atomic<std::uint64_t>* team_updates = nullptr;  ///< In-process: team update counter (staleness in updates).
+  std::function<void(double now)> each_iteration;      ///< Called once per loop pass (e.g. snapshot windows).
+};
+
+/// How the loop ended (times on the transport's clock).
+struct AgentLoopResult {
+  TerminationReason termination = TerminationReason::kTimeLimit;
+  std::string message;  ///< Why, when it failed (e.g. never joined the team frame).
+  double start_time = 0.0;
+  double ready_time = std::numeric_limits<double>::quiet_NaN();         ///< First ready() (end of init).
+  double first_update_time = std::numeric_limits<double>::quiet_NaN();
+  double end_time = 0.0;
+};
+
+/// See file comment. The agent must be Initialize()d.
+AgentLoopResult RunAgentLoop(Agent& agent, Transport& transport, const AgentLoopOptions& options,
+                             const AgentLoopHooks& hooks = {});
+
+}  // namespace asapp
+
+#endif  // ASAPP_ENGINE_AGENT_LOOP_H_

@@ -1,0 +1,50 @@
+/// \file
+/// What every executor does around its agents, whatever runs them (in-process team, one MPI rank,
+/// one LCM process): choose the step from team-wide quantities, derive one agent's options from
+/// the solve options, and turn a final lifted iterate plus per-robot telemetry into a SolveResult.
+#ifndef ASAPP_ENGINE_AGENT_SETUP_H_
+#define ASAPP_ENGINE_AGENT_SETUP_H_
+
+#include <vector>
+
+#include "asapp/agent/agent.h"
+#include "asapp/engine/solve_options.h"
+#include "asapp/engine/solve_result.h"
+#include "asapp/graph/partition.h"
+#include "asapp/problem/lifted_problem.h"
+
+namespace asapp {
+
+/// Team-wide quantities the step rule needs. With the whole graph, TeamStepFacts(views) gives
+/// them; a process that holds only its own part shares them at start-up (max of each).
+struct TeamStepFacts {
+  int robots = 1;                ///< Team size N.
+  double rho = 1.0;              ///< Max robot degree / N.
+  double gershgorin_bound = 1.0; ///< Max over robots of LocalGershgorinBound (plain steps' L / 2).
+};
+TeamStepFacts ComputeTeamStepFacts(const std::vector<RobotView>& views);
+
+/// The step (given or Theorem 1) and its inputs, into result->step / step_auto / step_inputs.
+/// `concurrent`: robots run in parallel (threads, mpi, lcm); `measured_rate_hz` replaces
+/// options.rate_hz when > 0 (for --rate 0).
+void ChooseStep(const SolveOptions& options, const TeamStepFacts& facts, bool concurrent, double measured_rate_hz,
+                SolveResult* result);
+
+/// One agent's options for this solve and step. `warm_start`: poses were given (--initial).
+AgentOptions MakeAgentOptions(const SolveOptions& options, double step, bool warm_start);
+
+/// summary.json's per-robot record from an agent's telemetry.
+RobotReport MakeRobotReport(const AgentTelemetry& telemetry, double final_local_gradnorm);
+
+/// Global metrics of X (lifted cost, Riemannian gradnorm).
+TraceSample EvaluateLifted(const LiftedProblem& problem, const Matrix& X, double time_s, std::uint64_t updates);
+
+/// Fills result->X, lifted_cost, gradnorm, poses (anchor rounding at robot 0's first pose), cost,
+/// and the totals from result->robots (init_messages, total_updates, rate_hz when
+/// seconds_optimize > 0). result->robots must be filled already (one record per robot).
+void FinishResult(const PoseGraph& graph, const Partition& partition, const LiftedProblem& problem, const Matrix& X,
+                  SolveResult* result);
+
+}  // namespace asapp
+
+#endif  // ASAPP_ENGINE_AGENT_SETUP_H_

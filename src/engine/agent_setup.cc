@@ -1,0 +1,97 @@
+#include "asapp/engine/agent_setup.h"
+
+#include <algorithm>
+
+#include "asapp/agent/step_size.h"
+#include "asapp/problem/evaluation.h"
+
+namespace asapp {
+
+TeamStepFacts ComputeTeamStepFacts(const std::vector<RobotView>& views) {
+  TeamStepFacts f;
+  f.robots = static_cast<int>(views.size());
+  f.rho = RobotGraphSparsity(views);
+  f.gershgorin_bound = 0.0;
+  for (const RobotView& v : views) f.gershgorin_bound = std::max(f.gershgorin_bound, LocalGershgorinBound(v));
+  return f;
+}
+
+void ChooseStep(const SolveOptions& options, const TeamStepFacts& facts, bool concurrent, double measured_rate_hz,
+                SolveResult* result) {
+  StepSizeInputs in;
+  in.preconditioned = options.precondition;
+  in.alpha = 1.0;
+  in.rho = facts.rho;
+  in.rate_hz = measured_rate_hz > 0.0 ? measured_rate_hz : options.rate_hz;
+  in.window_s = options.comm_period + options.latency;
+  in.B = DelayBound(facts.robots, in.rate_hz, in.window_s, concurrent);
+  in.L = options.precondition ? 2.0 : 2.0 * facts.gershgorin_bound;
+  result->step_inputs = in;
+  result->step_auto = !options.step.has_value();
+  result->step = options.step ? *options.step : TheoremOneStep(in);
+}
+
+AgentOptions MakeAgentOptions(const SolveOptions& options, double step, bool warm_start) {
+  AgentOptions ao;
+  ao.step.step = step;
+  ao.step.precondition = options.precondition;
+  ao.step.safeguard = options.safeguard;
+  ao.local_solver = options.local_solver;
+  ao.rtr_iterations = options.rtr_iterations;
+  ao.init = warm_start ? InitMethod::kWarmStart : options.init;
+  ao.grad_tol = options.grad_tol;
+  ao.convergence_checks = options.convergence_checks;
+  ao.peer_timeout = std::max(5.0, 50.0 * options.status_period);
+  ao.seed = options.seed;
+  return ao;
+}
+
+RobotReport MakeRobotReport(const AgentTelemetry& t, double final_local_gradnorm) {
+  RobotReport r;
+  r.updates = t.updates;
+  r.messages_sent = t.messages_sent;
+  r.messages_received = t.messages_received;
+  r.messages_rejected = t.messages_rejected;
+  r.bytes_sent = t.bytes_sent;
+  r.bytes_received = t.bytes_received;
+  r.init_messages_sent = t.init_messages_sent;
+  r.staleness_updates_median = t.staleness_updates.Quantile(0.5);
+  r.staleness_updates_p99 = t.staleness_updates.Quantile(0.99);
+  r.staleness_s_median = t.staleness_s.Quantile(0.5);
+  r.staleness_s_p99 = t.staleness_s.Quantile(0.99);
+  r.final_local_gradnorm = final_local_gradnorm;
+  return r;
+}
+
+TraceSample EvaluateLifted(const LiftedProblem& problem, const Matrix& X, double time_s, std::uint64_t updates) {
+  TraceSample s;
+  s.time_s = time_s;
+  s.updates = updates;
+  const Matrix G = problem.EuclideanGradient(X);
+  s.lifted_cost = 0.5 * G.cwiseProduct(X).sum();  // tr(X Q X^T) = <X, 2XQ>/2
+  s.gradnorm = problem.RiemannianGradient(X, G).norm();
+  return s;
+}
+
+void FinishResult(const PoseGraph& graph, const Partition& partition, const LiftedProblem& problem, const Matrix& X,
+                  SolveResult* result) {
+  result->X = X;
+  const TraceSample s = EvaluateLifted(problem, X, 0.0, 0);
+  result->lifted_cost = s.lifted_cost;
+  result->gradnorm = s.gradnorm;
+  const Index anchor = static_cast<Index>(partition.poses_of_robot[0][0]);
+  result->poses = RoundWithAnchor(X, graph.dim(), anchor);
+  result->rounding = RoundingMethod::kAnchor;
+  result->cost = MleCost(graph, result->poses);
+  result->init_messages = 0;
+  result->total_updates = 0;
+  for (const RobotReport& r : result->robots) {
+    result->init_messages += r.init_messages_sent;
+    result->total_updates += r.updates;
+  }
+  if (result->seconds_optimize > 0.0 && !result->robots.empty())
+    result->rate_hz = static_cast<double>(result->total_updates) / static_cast<double>(result->robots.size()) /
+                      result->seconds_optimize;
+}
+
+}  // namespace asapp
