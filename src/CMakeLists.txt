@@ -11,6 +11,7 @@ add_library(asapp
   graph/g2o_reader.cc
   graph/g2o_writer.cc
   graph/partition.cc
+  graph/robot_graph.cc
   graph/pose_graph.cc
   graph/simulation.cc
   problem/connection_laplacian.cc

@@ -31,6 +31,7 @@ struct SolveCliOptions {
   std::string local_solver = "gradient";
   std::string reference;
   std::string out = "asapp-out";
+  std::string straggle;
   int robot = -1;
   double f_star = 0.0;
   bool have_f_star = false;
@@ -53,7 +54,22 @@ SolveOptions Resolve(SolveCliOptions& o) {
   if (s.executor == ExecutorKind::kMpi || s.executor == ExecutorKind::kLcm)
     throw InvalidInput("the " + o.transport + " transport is not available yet in asapp " ASAPP_VERSION_STRING
                        "; use --transport threads or sim");
-  if (o.robot >= 0) throw InvalidInput("--robot is for --transport lcm only");
+  if (o.robot >= 0 && s.executor != ExecutorKind::kLcm) throw InvalidInput("--robot is for --transport lcm only");
+  s.robot = o.robot;
+  if (!s.robot_graph.empty() && s.executor != ExecutorKind::kMpi && s.executor != ExecutorKind::kLcm)
+    throw InvalidInput("--robot-graph is for --transport mpi or lcm (one robot per process)");
+  if (!o.straggle.empty()) {
+    const std::size_t colon = o.straggle.find(':');
+    char* end_k = nullptr;
+    char* end_f = nullptr;
+    const long k = colon == std::string::npos ? -1 : std::strtol(o.straggle.c_str(), &end_k, 10);
+    const double f = colon == std::string::npos ? 0.0 : std::strtod(o.straggle.c_str() + colon + 1, &end_f);
+    if (colon == std::string::npos || end_k != o.straggle.c_str() + colon || colon == 0 || k < 0 ||
+        end_f != o.straggle.c_str() + o.straggle.size() || !(f >= 1.0))
+      throw InvalidInput("expected --straggle K:F (robot K, slow-down factor F >= 1, e.g. 2:10), found '" + o.straggle + "'");
+    s.straggle_robot = static_cast<int>(k);
+    s.straggle_factor = f;
+  }
   if (o.init == "odometry") {
     s.init = InitMethod::kOdometry;
   } else if (o.init == "spanning-tree") {
@@ -175,6 +191,10 @@ void RegisterSolveCommand(CLI::App& app, const GlobalOptions& /*global*/, Comman
   cmd->add_option("--transport", o->transport, "Executor: sim (virtual time), threads, mpi, lcm")->capture_default_str();
   cmd->add_option("--robots", o->solve.robots, "Team size")->capture_default_str();
   cmd->add_option("--robot", o->robot, "This process's robot (lcm only)");
+  cmd->add_option("--robot-graph", o->solve.robot_graph,
+                  "This robot's own part only (mpi, lcm): its measurements and inter-robot edges, symbol keys")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--straggle", o->straggle, "K:F slows robot K's updates by the factor F (tests, benchmarks)");
   cmd->add_option("--rank", o->solve.rank, "Relaxation rank r")->capture_default_str();
   cmd->add_option("--init", o->init, "Initialisation: odometry, spanning-tree, chordal")->capture_default_str();
   cmd->add_option("--initial", o->initial, "Warm start from an estimate (g2o VERTEX lines)")->check(CLI::ExistingFile);

@@ -15,7 +15,7 @@ void SleepFor(double seconds) {
 
 }  // namespace
 
-AgentLoopOptions LoopOptionsFrom(const SolveOptions& o, bool own_stop) {
+AgentLoopOptions LoopOptionsFrom(const SolveOptions& o, int robot, bool own_stop) {
   AgentLoopOptions l;
   l.rate_hz = o.rate_hz;
   l.comm_period = o.comm_period;
@@ -24,6 +24,7 @@ AgentLoopOptions LoopOptionsFrom(const SolveOptions& o, bool own_stop) {
   l.max_updates = o.max_updates;
   l.seed = o.seed;
   l.own_stop = own_stop;
+  if (robot == o.straggle_robot) l.straggle = o.straggle_factor;
   return l;
 }
 

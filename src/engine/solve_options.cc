@@ -51,6 +51,10 @@ bool SolveOptions::IsValid(std::string* error) const {
   if (!(status_period > 0.0)) return Fail(error, "status period must be > 0");
   if (!(trace_period > 0.0) || !std::isfinite(trace_period)) return Fail(error, "--trace-period must be > 0");
   if (f_star && !std::isfinite(*f_star)) return Fail(error, "--f-star must be finite");
+  if (!(straggle_factor >= 1.0) || !std::isfinite(straggle_factor))
+    return Fail(error, "--straggle K:F needs a factor F >= 1, got " + std::to_string(straggle_factor));
+  if (straggle_robot >= robots) return Fail(error, "--straggle names robot " + std::to_string(straggle_robot) + " of a team of " + std::to_string(robots));
+  if (robot >= robots) return Fail(error, "--robot " + std::to_string(robot) + " is not in a team of " + std::to_string(robots) + " (robots are 0.." + std::to_string(robots - 1) + ")");
   return true;
 }
 

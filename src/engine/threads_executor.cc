@@ -19,7 +19,6 @@ void RunThreads(Team& team, const SolveOptions& options, const ProgressCallback&
   std::atomic<std::uint64_t> team_updates{0};
   std::atomic<bool> stop{false};
   const WallTimer timer;
-  const AgentLoopOptions loop = LoopOptionsFrom(options, /*own_stop=*/false);
   AgentLoopHooks hooks;
   hooks.stop = &stop;
   hooks.team_updates = &team_updates;
@@ -27,7 +26,8 @@ void RunThreads(Team& team, const SolveOptions& options, const ProgressCallback&
   for (int a = 0; a < n; ++a) {
     Transport* endpoint = endpoints[static_cast<std::size_t>(a)].get();
     Agent* agent = &team.agent(a);
-    threads.emplace_back([agent, endpoint, &loop, &hooks] { RunAgentLoop(*agent, *endpoint, loop, hooks); });
+    const AgentLoopOptions loop = LoopOptionsFrom(options, a, /*own_stop=*/false);
+    threads.emplace_back([agent, endpoint, loop, &hooks] { RunAgentLoop(*agent, *endpoint, loop, hooks); });
   }
 
   // Monitor: trace samples, progress, termination.

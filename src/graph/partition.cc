@@ -23,6 +23,15 @@ void FillIndex(Partition& p) {
 
 }  // namespace
 
+Partition PartitionFromOwners(std::vector<int> robot_of_pose, int num_robots) {
+  Partition p;
+  p.num_robots = num_robots;
+  p.robot_of_pose = std::move(robot_of_pose);
+  for (int r : p.robot_of_pose) ASAPP_CHECK(r >= 0 && r < num_robots) << "owner " << r << " out of range";
+  FillIndex(p);
+  return p;
+}
+
 Partition PartitionContiguous(std::size_t num_poses, int num_robots) {
   if (num_robots < 1) throw InvalidInput("expected at least 1 robot, found '" + std::to_string(num_robots) + "'");
   if (static_cast<std::size_t>(num_robots) > num_poses) {

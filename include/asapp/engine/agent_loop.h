@@ -44,7 +44,8 @@ struct AgentLoopOptions {
   bool own_stop = true;               ///< Process mode (see file comment).
   double linger = 0.25;               ///< Process mode: seconds of status after done.
 };
-AgentLoopOptions LoopOptionsFrom(const SolveOptions& options, bool own_stop);
+/// Robot `robot`'s loop options (its --straggle factor included).
+AgentLoopOptions LoopOptionsFrom(const SolveOptions& options, int robot, bool own_stop);
 
 /// What the caller may plug in.
 struct AgentLoopHooks {

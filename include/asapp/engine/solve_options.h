@@ -48,6 +48,10 @@ struct SolveOptions {
   double trace_period = 0.05;     ///< --trace-period: seconds between trace samples
   std::uint64_t seed = 1;         ///< --seed: Poisson clocks, lift
   double progress_period = 1.0;   ///< seconds between progress reports (0 = none)
+  int robot = -1;                 ///< --robot K: this process's robot (lcm; mpi takes it from the rank)
+  std::string robot_graph;        ///< --robot-graph FILE: only this robot's part (mpi, lcm), symbol keys
+  int straggle_robot = -1;        ///< --straggle K:F: robot K's updates are slowed ...
+  double straggle_factor = 1.0;   ///< ... by the factor F >= 1 (tests, benchmarks)
 
   /// False with a reason when a value is out of range or a combination is unsupported.
   bool IsValid(std::string* error) const;

@@ -23,6 +23,9 @@ struct Partition {
   std::vector<char> robot_letters;                    ///< Symbol-key letter per robot, 0 if none.
 };
 
+/// A partition from each pose's owner (every owner in 0..num_robots-1).
+Partition PartitionFromOwners(std::vector<int> robot_of_pose, int num_robots);
+
 /// Splits indices 0..n-1 into `num_robots` contiguous blocks whose sizes differ by at most one
 /// (the paper's setup). Throws InvalidInput unless 1 <= num_robots <= num_poses.
 Partition PartitionContiguous(std::size_t num_poses, int num_robots);

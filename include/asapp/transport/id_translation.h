@@ -1,0 +1,43 @@
+/// \file
+/// IdTranslatingTransport: a Transport decorator for executors whose robots live in different
+/// processes (mpi, lcm). Agents name poses by index into their process's PoseGraph; processes
+/// that read different files (--robot-graph) index differently, so on the wire poses are named by
+/// vertex id (the g2o id or symbol key). Outgoing separators are translated index -> id, incoming
+/// ones id -> index; a message naming an id the graph does not have is dropped and counted.
+#ifndef ASAPP_TRANSPORT_ID_TRANSLATION_H_
+#define ASAPP_TRANSPORT_ID_TRANSLATION_H_
+
+#include <cstdint>
+
+#include "asapp/graph/pose_graph.h"
+#include "asapp/transport/transport.h"
+
+namespace asapp {
+
+/// See file comment. `inner` and `graph` must outlive it.
+class IdTranslatingTransport : public Transport, private MessageHandler {
+ public:
+  IdTranslatingTransport(Transport& inner, const PoseGraph& graph);
+
+  void PublishSeparators(const SeparatorMessage& message) override;
+  void PublishStatus(const StatusMessage& message) override { inner_.PublishStatus(message); }
+  void Poll(MessageHandler& handler) override;
+  double Now() const override { return inner_.Now(); }
+
+  /// Received separator messages dropped because they named an unknown vertex id.
+  std::uint64_t dropped() const { return dropped_; }
+
+ private:
+  void OnSeparators(const SeparatorMessage& message) override;
+  void OnStatus(const StatusMessage& message) override;
+
+  Transport& inner_;
+  const PoseGraph& graph_;
+  MessageHandler* target_ = nullptr;
+  SeparatorMessage scratch_;  // reused: no allocation once sized
+  std::uint64_t dropped_ = 0;
+};
+
+}  // namespace asapp
+
+#endif  // ASAPP_TRANSPORT_ID_TRANSLATION_H_
