@@ -8,3 +8,9 @@ target_sources(asapp PRIVATE
   team.cc
   threads_executor.cc
 )
+if(ASAPP_WITH_MPI)
+  target_sources(asapp PRIVATE
+    mpi_executor.cc
+    mpi_snapshot.cc
+  )
+endif()

@@ -1,0 +1,57 @@
+/// \file
+/// SolveMpi: the `mpi` executor, one robot per MPI rank (rank K runs robot K).
+///
+/// Start-up (collective): check ranks == robots, build this rank's RobotView (from the whole graph,
+/// or from its per-robot graph), share the step inputs (MPI_Allreduce max), broadcast the lift
+/// from rank 0, initialise the agent, open the RMA windows (MpiTransport, snapshot window), and
+/// barrier to a common clock zero. Then every rank runs RunAgentLoop in process mode with no
+/// collective call until its loop ends (convergence, limits, a stop request from any rank).
+/// End (collective): rank 0 gathers every robot's lifted poses (by vertex id), telemetry and
+/// loop outcome and fills the SolveResult exactly like the in-process executors (FinishResult).
+/// While tracing, each rank refreshes its block of a snapshot window every trace period and a
+/// sampler thread on rank 0 reads all blocks and evaluates the global metrics.
+#ifndef ASAPP_ENGINE_MPI_EXECUTOR_H_
+#define ASAPP_ENGINE_MPI_EXECUTOR_H_
+
+#include <mpi.h>
+
+#include <atomic>
+#include <string>
+
+#include "asapp/engine/executors.h"
+#include "asapp/transport/mpi/mpi_transport.h"
+
+namespace asapp {
+
+/// What one rank brings to an MPI solve.
+struct MpiSolveInput {
+  /// The whole graph: on every rank without robot_graph; on rank 0 always (evaluation, outputs).
+  const PoseGraph* graph = nullptr;
+  /// This rank's per-robot graph (--robot-graph), or null to cut the part from `graph`.
+  const PoseGraph* robot_graph = nullptr;
+  /// Warm start in the order of the graph this rank optimises (robot_graph or graph), or null.
+  const Poses* warm_start = nullptr;
+};
+
+/// Options of the mpi executor beyond SolveOptions.
+struct MpiExecutorOptions {
+  mpi::MpiTransportOptions transport;
+};
+
+/// Thrown (on every rank alike) when the number of ranks differs from options.robots.
+class MpiUsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// See file comment. Collective over `comm`. Rank 0's result is complete; other ranks get only
+/// termination, message and their own robot report. Setup failures on any rank give every rank
+/// kFailed with the first failing rank's message. Throws MpiUsageError for ranks != robots and
+/// InvalidInput for bad options (the same on every rank).
+SolveResult SolveMpi(MPI_Comm comm, const MpiSolveInput& input, const SolveOptions& options,
+                     const MpiExecutorOptions& mpi_options, const ProgressCallback& progress = {},
+                     const std::atomic<bool>* interrupt = nullptr);
+
+}  // namespace asapp
+
+#endif  // ASAPP_ENGINE_MPI_EXECUTOR_H_

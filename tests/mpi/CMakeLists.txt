@@ -1,0 +1,45 @@
+# MPI transport tests (label mpi). Two kinds:
+# - programs launched by mpiexec on N ranks (asapp_add_mpi_test): every rank runs the gtest
+#   cases, the exit code is combined over ranks (mpi_gtest_main.cc);
+# - ordinary gtest programs that run `mpiexec ... asapp solve --transport mpi` and check its
+#   outputs against the sim executor / the certified optimum (mpi_solve_test.cc).
+# Launcher flags come from the environment (ASAPP_MPI_TEST_ENV) or MPIEXEC_PREFLAGS, never from code:
+# as root Open MPI needs OMPI_ALLOW_RUN_AS_ROOT*, on 2 cores the 3- and 5-rank runs need
+# oversubscription, and one-host one-sided traffic should use osc sm (DESIGN.md).
+set(ASAPP_MPI_TEST_ENV
+  OMPI_ALLOW_RUN_AS_ROOT=1
+  OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+  OMPI_MCA_osc=sm
+  OMPI_MCA_rmaps_base_oversubscribe=1
+  OMP_NUM_THREADS=1
+  ASAPP_MPIEXEC=${MPIEXEC_EXECUTABLE}
+  "ASAPP_MPIEXEC_PREFLAGS=${MPIEXEC_PREFLAGS}")
+
+add_library(asapp_mpi_gtest_main STATIC mpi_gtest_main.cc)
+target_link_libraries(asapp_mpi_gtest_main PUBLIC asapp_testing GTest::gtest)
+
+# asapp_add_mpi_test(<name> NP <ranks> SOURCES <files...> [TIMEOUT <s>])
+function(asapp_add_mpi_test name)
+  cmake_parse_arguments(T "" "NP;TIMEOUT" "SOURCES" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE asapp_mpi_gtest_main)
+  asapp_target_warnings(${name})
+  separate_arguments(_pre UNIX_COMMAND "${MPIEXEC_PREFLAGS}")
+  separate_arguments(_post UNIX_COMMAND "${MPIEXEC_POSTFLAGS}")
+  add_test(NAME ${name}
+    COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${T_NP} ${_pre} $<TARGET_FILE:${name}> ${_post})
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 120)
+  endif()
+  set_tests_properties(${name} PROPERTIES TIMEOUT ${T_TIMEOUT} LABELS mpi PROCESSORS 2
+    ENVIRONMENT "${ASAPP_MPI_TEST_ENV}")
+endfunction()
+
+asapp_add_mpi_test(mpi_seqlock_window_test NP 2 SOURCES seqlock_window_test.cc TIMEOUT 120)
+asapp_add_mpi_test(mpi_busy_owner_test NP 2 SOURCES busy_owner_test.cc TIMEOUT 60)
+
+add_library(asapp_mpi_test_util STATIC mpi_test_util.cc)
+target_link_libraries(asapp_mpi_test_util PUBLIC asapp_testing)
+asapp_add_test(mpi_solve_test SOURCES mpi_solve_test.cc LABELS mpi TIMEOUT 300 ENVIRONMENT "${ASAPP_MPI_TEST_ENV}")
+target_link_libraries(mpi_solve_test PRIVATE asapp_mpi_test_util nlohmann_json::nlohmann_json)
+set_tests_properties(mpi_solve_test PROPERTIES PROCESSORS 2)

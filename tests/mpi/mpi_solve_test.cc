@@ -1,0 +1,247 @@
+// `mpiexec -n N asapp solve ... --transport mpi` end to end: convergence to the sim executor's
+// optimum (and the certified f*) on 2, 3 and 5 ranks oversubscribed on 2 cores, summary.json
+// with the in-process keys, per-robot graph files, the straggler ratio, --comm-period/--latency,
+// ranks != robots, a missing file on one rank, and Ctrl-C. Every run has a deadline.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "asapp/engine/executors.h"
+#include "asapp/graph/g2o_io.h"
+#include "asapp/graph/robot_graph.h"
+#include "asapp/solver/certifying_solver.h"
+#include "mpi_test_util.h"
+
+namespace asapp {
+namespace {
+
+constexpr double kGradTol = 1e-4;          // distributed stop, as the threads executor's test
+constexpr double kTimeLimitS = 40.0;       // wall cap of one convergence run
+constexpr double kGradnormBound = 2e-3;    // global gradnorm at the end
+constexpr double kCostAgreement = 1e-6;    // relative, mpi against sim
+constexpr double kGapBound = 1e-5;         // relative optimality gap against the certified f*
+constexpr double kStraggleFactor = 10.0;
+constexpr double kStraggleRatio = 5.0;     // others must do >= this many times the straggler's updates
+constexpr double kInterruptAfterS = 2.0;
+constexpr double kDeadlineS = 150.0;
+
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+nlohmann::json Summary(const std::string& out) { return nlohmann::json::parse(Slurp(out + "/summary.json")); }
+
+/// Key paths of a summary (arrays by their first element), to compare executors' schemas.
+void Keys(const nlohmann::json& j, const std::string& prefix, std::set<std::string>* out) {
+  if (j.is_object()) {
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      out->insert(prefix + it.key());
+      Keys(it.value(), prefix + it.key() + ".", out);
+    }
+  } else if (j.is_array() && !j.empty()) {
+    Keys(j.front(), prefix + "[].", out);
+  }
+}
+
+/// A team graph of `robots` x 20 poses (symbol keys), made by `asapp simulate`.
+std::string SimulatedGraph(int robots) {
+  const std::string dir = testing::TempDir() + "/sim" + std::to_string(robots);
+  const testing::CommandResult r = testing::RunCli({"simulate", "--robots", std::to_string(robots), "--poses-per-robot",
+                                                    "20", "--seed", "11", "--out", dir, "--quiet"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  return dir + "/graph.g2o";
+}
+
+struct Reference {
+  double f_star = 0.0;
+  SolveResult sim;
+};
+
+Reference ReferenceFor(const std::string& path, int robots) {
+  const PoseGraph graph = ReadG2o(path);
+  Reference ref;
+  const CertifySummary c = SolveCertified(graph, CertifyOptions{});
+  EXPECT_TRUE(c.certified);
+  ref.f_star = c.f_star;
+  SolveOptions o;
+  o.executor = ExecutorKind::kSim;
+  o.robots = robots;
+  o.grad_tol = kGradTol;
+  o.time_limit = 200.0;
+  o.progress_period = 0.0;
+  ref.sim = SolveInProcess(graph, o, nullptr);
+  EXPECT_EQ(TerminationName(ref.sim.termination), "converged") << ref.sim.message;
+  return ref;
+}
+
+std::vector<std::string> SolveArgs(const std::string& graph, int robots, const std::string& out) {
+  return {"solve", graph, "--transport", "mpi", "--robots", std::to_string(robots), "--grad-tol",
+          std::to_string(kGradTol), "--time-limit", std::to_string(kTimeLimitS), "--out", out, "--quiet"};
+}
+
+void ExpectConverged(const nlohmann::json& s, const Reference& ref, int robots) {
+  EXPECT_EQ(s["executor"], "mpi");
+  EXPECT_EQ(s["termination"], "converged") << s.dump(1);
+  EXPECT_LT(s["gradnorm"].get<double>(), kGradnormBound);
+  EXPECT_NEAR(s["cost"].get<double>(), ref.sim.cost, kCostAgreement * ref.sim.cost);
+  EXPECT_NEAR(s["lifted_cost"].get<double>(), ref.sim.lifted_cost, kCostAgreement * ref.sim.lifted_cost);
+  EXPECT_LT(s["optimality_gap"].get<double>(), kGapBound * ref.f_star);
+  ASSERT_EQ(s["robots"].size(), static_cast<std::size_t>(robots));
+  for (const auto& r : s["robots"]) {
+    EXPECT_GT(r["updates"].get<double>(), 0);
+    EXPECT_GT(r["messages_received"].get<double>(), 0);
+  }
+}
+
+class MpiSolveConverges : public ::testing::TestWithParam<int> {};
+
+TEST_P(MpiSolveConverges, ToTheSimOptimum) {
+  ASAPP_MPI_OR_SKIP();
+  const int robots = GetParam();
+  const std::string graph = robots == 3 ? testing::DataPath("sim3_small/graph.g2o") : SimulatedGraph(robots);
+  const Reference ref = ReferenceFor(graph, robots);
+  const std::string out = testing::TempDir() + "/mpi" + std::to_string(robots);
+  std::vector<std::string> args = SolveArgs(graph, robots, out);
+  args.insert(args.end(), {"--f-star", std::to_string(ref.f_star)});
+  const auto start = std::chrono::steady_clock::now();
+  const testing::CommandResult r = testing::RunMpi(robots, args, kDeadlineS);
+  ::testing::Test::RecordProperty(
+      "wall_s", std::to_string(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json s = Summary(out);
+  ExpectConverged(s, ref, robots);
+  EXPECT_TRUE(std::filesystem::exists(out + "/solution.g2o"));
+  EXPECT_TRUE(std::filesystem::exists(out + "/trace.csv"));
+  for (int k = 0; k < robots; ++k) EXPECT_TRUE(std::filesystem::exists(out + "/robot_" + std::to_string(k) + ".tum"));
+  ::testing::Test::RecordProperty("seconds_optimize", std::to_string(s["seconds"]["optimize"].get<double>()));
+}
+
+INSTANTIATE_TEST_SUITE_P(Ranks, MpiSolveConverges, ::testing::Values(2, 3, 5));
+
+TEST(MpiSolve, SummaryHasTheInProcessKeys) {
+  ASAPP_MPI_OR_SKIP();
+  const std::string graph = testing::DataPath("sim3_small/graph.g2o");
+  const std::string dir = testing::TempDir();
+  const testing::CommandResult threads = testing::RunCli(
+      {"solve", graph, "--robots", "3", "--time-limit", "1", "--out", dir + "/threads", "--quiet"});
+  ASSERT_EQ(threads.exit_code, 0) << threads.err;
+  const testing::CommandResult mpi =
+      testing::RunMpi(3, {"solve", graph, "--transport", "mpi", "--robots", "3", "--time-limit", "1", "--out",
+                          dir + "/mpi", "--quiet"},
+                      kDeadlineS);
+  ASSERT_EQ(mpi.exit_code, 0) << mpi.err;
+  std::set<std::string> a, b;
+  Keys(Summary(dir + "/threads"), "", &a);
+  Keys(Summary(dir + "/mpi"), "", &b);
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(Summary(dir + "/mpi")["executor"], "mpi");
+}
+
+TEST(MpiSolve, PerRobotGraphFilesConvergeToTheSameOptimum) {
+  ASAPP_MPI_OR_SKIP();
+  const std::string path = testing::DataPath("sim3_small/graph.g2o");
+  const PoseGraph graph = ReadG2o(path);
+  const Partition partition = PartitionByRobotLetters(graph, 3);
+  const std::string dir = testing::TempDir();
+  for (int k = 0; k < 3; ++k) WriteG2o(dir + "/robot_" + std::to_string(k) + ".g2o", ExtractRobotGraph(graph, partition, k));
+  const Reference ref = ReferenceFor(path, 3);
+  std::vector<std::string> args = SolveArgs(path, 3, dir + "/out");
+  args.insert(args.end(), {"--robot-graph", dir + "/robot_{robot}.g2o", "--f-star", std::to_string(ref.f_star)});
+  const testing::CommandResult r = testing::RunMpi(3, args, kDeadlineS);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ExpectConverged(Summary(dir + "/out"), ref, 3);
+}
+
+TEST(MpiSolve, MissingRobotGraphOnOneRankFailsEveryRankCleanly) {
+  ASAPP_MPI_OR_SKIP();
+  const std::string path = testing::DataPath("sim3_small/graph.g2o");
+  const PoseGraph graph = ReadG2o(path);
+  const Partition partition = PartitionByRobotLetters(graph, 3);
+  const std::string dir = testing::TempDir();
+  for (int k = 0; k < 2; ++k) WriteG2o(dir + "/robot_" + std::to_string(k) + ".g2o", ExtractRobotGraph(graph, partition, k));
+  std::vector<std::string> args = SolveArgs(path, 3, dir + "/out");
+  args.insert(args.end(), {"--robot-graph", dir + "/robot_{robot}.g2o"});
+  const testing::CommandResult r = testing::RunMpi(3, args, 60.0);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("rank 2"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("robot_2.g2o"), std::string::npos) << r.err;
+}
+
+TEST(MpiSolve, RanksDifferentFromRobotsIsBadUsage) {
+  ASAPP_MPI_OR_SKIP();
+  const testing::CommandResult r = testing::RunMpi(
+      2, {"solve", testing::DataPath("sim3_small/graph.g2o"), "--transport", "mpi", "--robots", "3", "--quiet"}, 60.0);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("ranks"), std::string::npos) << r.err;
+}
+
+TEST(MpiSolve, AStragglerDoesNotSlowTheOthers) {
+  ASAPP_MPI_OR_SKIP();
+  const std::string out = testing::TempDir() + "/out";
+  const testing::CommandResult r = testing::RunMpi(
+      3, {"solve", testing::DataPath("sim3_small/graph.g2o"), "--transport", "mpi", "--robots", "3", "--rate", "0",
+          "--straggle", "1:" + std::to_string(kStraggleFactor), "--grad-tol", "1e-12", "--time-limit", "3",
+          "--trace-period", "0", "--out", out, "--quiet"},
+      kDeadlineS);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json s = Summary(out);
+  const double straggler = s["robots"][1]["updates"].get<double>();
+  ASSERT_GT(straggler, 0);
+  for (int k : {0, 2}) {
+    const double ratio = s["robots"][k]["updates"].get<double>() / straggler;
+    ::testing::Test::RecordProperty("ratio_" + std::to_string(k), std::to_string(ratio));
+    EXPECT_GE(ratio, kStraggleRatio) << "robot " << k << " vs the straggler: " << s["robots"].dump();
+  }
+}
+
+TEST(MpiSolve, CommPeriodAndLatencyDelayTheCopies) {
+  ASAPP_MPI_OR_SKIP();
+  constexpr double kLatency = 0.02;
+  const std::string out = testing::TempDir() + "/out";
+  const testing::CommandResult r = testing::RunMpi(
+      3, {"solve", testing::DataPath("sim3_small/graph.g2o"), "--transport", "mpi", "--robots", "3", "--comm-period",
+          "0.01", "--latency", std::to_string(kLatency), "--time-limit", "3", "--out", out, "--quiet"},
+      kDeadlineS);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json s = Summary(out);
+  EXPECT_DOUBLE_EQ(s["options"]["latency"].get<double>(), kLatency);
+  for (const auto& robot : s["robots"]) {
+    EXPECT_GT(robot["updates"].get<double>(), 0);
+    // Every copy a robot used was at least the latency old when used.
+    EXPECT_GE(robot["staleness_s"]["median"].get<double>(), kLatency) << robot.dump();
+  }
+  EXPECT_LT(s["gradnorm"].get<double>(), s["initial_gradnorm"].get<double>());
+}
+
+TEST(MpiSolve, CtrlCStopsEveryRankAndWritesTheSolution) {
+  ASAPP_MPI_OR_SKIP();
+  const std::string out = testing::TempDir() + "/out";
+  const testing::MpiJob job = testing::SpawnMpi(
+      3, {"solve", testing::DataPath("sim3_small/graph.g2o"), "--transport", "mpi", "--robots", "3", "--grad-tol",
+          "1e-12", "--time-limit", "60", "--out", out, "--quiet"});
+  std::this_thread::sleep_for(std::chrono::duration<double>(kInterruptAfterS));
+  ::kill(job.pid, SIGINT);  // what Ctrl-C delivers to mpiexec
+  const auto start = std::chrono::steady_clock::now();
+  const testing::CommandResult r = testing::WaitMpi(job, 30.0);
+  const double stop_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ::testing::Test::RecordProperty("stop_s", std::to_string(stop_s));
+  EXPECT_EQ(r.exit_code, 130) << r.err;
+  ASSERT_TRUE(std::filesystem::exists(out + "/summary.json")) << r.err;
+  const nlohmann::json s = Summary(out);
+  EXPECT_EQ(s["termination"], "interrupted");
+  const PoseGraph graph = ReadG2o(testing::DataPath("sim3_small/graph.g2o"));
+  EXPECT_EQ(ReadG2oEstimate(out + "/solution.g2o", graph).size(), graph.num_poses());
+}
+
+}  // namespace
+}  // namespace asapp
