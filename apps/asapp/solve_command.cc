@@ -196,7 +196,7 @@ void RegisterSolveCommand(CLI::App& app, const GlobalOptions& /*global*/, Comman
   cmd->add_option("--robot", o->robot, "This process's robot (lcm only)");
   cmd->add_option("--robot-graph", o->solve.robot_graph,
                   "This robot's own part only (mpi, lcm): its measurements and inter-robot edges, symbol keys")
-      ->check(CLI::ExistingFile);
+      ->check(RobotGraphPathCheck());
   cmd->add_option("--straggle", o->straggle, "K:F slows robot K's updates by the factor F (tests, benchmarks)");
   cmd->add_option("--rank", o->solve.rank, "Relaxation rank r")->capture_default_str();
   cmd->add_option("--init", o->init, "Initialisation: odometry, spanning-tree, chordal")->capture_default_str();

@@ -28,6 +28,15 @@ void AddMpiFlags(CLI::App* solve, MpiCliFlags* flags) {
       ->capture_default_str();
 }
 
+CLI::Validator RobotGraphPathCheck() {
+  return CLI::Validator(
+      [](std::string& path) -> std::string {
+        if (path.find("{robot}") != std::string::npos) return {};
+        return CLI::ExistingFile(path);
+      },
+      "FILE");
+}
+
 #if !ASAPP_WITH_MPI
 int RunSolveMpi(const MpiSolveRequest&) {
   throw InvalidInput("this build of asapp has no MPI transport (configured with -DASAPP_WITH_MPI=OFF)");

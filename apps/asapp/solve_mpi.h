@@ -15,6 +15,10 @@ struct MpiCliFlags {
 };
 void AddMpiFlags(CLI::App* solve, MpiCliFlags* flags);
 
+/// --robot-graph: an existing file, or (mpi) a pattern whose "{robot}" each rank replaces by its
+/// rank (every rank gets the same command line); RunSolveMpi reports a missing file per rank.
+CLI::Validator RobotGraphPathCheck();
+
 /// What RunSolveMpi needs from the solve command line.
 struct MpiSolveRequest {
   std::string graph, initial, reference, out;

@@ -17,15 +17,28 @@ void IdTranslatingTransport::Poll(MessageHandler& handler) {
 }
 
 void IdTranslatingTransport::OnSeparators(const SeparatorMessage& message) {
+  // Keep the blocks of poses this graph knows: a per-robot graph holds only the neighbour poses
+  // of its own shared edges, while a sender publishes all of its separators.
+  const Index b = static_cast<Index>(message.d + 1);
   scratch_ = message;
-  for (std::uint64_t& p : scratch_.poses) {
-    const long index = graph_.IndexOf(p);
+  scratch_.poses.clear();
+  Index kept = 0;
+  for (std::size_t k = 0; k < message.poses.size(); ++k) {
+    const long index = graph_.IndexOf(message.poses[k]);
     if (index < 0) {
-      ++dropped_;
-      return;
+      ++unknown_poses_;
+      continue;
     }
-    p = static_cast<std::uint64_t>(index);
+    if (static_cast<Index>(k) != kept && (static_cast<Index>(k) + 1) * b <= message.values.cols())
+      scratch_.values.middleCols(kept * b, b) = message.values.middleCols(static_cast<Index>(k) * b, b);
+    scratch_.poses.push_back(static_cast<std::uint64_t>(index));
+    ++kept;
   }
+  if (kept == 0 && !message.poses.empty()) {
+    ++dropped_;
+    return;
+  }
+  if (kept * b <= scratch_.values.cols()) scratch_.values.conservativeResize(Eigen::NoChange, kept * b);
   target_->OnSeparators(scratch_);
 }
 

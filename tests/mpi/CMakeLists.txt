@@ -43,3 +43,10 @@ target_link_libraries(asapp_mpi_test_util PUBLIC asapp_testing)
 asapp_add_test(mpi_solve_test SOURCES mpi_solve_test.cc LABELS mpi TIMEOUT 300 ENVIRONMENT "${ASAPP_MPI_TEST_ENV}")
 target_link_libraries(mpi_solve_test PRIVATE asapp_mpi_test_util nlohmann_json::nlohmann_json)
 set_tests_properties(mpi_solve_test PROPERTIES PROCESSORS 2)
+
+# Across hosts: network namespaces as hosts, traffic over TCP (needs root; skips otherwise).
+add_test(NAME mpi_cross_host_test
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cross_host_test.sh $<TARGET_FILE:asapp_cli>
+          $<TARGET_FILE:mpi_busy_owner_test> ${PROJECT_SOURCE_DIR}/data)
+set_tests_properties(mpi_cross_host_test PROPERTIES LABELS mpi TIMEOUT 300 SKIP_RETURN_CODE 77 PROCESSORS 2
+  ENVIRONMENT "${ASAPP_MPI_TEST_ENV}")

@@ -54,8 +54,8 @@ void Keys(const nlohmann::json& j, const std::string& prefix, std::set<std::stri
 }
 
 /// A team graph of `robots` x 20 poses (symbol keys), made by `asapp simulate`.
-std::string SimulatedGraph(int robots) {
-  const std::string dir = testing::TempDir() + "/sim" + std::to_string(robots);
+std::string SimulatedGraph(int robots, const std::string& tmp) {
+  const std::string dir = tmp + "/sim" + std::to_string(robots);
   const testing::CommandResult r = testing::RunCli({"simulate", "--robots", std::to_string(robots), "--poses-per-robot",
                                                     "20", "--seed", "11", "--out", dir, "--quiet"});
   EXPECT_EQ(r.exit_code, 0) << r.err;
@@ -108,9 +108,10 @@ class MpiSolveConverges : public ::testing::TestWithParam<int> {};
 TEST_P(MpiSolveConverges, ToTheSimOptimum) {
   ASAPP_MPI_OR_SKIP();
   const int robots = GetParam();
-  const std::string graph = robots == 3 ? testing::DataPath("sim3_small/graph.g2o") : SimulatedGraph(robots);
+  const std::string tmp = testing::TempDir();
+  const std::string graph = robots == 3 ? testing::DataPath("sim3_small/graph.g2o") : SimulatedGraph(robots, tmp);
   const Reference ref = ReferenceFor(graph, robots);
-  const std::string out = testing::TempDir() + "/mpi" + std::to_string(robots);
+  const std::string out = tmp + "/mpi" + std::to_string(robots);
   std::vector<std::string> args = SolveArgs(graph, robots, out);
   args.insert(args.end(), {"--f-star", std::to_string(ref.f_star)});
   const auto start = std::chrono::steady_clock::now();
@@ -191,7 +192,7 @@ TEST(MpiSolve, AStragglerDoesNotSlowTheOthers) {
   const testing::CommandResult r = testing::RunMpi(
       3, {"solve", testing::DataPath("sim3_small/graph.g2o"), "--transport", "mpi", "--robots", "3", "--rate", "0",
           "--straggle", "1:" + std::to_string(kStraggleFactor), "--grad-tol", "1e-12", "--time-limit", "3",
-          "--trace-period", "0", "--out", out, "--quiet"},
+          "--trace-period", "1", "--out", out, "--quiet"},
       kDeadlineS);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json s = Summary(out);
@@ -223,24 +224,47 @@ TEST(MpiSolve, CommPeriodAndLatencyDelayTheCopies) {
   EXPECT_LT(s["gradnorm"].get<double>(), s["initial_gradnorm"].get<double>());
 }
 
-TEST(MpiSolve, CtrlCStopsEveryRankAndWritesTheSolution) {
-  ASAPP_MPI_OR_SKIP();
-  const std::string out = testing::TempDir() + "/out";
-  const testing::MpiJob job = testing::SpawnMpi(
-      3, {"solve", testing::DataPath("sim3_small/graph.g2o"), "--transport", "mpi", "--robots", "3", "--grad-tol",
-          "1e-12", "--time-limit", "60", "--out", out, "--quiet"});
-  std::this_thread::sleep_for(std::chrono::duration<double>(kInterruptAfterS));
-  ::kill(job.pid, SIGINT);  // what Ctrl-C delivers to mpiexec
-  const auto start = std::chrono::steady_clock::now();
-  const testing::CommandResult r = testing::WaitMpi(job, 30.0);
-  const double stop_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  ::testing::Test::RecordProperty("stop_s", std::to_string(stop_s));
-  EXPECT_EQ(r.exit_code, 130) << r.err;
+void ExpectInterruptedSolution(const std::string& out, const testing::CommandResult& r) {
   ASSERT_TRUE(std::filesystem::exists(out + "/summary.json")) << r.err;
   const nlohmann::json s = Summary(out);
   EXPECT_EQ(s["termination"], "interrupted");
   const PoseGraph graph = ReadG2o(testing::DataPath("sim3_small/graph.g2o"));
   EXPECT_EQ(ReadG2oEstimate(out + "/solution.g2o", graph).size(), graph.num_poses());
+  for (const auto& robot : s["robots"]) EXPECT_GT(robot["updates"].get<double>(), 0);
+}
+
+std::vector<std::string> LongRun(const std::string& out) {
+  return {"solve", testing::DataPath("sim3_small/graph.g2o"), "--transport", "mpi", "--robots", "3", "--grad-tol",
+          "1e-12", "--time-limit", "60", "--out", out, "--quiet"};
+}
+
+// Ctrl-C reaches mpiexec, which (Open MPI) sends SIGTERM to every rank and SIGKILL 1 s later, and
+// exits 1 whatever the ranks return; the ranks must stop and rank 0 write the solution in time.
+TEST(MpiSolve, CtrlCOnMpiexecStopsEveryRankAndWritesTheSolution) {
+  ASAPP_MPI_OR_SKIP();
+  const std::string out = testing::TempDir() + "/out";
+  const testing::MpiJob job = testing::SpawnMpi(3, LongRun(out));
+  std::this_thread::sleep_for(std::chrono::duration<double>(kInterruptAfterS));
+  ::kill(job.pid, SIGINT);
+  const testing::CommandResult r = testing::WaitMpi(job, 30.0);
+  EXPECT_NE(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.exit_code, 137) << r.err;  // not our deadline kill
+  ExpectInterruptedSolution(out, r);
+}
+
+// A stop signal that reaches one rank only (kill -TERM / -INT of that process) stops the whole
+// team through the status windows; every rank exits 130 (INTERFACES.md).
+TEST(MpiSolve, StopSignalOnOneRankStopsEveryRankWithExit130) {
+  ASAPP_MPI_OR_SKIP();
+  const std::string out = testing::TempDir() + "/out";
+  const testing::MpiJob job = testing::SpawnMpi(3, LongRun(out));
+  std::this_thread::sleep_for(std::chrono::duration<double>(kInterruptAfterS));
+  const std::vector<pid_t> ranks = testing::DescendantsNamed(job.pid, "asapp");
+  ASSERT_EQ(ranks.size(), 3u);
+  ::kill(ranks.back(), SIGTERM);
+  const testing::CommandResult r = testing::WaitMpi(job, 30.0);
+  EXPECT_EQ(r.exit_code, 130) << r.err;
+  ExpectInterruptedSolution(out, r);
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -92,6 +93,41 @@ CommandResult WaitMpi(const MpiJob& job, double deadline_s) {
   fs::remove(job.out_path);
   fs::remove(job.err_path);
   return result;
+}
+
+std::vector<pid_t> DescendantsNamed(pid_t root, const std::string& name) {
+  // parent of every process, from /proc/PID/stat ("pid (comm) state ppid ...")
+  std::vector<std::pair<pid_t, pid_t>> parent;
+  std::vector<std::pair<pid_t, std::string>> comm;
+  for (const auto& entry : fs::directory_iterator("/proc")) {
+    const std::string id = entry.path().filename().string();
+    if (id.empty() || id.find_first_not_of("0123456789") != std::string::npos) continue;
+    const std::string stat = Slurp(entry.path().string() + "/stat");
+    const std::size_t open = stat.find('('), close = stat.rfind(')');
+    if (open == std::string::npos || close == std::string::npos) continue;
+    std::istringstream rest(stat.substr(close + 2));
+    std::string state;
+    long ppid = 0;
+    rest >> state >> ppid;
+    const pid_t pid = static_cast<pid_t>(std::stol(id));
+    parent.emplace_back(pid, static_cast<pid_t>(ppid));
+    comm.emplace_back(pid, stat.substr(open + 1, close - open - 1));
+  }
+  auto below = [&](pid_t p) {
+    for (int depth = 0; depth < 16 && p > 1; ++depth) {
+      pid_t up = 0;
+      for (const auto& [child, par] : parent)
+        if (child == p) up = par;
+      if (up == root) return true;
+      p = up;
+    }
+    return false;
+  };
+  std::vector<pid_t> out;
+  for (const auto& [pid, c] : comm)
+    if (c == name && below(pid)) out.push_back(pid);
+  std::sort(out.begin(), out.end());
+  return out;
 }
 
 CommandResult RunMpi(int ranks, const std::vector<std::string>& args, double deadline_s) {

@@ -39,6 +39,9 @@ CommandResult WaitMpi(const MpiJob& job, double deadline_s);
 /// SpawnMpi + WaitMpi.
 CommandResult RunMpi(int ranks, const std::vector<std::string>& args, double deadline_s = 120.0);
 
+/// Processes below `root` (children, grandchildren, ...) whose command name is `name`, by pid.
+std::vector<pid_t> DescendantsNamed(pid_t root, const std::string& name);
+
 }  // namespace asapp::testing
 
 #endif  // ASAPP_TESTS_MPI_MPI_TEST_UTIL_H_

@@ -3,7 +3,9 @@
 /// processes (mpi, lcm). Agents name poses by index into their process's PoseGraph; processes
 /// that read different files (--robot-graph) index differently, so on the wire poses are named by
 /// vertex id (the g2o id or symbol key). Outgoing separators are translated index -> id, incoming
-/// ones id -> index; a message naming an id the graph does not have is dropped and counted.
+/// ones id -> index. Incoming poses whose id the graph does not have are left out (a per-robot
+/// graph knows only the neighbour poses of its own shared edges, a sender publishes all of its
+/// separators); a message with no known pose left is dropped and counted.
 #ifndef ASAPP_TRANSPORT_ID_TRANSLATION_H_
 #define ASAPP_TRANSPORT_ID_TRANSLATION_H_
 
@@ -24,8 +26,10 @@ class IdTranslatingTransport : public Transport, private MessageHandler {
   void Poll(MessageHandler& handler) override;
   double Now() const override { return inner_.Now(); }
 
-  /// Received separator messages dropped because they named an unknown vertex id.
+  /// Received separator messages dropped because they named no known vertex id.
   std::uint64_t dropped() const { return dropped_; }
+  /// Received poses left out because their vertex id is not in the graph.
+  std::uint64_t unknown_poses() const { return unknown_poses_; }
 
  private:
   void OnSeparators(const SeparatorMessage& message) override;
@@ -36,6 +40,7 @@ class IdTranslatingTransport : public Transport, private MessageHandler {
   MessageHandler* target_ = nullptr;
   SeparatorMessage scratch_;  // reused: no allocation once sized
   std::uint64_t dropped_ = 0;
+  std::uint64_t unknown_poses_ = 0;
 };
 
 }  // namespace asapp

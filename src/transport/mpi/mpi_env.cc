@@ -1,6 +1,7 @@
 #include "asapp/transport/mpi/mpi_env.h"
 
 #include <atomic>
+#include <cstdlib>
 #include <stdexcept>
 
 namespace asapp::mpi {
@@ -26,6 +27,11 @@ int QueryLevel() {
 
 }  // namespace
 
+int RequestedThreadLevel() {
+  const char* v = std::getenv("ASAPP_MPI_THREAD_LEVEL");
+  return v != nullptr && std::string(v) == "serialized" ? MPI_THREAD_SERIALIZED : MPI_THREAD_MULTIPLE;
+}
+
 std::string ThreadLevelName(int level) {
   if (level == MPI_THREAD_MULTIPLE) return "MPI_THREAD_MULTIPLE";
   if (level == MPI_THREAD_SERIALIZED) return "MPI_THREAD_SERIALIZED";
@@ -39,7 +45,7 @@ bool InitMpi(int* argc, char*** argv, std::string* error) {
   int provided = MPI_THREAD_SINGLE;
   if (initialized) {
     MPI_Query_thread(&provided);
-  } else if (MPI_Init_thread(argc, argv, MPI_THREAD_MULTIPLE, &provided) != MPI_SUCCESS) {
+  } else if (MPI_Init_thread(argc, argv, RequestedThreadLevel(), &provided) != MPI_SUCCESS) {
     if (error) *error = "MPI_Init_thread failed";
     return false;
   }

@@ -17,7 +17,11 @@
 
 namespace asapp::mpi {
 
-/// MPI_Init_thread requesting MPI_THREAD_MULTIPLE (a no-op when MPI is initialised already).
+/// MPI_THREAD_MULTIPLE, or MPI_THREAD_SERIALIZED when the environment says
+/// ASAPP_MPI_THREAD_LEVEL=serialized (Open MPI's osc pt2pt refuses windows under MULTIPLE).
+int RequestedThreadLevel();
+
+/// MPI_Init_thread at RequestedThreadLevel() (a no-op when MPI is initialised already).
 /// False with a message when the library provides less than MPI_THREAD_SERIALIZED.
 bool InitMpi(int* argc, char*** argv, std::string* error);
 
