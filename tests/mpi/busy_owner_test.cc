@@ -6,6 +6,7 @@
 // cross-host script show the stall without the thread.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <string>
@@ -42,7 +43,18 @@ TEST(BusyOwner, ReadCompletesWhileTheOwnerComputesWithoutMpiCalls) {
   std::vector<unsigned char> block(kBytes, 7);
   if (rank == 1) window.Write(block.data(), block.size());
   MPI_Barrier(MPI_COMM_WORLD);
-  double read_s = 0.0, first_read_s = 0.0;
+  // One read while the owner is idle in MPI: connections are set up lazily by some transports
+  // (UCX), which is a start-up cost, not what this test is about.
+  double warm_s = 0.0;
+  if (rank == 0) {
+    std::vector<unsigned char> out;
+    std::uint64_t known = 0;
+    const auto start = std::chrono::steady_clock::now();
+    window.Read(1, &known, &out);
+    warm_s = Seconds(start);
+  }
+  MPI_Barrier(MPI_COMM_WORLD);
+  double read_s = 0.0, first_read_s = 0.0, median_s = 0.0;
   bool fresh = false;
   if (rank == 1) {
     // Busy: pure computation, no MPI call, for kBusyS seconds.
@@ -56,20 +68,23 @@ TEST(BusyOwner, ReadCompletesWhileTheOwnerComputesWithoutMpiCalls) {
     auto start = std::chrono::steady_clock::now();
     fresh = window.Read(1, &known, &out) == SeqlockWindow::ReadStatus::kFresh && out == block;
     first_read_s = Seconds(start);
-    // A few more reads of the busy owner (forcing full reads) for a median-ish figure.
-    double worst = first_read_s;
+    // More reads of the busy owner (forcing full reads) for the median and the worst.
+    std::vector<double> times{first_read_s};
     for (int k = 0; k < 20; ++k) {
       known = 0;
       start = std::chrono::steady_clock::now();
       window.Read(1, &known, &out);
-      worst = std::max(worst, Seconds(start));
+      times.push_back(Seconds(start));
     }
-    read_s = worst;
+    read_s = *std::max_element(times.begin(), times.end());
+    std::nth_element(times.begin(), times.begin() + 10, times.end());
+    median_s = times[10];
   }
   MPI_Barrier(MPI_COMM_WORLD);
   if (rank == 0) {
-    std::printf("busy owner: first read %.3f ms, worst of 21 reads %.3f ms (progress period %g s, %s)\n",
-                1e3 * first_read_s, 1e3 * read_s, ProgressPeriod(), ThreadLevelName(ProvidedThreadLevel()).c_str());
+    std::printf("busy owner: warm-up read (owner idle in MPI) %.3f ms; owner busy: first read %.3f ms, worst of 21 "
+                "reads %.3f ms, median %.3f ms (progress period %g s, %s)\n",
+                1e3 * warm_s, 1e3 * first_read_s, 1e3 * read_s, 1e3 * median_s, ProgressPeriod(), ThreadLevelName(ProvidedThreadLevel()).c_str());
     ::testing::Test::RecordProperty("worst_read_ms", std::to_string(1e3 * read_s));
     EXPECT_TRUE(fresh) << "the read did not return the owner's block";
     EXPECT_LT(read_s, kReadBoundS) << "a read waited for the busy owner";

@@ -17,7 +17,7 @@ fail() { echo "FAIL: $*"; exit 1; }
 [ "$(id -u)" = 0 ] || skip "needs root for network namespaces"
 command -v ip >/dev/null && command -v unshare >/dev/null || skip "needs ip (iproute2) and unshare"
 mpirun=${ASAPP_MPIEXEC:-mpirun}
-"$mpirun" --version 2>/dev/null | grep -q "Open MPI" || skip "the namespace launch recipe is for Open MPI's mpirun"
+"$mpirun" --version 2>/dev/null | grep -qiE "open ?mpi|openrte" || skip "the namespace launch recipe is for Open MPI's mpirun"
 
 tag="am$$"
 br="${tag}br"
@@ -58,7 +58,6 @@ case \$host in h1) n=${ns[0]};; h2) n=${ns[1]};; h3) n=${ns[2]};; *) echo "unkno
 exec ip netns exec \$n unshare --uts /bin/sh -c "hostname \$host; \$*"
 AGENT
 chmod +x "$work/rsh"
-ip netns exec "${ns[0]}" ping -c 1 -W 2 10.213.7.3 >/dev/null 2>&1 || fail "h1 cannot reach h3 over the bridge"
 
 unset OMPI_MCA_osc  # the one-host tests' setting; here every byte goes over TCP
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1

@@ -30,7 +30,7 @@ SeqlockWindow::SeqlockWindow(MPI_Comm comm, std::size_t capacity_bytes) {
   CheckMpi(MPI_Allgather(&mine, 1, MPI_UNSIGNED_LONG_LONG, caps.data(), 1, MPI_UNSIGNED_LONG_LONG, comm),
            "MPI_Allgather (window capacities)");
   for (unsigned long long c : caps) capacities_.push_back(static_cast<std::size_t>(c));
-  const std::size_t bytes = kHeaderBytes + 2 * SlotStride(capacity_bytes);
+  const std::size_t bytes = 2 * SlotStride(capacity_bytes);
   void* base = nullptr;
   CheckMpi(MPI_Win_allocate(static_cast<MPI_Aint>(bytes), 1, MPI_INFO_NULL, comm, &base, &win_), "MPI_Win_allocate");
   MPI_Win_set_errhandler(win_, MPI_ERRORS_RETURN);
@@ -54,7 +54,7 @@ void SeqlockWindow::Write(const void* data, std::size_t bytes) {
     throw std::length_error("SeqlockWindow::Write: " + std::to_string(bytes) + " bytes exceed the capacity " +
                             std::to_string(capacity(rank_)));
   const std::uint64_t w = version_ + 1;
-  unsigned char* slot = base_ + kHeaderBytes + (w % 2) * SlotStride(capacity(rank_));
+  unsigned char* slot = base_ + (w % 2) * SlotStride(capacity(rank_));
   MpiCallLock lock;
   StoreWord(slot, 2 * w - 1);
   std::atomic_thread_fence(std::memory_order_seq_cst);
@@ -64,9 +64,6 @@ void SeqlockWindow::Write(const void* data, std::size_t bytes) {
   std::atomic_thread_fence(std::memory_order_seq_cst);
   MPI_Win_sync(win_);
   StoreWord(slot, 2 * w);
-  std::atomic_thread_fence(std::memory_order_seq_cst);
-  MPI_Win_sync(win_);
-  StoreWord(base_, w);
   std::atomic_thread_fence(std::memory_order_seq_cst);
   MPI_Win_sync(win_);
   version_ = w;
@@ -79,47 +76,63 @@ std::uint64_t SeqlockWindow::GetWord(int owner, std::size_t offset) {
   return value;
 }
 
+bool SeqlockWindow::LatestSlot(int owner, std::size_t* slot, std::uint64_t* seq) {
+  // Both slots' seq words in one round trip (two Gets, one flush).
+  const std::size_t stride = SlotStride(capacity(owner));
+  std::uint64_t seqs[2] = {0, 0};
+  for (int k = 0; k < 2; ++k)
+    CheckMpi(MPI_Get(&seqs[k], 8, MPI_BYTE, owner, static_cast<MPI_Aint>(k * stride), 8, MPI_BYTE, win_), "MPI_Get");
+  CheckMpi(MPI_Win_flush(owner, win_), "MPI_Win_flush");
+  // The newest completed write: the larger even seq (an odd one is being written).
+  int best = -1;
+  for (int k = 0; k < 2; ++k)
+    if (seqs[k] % 2 == 0 && seqs[k] > 0 && (best < 0 || seqs[k] > seqs[best])) best = k;
+  if (best < 0) return false;
+  *slot = static_cast<std::size_t>(best) * stride;
+  *seq = seqs[best];
+  return true;
+}
+
 std::uint64_t SeqlockWindow::RemoteVersion(int owner) {
   MpiCallLock lock;
-  return GetWord(owner, 0);
+  std::size_t slot = 0;
+  std::uint64_t seq = 0;
+  return LatestSlot(owner, &slot, &seq) ? seq / 2 : 0;
 }
 
 SeqlockWindow::ReadStatus SeqlockWindow::Read(int owner, std::uint64_t* known_version, std::vector<unsigned char>* out,
                                               int max_attempts) {
   ++stats_.polls;
-  const std::size_t stride = SlotStride(capacity(owner));
   const std::size_t cap = capacity(owner);
   MpiCallLock lock;
   for (int attempt = 0; attempt < max_attempts; ++attempt) {
-    const std::uint64_t w = GetWord(owner, 0);
-    if (w == 0) return ReadStatus::kEmpty;
-    if (w <= *known_version) return ReadStatus::kUnchanged;
-    const std::size_t slot = kHeaderBytes + (w % 2) * stride;
+    std::size_t slot = 0;
+    std::uint64_t seq = 0;
+    if (!LatestSlot(owner, &slot, &seq)) {
+      if (attempt == 0 && GetWord(owner, 0) == 0 && GetWord(owner, SlotStride(cap)) == 0) return ReadStatus::kEmpty;
+      ++stats_.overlapped;  // the only written slot is being rewritten
+      continue;
+    }
+    if (seq / 2 <= *known_version) return ReadStatus::kUnchanged;
     ++stats_.attempts;
-    // seq first, alone: the size word and the payload are then covered by the seq re-check.
-    const std::uint64_t seq = GetWord(owner, slot);
-    if (seq % 2 == 1 || seq < 2 * w) {
-      ++stats_.overlapped;
-      continue;
-    }
-    std::atomic_thread_fence(std::memory_order_seq_cst);
-    const std::uint64_t bytes = GetWord(owner, slot + 8);
-    if (bytes > cap) {
-      ++stats_.overlapped;
-      continue;
-    }
-    out->resize(bytes);
-    if (bytes > 0) {
-      CheckMpi(MPI_Get(out->data(), static_cast<int>(bytes), MPI_BYTE, owner, static_cast<MPI_Aint>(slot + kSlotHeaderBytes),
-                       static_cast<int>(bytes), MPI_BYTE, win_),
-               "MPI_Get");
-      CheckMpi(MPI_Win_flush(owner, win_), "MPI_Win_flush");
-    }
+    // Size word and the whole payload capacity in one Get, then the seq again.
+    buffer_.resize(8 + cap);
+    CheckMpi(MPI_Get(buffer_.data(), static_cast<int>(8 + cap), MPI_BYTE, owner, static_cast<MPI_Aint>(slot + 8),
+                     static_cast<int>(8 + cap), MPI_BYTE, win_),
+             "MPI_Get");
+    CheckMpi(MPI_Win_flush(owner, win_), "MPI_Win_flush");
     std::atomic_thread_fence(std::memory_order_seq_cst);
     if (GetWord(owner, slot) != seq) {
       ++stats_.overlapped;
       continue;
     }
+    std::uint64_t bytes = 0;
+    std::memcpy(&bytes, buffer_.data(), 8);
+    if (bytes > cap) {
+      ++stats_.overlapped;
+      continue;
+    }
+    out->assign(buffer_.begin() + 8, buffer_.begin() + 8 + static_cast<std::ptrdiff_t>(bytes));
     *known_version = seq / 2;
     ++stats_.fresh;
     return ReadStatus::kFresh;
@@ -128,19 +141,15 @@ SeqlockWindow::ReadStatus SeqlockWindow::Read(int owner, std::uint64_t* known_ve
   return ReadStatus::kStale;
 }
 
-}  // namespace asapp::mpi
-
-namespace asapp::mpi {
-
 bool SeqlockWindow::UnprotectedRead(int owner, std::vector<unsigned char>* out) {
   MpiCallLock lock;
-  const std::uint64_t w = GetWord(owner, 0);
-  if (w == 0) return false;
-  const std::size_t slot = kHeaderBytes + ((w + 1) % 2) * SlotStride(capacity(owner));
-  const std::uint64_t bytes = GetWord(owner, slot + 8);
-  if (bytes == 0 || bytes > capacity(owner)) return false;
+  std::size_t slot = 0;
+  std::uint64_t seq = 0;
+  if (!LatestSlot(owner, &slot, &seq)) return false;
+  const std::size_t next = slot == 0 ? SlotStride(capacity(owner)) : 0;  // the slot written next
+  const std::uint64_t bytes = capacity(owner);
   out->resize(bytes);
-  CheckMpi(MPI_Get(out->data(), static_cast<int>(bytes), MPI_BYTE, owner, static_cast<MPI_Aint>(slot + kSlotHeaderBytes),
+  CheckMpi(MPI_Get(out->data(), static_cast<int>(bytes), MPI_BYTE, owner, static_cast<MPI_Aint>(next + kSlotHeaderBytes),
                    static_cast<int>(bytes), MPI_BYTE, win_),
            "MPI_Get");
   CheckMpi(MPI_Win_flush(owner, win_), "MPI_Win_flush");
@@ -148,3 +157,4 @@ bool SeqlockWindow::UnprotectedRead(int owner, std::vector<unsigned char>* out) 
 }
 
 }  // namespace asapp::mpi
+

@@ -4,7 +4,7 @@
 /// Pull, not push: each rank owns two SeqlockWindow blocks, its latest separators and its latest
 /// status. PublishSeparators / PublishStatus only write the rank's own memory (a ~1 us local copy
 /// that costs the same for any number of neighbours and can never wait on a busy peer). Poll
-/// reads each neighbour's separator block when the neighbour's version moved (one 8-byte Get when
+/// reads each neighbour's separator block when the neighbour's version moved (one round trip when
 /// it did not) and, every status_poll_period, every peer's status block; a read that keeps
 /// overlapping writes gives up after max_read_attempts and the receiver keeps its stale copy,
 /// which the asynchronous algorithm tolerates by design. --latency holds each newly read message
@@ -32,7 +32,7 @@ namespace asapp::mpi {
 struct MpiTransportOptions {
   double latency = 0.0;             ///< Added in-flight latency of every message, seconds.
   int max_read_attempts = 8;        ///< Slot reads per poll before keeping the stale copy.
-  double status_poll_period = 0.002;  ///< Seconds between reads of the peers' status blocks.
+  double status_poll_period = 0.01;  ///< Seconds between reads of the peers' status blocks (statuses change every 0.02 s).
   /// Seconds between the progress thread's MPI calls; 0 = no thread. 1 ms: ~2% of a core,
   /// reads of a busy owner across hosts in ~1-2 ms (README "MPI", measured).
   double progress_period = 1e-3;

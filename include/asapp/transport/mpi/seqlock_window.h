@@ -6,16 +6,17 @@
 /// A Get of memory its owner is rewriting can return half old, half new bytes (DESIGN.md
 /// measured ~80% torn reads), so each block is a double-buffered seqlock:
 ///
-///   header  [version W (u64) | padding to 64 bytes]       W = number of completed writes
-///   slot 0  [seq (u64) | size (u64) | payload capacity]   written by odd writes
-///   slot 1  [seq (u64) | size (u64) | payload capacity]   written by even writes
+///   slot 0  [seq (u64) | size (u64) | payload capacity]   written by even-numbered writes
+///   slot 1  [seq (u64) | size (u64) | payload capacity]   written by odd-numbered writes
 ///
-/// Write number w goes to slot w % 2: seq = 2w - 1 (odd: being written), copy, seq = 2w, then
-/// W = w, with MPI_Win_sync and a fence between the steps. A reader Gets W, then the slot's seq, its
-/// size word, the payload and the seq again (flushing after each); equal even seqs mean a consistent copy of
-/// write seq / 2 (>= W). Alternating slots keep the reader off the slot being written unless the
-/// writer laps it; then it retries (a bounded number of times) and otherwise reports kStale so the
-/// caller keeps its previous copy. The owner never waits for a reader and vice versa.
+/// Write number w goes to slot w % 2: seq = 2w - 1 (odd: being written), copy payload and size,
+/// seq = 2w, with a fence and MPI_Win_sync between the steps. A reader needs three round trips:
+/// both slots' seqs (two Gets, one flush; the larger even one is the newest complete write), the
+/// size word and payload of that slot (one Get), and its seq again; an unchanged even seq means a
+/// consistent copy of write seq / 2. A poll that finds no newer version costs the first round trip
+/// only. Alternating slots keep the reader off the slot being written unless the writer laps it;
+/// then it retries a bounded number of times and otherwise reports kStale so the caller keeps its
+/// previous copy. The owner never waits for a reader and vice versa.
 #ifndef ASAPP_TRANSPORT_MPI_SEQLOCK_WINDOW_H_
 #define ASAPP_TRANSPORT_MPI_SEQLOCK_WINDOW_H_
 
@@ -57,7 +58,7 @@ class SeqlockWindow {
   /// the payload and `*known_version` its version; otherwise both are left alone. At most
   /// `max_attempts` slot reads.
   ReadStatus Read(int owner, std::uint64_t* known_version, std::vector<unsigned char>* out, int max_attempts = 8);
-  /// `owner`'s completed writes as seen now (one 8-byte Get).
+  /// `owner`'s completed writes as seen now (one round trip).
   std::uint64_t RemoteVersion(int owner);
 
   /// Tests and benchmarks only: one plain Get of the payload of the slot `owner` writes next,
@@ -70,10 +71,11 @@ class SeqlockWindow {
   const SeqlockReadStats& stats() const { return stats_; }
 
  private:
-  static constexpr std::size_t kHeaderBytes = 64;
   static constexpr std::size_t kSlotHeaderBytes = 16;
   static std::size_t SlotStride(std::size_t capacity);
   std::uint64_t GetWord(int owner, std::size_t offset);
+  /// Offset and seq of `owner`'s newest complete slot; false when none is complete.
+  bool LatestSlot(int owner, std::size_t* slot, std::uint64_t* seq);
 
   MPI_Win win_ = MPI_WIN_NULL;
   unsigned char* base_ = nullptr;  // own block
@@ -81,6 +83,7 @@ class SeqlockWindow {
   std::vector<std::size_t> capacities_;
   std::uint64_t version_ = 0;
   SeqlockReadStats stats_;
+  std::vector<unsigned char> buffer_;  // size word + payload of the slot being read
 };
 
 }  // namespace asapp::mpi
