@@ -19,3 +19,10 @@ endif()
 add_executable(asapp_certify_bench bench/certify_bench.cc)
 target_link_libraries(asapp_certify_bench PRIVATE asapp::asapp)
 asapp_target_warnings(asapp_certify_bench)
+
+# Read / publish costs of the MPI transport's windows (apps/bench/mpi_bench.cc).
+if(ASAPP_WITH_MPI)
+  add_executable(asapp_mpi_bench bench/mpi_bench.cc)
+  target_link_libraries(asapp_mpi_bench PRIVATE asapp::asapp)
+  asapp_target_warnings(asapp_mpi_bench)
+endif()

@@ -7,19 +7,33 @@ PACKAGES=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libsuitesparse-dev libspectra-dev
   libopenmpi-dev openmpi-bin
+  mpich libmpich-dev
   liblcm-dev liblcm-bin
   libcli11-dev nlohmann-json3-dev libgtest-dev libgmock-dev
   python3-matplotlib python3-numpy iproute2
 )
 
+# mpich (for the MPICH build check, scripts/check-mpich.sh) must not take over the default MPI.
+keep_openmpi_default() {
+  local sudo=""
+  if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+  if [ -e /usr/bin/mpicc.openmpi ] && [ "$(readlink -f /etc/alternatives/mpi)" != /usr/bin/mpicc.openmpi ]; then
+    $sudo update-alternatives --set mpi /usr/bin/mpicc.openmpi
+  fi
+  if [ -e /usr/bin/mpirun.openmpi ] && [ "$(readlink -f /etc/alternatives/mpirun)" != /usr/bin/mpirun.openmpi ]; then
+    $sudo update-alternatives --set mpirun /usr/bin/mpirun.openmpi
+  fi
+}
+
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
-[ ${#missing[@]} -eq 0 ] && exit 0
+if [ ${#missing[@]} -eq 0 ]; then keep_openmpi_default; exit 0; fi
 
 SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
 echo "asapp: installing missing Debian packages: ${missing[*]}" >&2
 $SUDO apt-get update -q
 DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
+keep_openmpi_default

@@ -1,1 +1,2 @@
 asapp_add_test(transport_in_process_network_test SOURCES in_process_network_test.cc TIMEOUT 60)
+asapp_add_test(transport_id_translation_test SOURCES id_translation_test.cc TIMEOUT 60)
