@@ -21,7 +21,7 @@ namespace asapp::mpi {
 namespace {
 
 constexpr double kBusyS = 2.0;
-constexpr double kReadBoundS = 0.2;  // "milliseconds, not seconds"
+constexpr double kReadBoundS = 0.5;  // a stalled read waits the rest of the 2 s (~1.7 s); served ones take ms (tens under heavy load)
 constexpr std::size_t kBytes = 5 * 1024;
 
 double Seconds(std::chrono::steady_clock::time_point since) {
