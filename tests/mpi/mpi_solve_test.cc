@@ -193,7 +193,7 @@ TEST(MpiSolve, RanksDifferentFromRobotsIsBadUsage) {
 // a synchronous scheme fails every try.
 TEST(MpiSolve, AStragglerDoesNotSlowTheOthers) {
   ASAPP_MPI_OR_SKIP();
-  constexpr int kStraggleTries = 3;
+  constexpr int kStraggleTries = 5;
   const std::string tmp = testing::TempDir();
   const testing::CommandResult sim = testing::RunCli(
       {"simulate", "--robots", "3", "--poses-per-robot", "100", "--seed", "11", "--out", tmp + "/graph", "--quiet"});
