@@ -13,6 +13,7 @@ void SleepFor(double seconds) {
   if (seconds > 0.0) std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
 }
 
+
 }  // namespace
 
 AgentLoopOptions LoopOptionsFrom(const SolveOptions& o, int robot, bool own_stop) {
@@ -31,7 +32,9 @@ AgentLoopOptions LoopOptionsFrom(const SolveOptions& o, int robot, bool own_stop
 AgentLoopResult RunAgentLoop(Agent& agent, Transport& transport, const AgentLoopOptions& o, const AgentLoopHooks& hooks) {
   AgentLoopResult result;
   std::mt19937_64 rng(o.seed * 1000003ULL + static_cast<std::uint64_t>(agent.robot()));
-  std::exponential_distribution<double> interval(o.rate_hz > 0.0 ? o.rate_hz : 1.0);
+  // A straggler's clock runs F times slower; without a clock it idles (F - 1) x each pass's time.
+  const double rate = o.rate_hz / std::max(1.0, o.straggle);
+  std::exponential_distribution<double> interval(rate > 0.0 ? rate : 1.0);
   const double start = transport.Now();
   result.start_time = start;
   double next_publish = start, next_status = start, next_tick = start;
@@ -86,9 +89,9 @@ AgentLoopResult RunAgentLoop(Agent& agent, Transport& transport, const AgentLoop
     agent.Update(now, stamp);
     const double after = transport.Now();
     if (o.comm_period == 0.0) agent.PublishSeparators(transport, after, team_count());
-    if (o.straggle > 1.0) SleepFor((o.straggle - 1.0) * (after - now));
-    if (o.rate_hz > 0.0) {
-      next_tick = std::max(next_tick, now - 1.0 / o.rate_hz) + interval(rng);
+    if (o.straggle > 1.0 && o.rate_hz == 0.0) SleepFor((o.straggle - 1.0) * (transport.Now() - now));
+    if (rate > 0.0) {
+      next_tick = std::max(next_tick, now - 1.0 / rate) + interval(rng);
       SleepFor(next_tick - transport.Now());
     }
   }

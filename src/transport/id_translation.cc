@@ -20,11 +20,7 @@ void IdTranslatingTransport::OnSeparators(const SeparatorMessage& message) {
   scratch_ = message;
   for (std::uint64_t& p : scratch_.poses) {
     const long index = graph_.IndexOf(p);
-    if (index < 0) {
-      ++dropped_;
-      return;
-    }
-    p = static_cast<std::uint64_t>(index);
+    p = index < 0 ? kUnknownPose : static_cast<std::uint64_t>(index);
   }
   target_->OnSeparators(scratch_);
 }

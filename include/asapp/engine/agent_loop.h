@@ -9,7 +9,8 @@
 ///       is aligned but not ready, every init_publish_period so late or lossy peers still get them
 ///     publish status when due (runs the distributed termination test)
 ///     ready and not finished: Update on the Poisson clock (rate 0 = as fast as possible);
-///       --straggle F sleeps (F - 1) times the update's duration after it
+///       --straggle F makes the robot F times slower: its clock runs at rate / F, or, without a
+///       clock, it idles (F - 1) times the duration of each pass (poll, publish, update) after it
 ///
 /// A loop in process mode (own_stop = true) ends by itself: when the team converged (after
 /// lingering `linger` seconds so peers hear the done flag), at max_updates, or at time_limit
@@ -40,7 +41,7 @@ struct AgentLoopOptions {
   double time_limit = 60.0;           ///< Process mode: seconds from the loop's start.
   std::uint64_t max_updates = 0;      ///< Stop updating after this many (0 = no limit).
   std::uint64_t seed = 1;             ///< Poisson clock seed (mixed with the robot id).
-  double straggle = 1.0;              ///< >= 1: slow-down factor of this robot's updates.
+  double straggle = 1.0;              ///< >= 1: slow-down factor of this robot (see file comment).
   bool own_stop = true;               ///< Process mode (see file comment).
   double linger = 0.25;               ///< Process mode: seconds of status after done.
 };

@@ -3,7 +3,8 @@
 /// processes (mpi, lcm). Agents name poses by index into their process's PoseGraph; processes
 /// that read different files (--robot-graph) index differently, so on the wire poses are named by
 /// vertex id (the g2o id or symbol key). Outgoing separators are translated index -> id, incoming
-/// ones id -> index; a message naming an id the graph does not have is dropped and counted.
+/// ones id -> index. A sender's separators can include poses this process's graph does not hold
+/// (shared with a third robot only); those become kUnknownPose, which the cache skips.
 #ifndef ASAPP_TRANSPORT_ID_TRANSLATION_H_
 #define ASAPP_TRANSPORT_ID_TRANSLATION_H_
 
@@ -24,8 +25,8 @@ class IdTranslatingTransport : public Transport, private MessageHandler {
   void Poll(MessageHandler& handler) override;
   double Now() const override { return inner_.Now(); }
 
-  /// Received separator messages dropped because they named an unknown vertex id.
-  std::uint64_t dropped() const { return dropped_; }
+  /// Index given to a received pose that this process's graph does not hold.
+  static constexpr std::uint64_t kUnknownPose = ~std::uint64_t{0};
 
  private:
   void OnSeparators(const SeparatorMessage& message) override;
@@ -35,7 +36,6 @@ class IdTranslatingTransport : public Transport, private MessageHandler {
   const PoseGraph& graph_;
   MessageHandler* target_ = nullptr;
   SeparatorMessage scratch_;  // reused: no allocation once sized
-  std::uint64_t dropped_ = 0;
 };
 
 }  // namespace asapp
