@@ -70,15 +70,10 @@ SolveOptions Resolve(SolveCliOptions& o) {
     s.straggle_robot = static_cast<int>(k);
     s.straggle_factor = f;
   }
-  if (o.init == "odometry") {
-    s.init = InitMethod::kOdometry;
-  } else if (o.init == "spanning-tree") {
-    s.init = InitMethod::kSpanningTree;
-  } else if (o.init == "chordal") {
-    throw InvalidInput("--init chordal (distributed chordal) is not available yet; use spanning-tree or odometry");
-  } else {
+  const auto init = ParseInitMethod(o.init);
+  if (!init || *init == InitMethod::kWarmStart)
     throw InvalidInput("expected --init odometry, spanning-tree or chordal, found '" + o.init + "'");
-  }
+  s.init = *init;
   if (o.step != "auto") {
     char* end = nullptr;
     const double v = std::strtod(o.step.c_str(), &end);

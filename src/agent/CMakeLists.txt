@@ -1,6 +1,7 @@
 # agent/: one robot's asynchronous loop, its cache, initialisation pieces and step size.
 target_sources(asapp PRIVATE
   agent.cc
+  distributed_chordal.cc
   local_initialization.cc
   neighbour_cache.cc
   sample_reservoir.cc

@@ -21,10 +21,18 @@ std::string InitMethodName(InitMethod method) {
       return "odometry";
     case InitMethod::kSpanningTree:
       return "spanning-tree";
+    case InitMethod::kChordal:
+      return "chordal";
     case InitMethod::kWarmStart:
       return "warm-start";
   }
   return "unknown";
+}
+
+std::optional<InitMethod> ParseInitMethod(const std::string& name) {
+  for (InitMethod m : {InitMethod::kOdometry, InitMethod::kSpanningTree, InitMethod::kChordal, InitMethod::kWarmStart})
+    if (InitMethodName(m) == name) return m;
+  return std::nullopt;
 }
 
 std::string LocalSolverName(LocalSolver solver) {
@@ -101,11 +109,17 @@ bool Agent::Initialize(const Poses* global_estimate, std::string* error) {
     SetOwnPoses(EstimateFromGlobal(view_, *global_estimate));
     aligned_ = true;
   } else {
-    local_estimate_ = options_.init == InitMethod::kSpanningTree && options_.local_chordal ? LocalChordalEstimate(view_)
+    local_estimate_ = options_.init != InitMethod::kOdometry && options_.local_chordal ? LocalChordalEstimate(view_)
                                                                                          : OdometryTreeEstimate(view_);
     SetOwnPoses(local_estimate_);
-    // Robot 0's frame is the team frame; with odometry init every robot keeps its own frame.
-    aligned_ = options_.init == InitMethod::kOdometry || view_.robot == 0;
+    // Robot 0's frame is the team frame; with odometry init every robot keeps its own frame;
+    // with chordal every robot (robot 0 too) solves its part of the team's chordal problem first.
+    aligned_ = options_.init == InitMethod::kOdometry || (options_.init == InitMethod::kSpanningTree && view_.robot == 0);
+    if (options_.init == InitMethod::kChordal) {
+      chordal_ = std::make_unique<DistributedChordal>(view_, local_estimate_, options_.chordal);
+      if (!chordal_->Initialize(error)) return false;
+      tree_aligned_ = view_.robot == 0;  // robot 0's frame is the team frame: Jacobi starts at once
+    }
   }
   std::string message;
   if (options_.local_solver == LocalSolver::kTrustRegion) {
@@ -135,6 +149,40 @@ void Agent::SetOwnPoses(const Poses& team_poses) {
 void Agent::OnSeparators(const SeparatorMessage& m) {
   ++telemetry_.messages_received;
   telemetry_.bytes_received += m.ByteSize();
+  const Index b = view_.dim + 1;
+  const bool shape_ok = m.d == view_.dim && m.r == lift_.rows() && m.values.rows() == m.r &&
+                        m.values.cols() == b * static_cast<Index>(m.poses.size()) && m.values.allFinite();
+  if (m.phase != 0) {  // distributed chordal values [R t], team frame
+    if (!shape_ok || m.phase > 2) {
+      ++telemetry_.messages_rejected;
+      return;
+    }
+    if (chordal_) chordal_->OnValues(m.robot, m.sequence, m.phase, m.poses, m.values.topRows(view_.dim));
+    // Lifted into the cache: they let a robot not yet in the team frame join it (phase 1 rotations
+    // are projected for that), and final (phase 2) values are the first values of a neighbour
+    // for the optimisation. A robot whose Jacobi runs needs nothing more from phase 1.
+    const bool for_alignment = !aligned_ && !(chordal_ && tree_aligned_);
+    if (m.phase == 1 && !for_alignment) return;
+    lifted_in_ = m;
+    lifted_in_.phase = 0;
+    lifted_in_.aligned = true;
+    for (Index k = 0; k < static_cast<Index>(m.poses.size()); ++k) {
+      const auto R = m.values.block(0, k * b, view_.dim, view_.dim);
+      lifted_in_.values.middleCols(k * b, view_.dim) = m.phase == 1 ? Matrix(lift_ * ProjectToSO(R)) : Matrix(lift_ * R);
+      lifted_in_.values.col(k * b + view_.dim) = lift_ * m.values.block(0, k * b + view_.dim, view_.dim, 1);
+    }
+    if (cache_.Apply(lifted_in_) == CacheUpdate::kInvalid) ++telemetry_.messages_rejected;
+    return;
+  }
+  if (chordal_ && shape_ok && m.aligned) {
+    // A neighbour that finished: its lifted values are final chordal values (through the lift).
+    Matrix values(view_.dim, m.values.cols());
+    for (Index k = 0; k < static_cast<Index>(m.poses.size()); ++k) {
+      values.middleCols(k * b, view_.dim) = ProjectToSO(lift_.transpose() * m.values.middleCols(k * b, view_.dim));
+      values.col(k * b + view_.dim) = lift_.transpose() * m.values.col(k * b + view_.dim);
+    }
+    chordal_->OnValues(m.robot, m.sequence, 2, m.poses, values);
+  }
   if (cache_.Apply(m) == CacheUpdate::kInvalid) ++telemetry_.messages_rejected;
 }
 
@@ -153,8 +201,22 @@ void Agent::OnStatus(const StatusMessage& m) {
 
 void Agent::PublishSeparators(Transport& transport, double now, std::uint64_t global_stamp) {
   clock_ = now;
-  if (!aligned_ || view_.separators.empty()) return;
+  if (view_.separators.empty()) return;
+  if (!aligned_) {
+    if (!chordal_ || !tree_aligned_) return;
+    chordal_->FillMessage(static_cast<int>(lift_.rows()), &outgoing_);
+    outgoing_.sequence = ++separator_sequence_;
+    outgoing_.send_time = now;
+    outgoing_.iteration = 0;
+    outgoing_.global_stamp = global_stamp;
+    transport.PublishSeparators(outgoing_);
+    ++telemetry_.messages_sent;
+    telemetry_.bytes_sent += outgoing_.ByteSize() * view_.neighbours.size();
+    ++telemetry_.init_messages_sent;
+    return;
+  }
   const Index b = view_.dim + 1;
+  outgoing_.phase = 0;
   outgoing_.sequence = ++separator_sequence_;
   outgoing_.send_time = now;
   outgoing_.iteration = telemetry_.updates;
@@ -205,8 +267,24 @@ void Agent::PublishStatus(Transport& transport, double now) {
   if (!ready()) ++telemetry_.init_messages_sent;
 }
 
+bool Agent::InitStep() {
+  if (aligned_) return false;
+  if (!chordal_) return TryAlign();
+  if (!tree_aligned_) return TryAlign();  // then Jacobi starts from the tree estimate
+  const bool changed = chordal_->Step();
+  chordal_iterations_ = chordal_->iterations();
+  if (chordal_->finished()) {
+    SetOwnPoses(chordal_->Estimate());  // already in the team frame (robot 0's anchor)
+    work_ = X_a_;
+    aligned_ = true;
+    chordal_.reset();
+    return true;
+  }
+  return changed;
+}
+
 bool Agent::TryAlign() {
-  if (aligned_) return true;
+  if (aligned_ || (chordal_ && tree_aligned_)) return true;
   // Candidates T_team_local from every shared edge whose neighbour pose has an aligned value.
   Matrix values;
   std::vector<NeighbourEntry> entries;
@@ -237,10 +315,19 @@ bool Agent::TryAlign() {
   Poses team;
   team.reserve(local_estimate_.size());
   for (const Pose& p : local_estimate_) team.push_back(T_team_local * p);
-  SetOwnPoses(team);
-  work_ = X_a_;
-  aligned_ = true;
+  Joined(team);
   return true;
+}
+
+void Agent::Joined(const Poses& team_poses) {
+  SetOwnPoses(team_poses);
+  work_ = X_a_;
+  if (chordal_) {
+    chordal_->Restart(team_poses);
+    tree_aligned_ = true;
+  } else {
+    aligned_ = true;
+  }
 }
 
 bool Agent::ready() const { return aligned_ && cache_.Complete(); }

@@ -58,7 +58,11 @@ AgentLoopResult RunAgentLoop(Agent& agent, Transport& transport, const AgentLoop
       break;
     }
     transport.Poll(agent);
-    if (!agent.aligned()) agent.TryAlign();
+    // Initialisation (spanning-tree alignment or a chordal Jacobi step); new values go out at once.
+    if (!agent.aligned() && agent.InitStep()) {
+      agent.PublishSeparators(transport, now, team_count());
+      next_publish = now + std::max(o.comm_period, o.init_publish_period);
+    }
     const bool ready = agent.ready();
     if (ready && std::isnan(result.ready_time)) result.ready_time = now;
     const double period = ready ? o.comm_period : std::max(o.comm_period, o.init_publish_period);

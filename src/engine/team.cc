@@ -81,8 +81,12 @@ bool Team::Prepare(bool concurrent_executor, double measured_rate_hz, SolveResul
 bool Team::InitialiseByRounds(SolveResult* result) {
   const auto start = std::chrono::steady_clock::now();
   const int n = size();
+  // Spanning tree: one hop per round; chordal: synchronous block Jacobi, a few hundred rounds.
+  const int max_rounds = options_.init == InitMethod::kChordal && warm_start_ == nullptr
+                             ? 2 * ChordalOptions{}.max_iterations + 2 * n + 2
+                             : 2 * n + 2;
   int rounds = 0;
-  for (; rounds <= 2 * n + 2; ++rounds) {
+  for (; rounds <= max_rounds; ++rounds) {
     bool all_ready = true;
     for (int a = 0; a < n; ++a) all_ready = all_ready && agent(a).ready();
     if (all_ready) break;
@@ -96,7 +100,7 @@ bool Team::InitialiseByRounds(SolveResult* result) {
     for (std::size_t k = 0; k < wire.separators.size(); ++k) {
       for (int to : views_[static_cast<std::size_t>(senders[k])].neighbours) agent(to).OnSeparators(wire.separators[k]);
     }
-    for (int a = 0; a < n; ++a) agent(a).TryAlign();
+    for (int a = 0; a < n; ++a) agent(a).InitStep();
   }
   result->init_rounds = rounds;
   result->seconds_init = Seconds(start);

@@ -52,7 +52,6 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"RobotsMismatchSymbolKeys", {"--robots", "2"}, "sim3_small/graph.g2o", {"--robots 3", "symbol keys", "'2'"}},
         BadCase{"ZeroRobots", {"--robots", "0"}, "tiny_2d.g2o", {"robot"}},
         BadCase{"UnknownInit", {"--init", "guess"}, "tiny_2d.g2o", {"--init", "guess"}},
-        BadCase{"ChordalInitNotYet", {"--init", "chordal"}, "tiny_2d.g2o", {"chordal"}},
         BadCase{"MpiNotAvailable", {"--transport", "mpi"}, "tiny_2d.g2o", {"mpi"}},
         BadCase{"LcmNotAvailable", {"--transport", "lcm"}, "tiny_2d.g2o", {"lcm"}},
         BadCase{"RobotFlagWithoutLcm", {"--robot", "1"}, "tiny_2d.g2o", {"--robot", "lcm"}},

@@ -19,11 +19,13 @@
 
 #include <atomic>
 #include <limits>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <ostream>
 #include <string>
 
+#include "asapp/agent/distributed_chordal.h"
 #include "asapp/agent/neighbour_cache.h"
 #include "asapp/agent/sample_reservoir.h"
 #include "asapp/geometry/pose.h"
@@ -38,11 +40,13 @@ namespace asapp {
 enum class InitMethod {
   kOdometry,      ///< each robot's own odometry, frames between robots unknown
   kSpanningTree,  ///< own trajectory (local chordal or odometry), then join robot 0's frame through shared loop closures
+  kChordal,       ///< two-stage distributed chordal relaxation by block Jacobi (agent/distributed_chordal.h)
   kWarmStart,     ///< poses given (e.g. --initial), already in one frame
 };
 
-/// "odometry", "spanning-tree", "warm-start".
+/// "odometry", "spanning-tree", "chordal", "warm-start"; and back (nullopt for an unknown name).
 std::string InitMethodName(InitMethod method);
+std::optional<InitMethod> ParseInitMethod(const std::string& name);
 
 /// Which local update rule Update runs on each clock tick.
 enum class LocalSolver {
@@ -66,6 +70,7 @@ struct AgentOptions {
   bool local_chordal = true;                 ///< Spanning tree: own trajectory by a local chordal solve (else odometry).
   double alignment_max_angle_deg = 10.0;     ///< Agreement radius (rotation) of alignment candidates.
   double alignment_max_steps = 3.0;          ///< Agreement radius (translation) in typical odometry steps.
+  ChordalOptions chordal;                    ///< kChordal: tolerances of the Jacobi stages.
   std::uint64_t seed = 1;                    ///< Telemetry sampling seed.
 
   bool IsValid(std::string* error) const;
@@ -109,8 +114,13 @@ class Agent : public MessageHandler {
   void PublishStatus(Transport& transport, double now);
 
   // --- optimisation loop --------------------------------------------------------------------
+  /// One initialisation step until aligned: TryAlign for the spanning tree, a Jacobi step for
+  /// chordal. True when the robot has new values worth publishing (or just aligned).
+  bool InitStep();
   /// Spanning-tree step: aligns to the team frame once an aligned neighbour's separators arrived.
   bool TryAlign();
+  /// Jacobi steps of the distributed chordal initialisation so far (0 for other methods).
+  int chordal_iterations() const { return chordal_iterations_; }
   bool aligned() const { return aligned_; }
   /// Aligned and every neighbour separator received: Update may run.
   bool ready() const;
@@ -134,6 +144,8 @@ class Agent : public MessageHandler {
 
  private:
   void SetOwnPoses(const Poses& team_poses);
+  /// The spanning tree placed the robot in the team frame at `team_poses`.
+  void Joined(const Poses& team_poses);
 
   RobotView view_;
   int num_robots_;
@@ -144,6 +156,10 @@ class Agent : public MessageHandler {
   LocalRtrStepper rtr_stepper_;     // kTrustRegion
   NeighbourCache cache_;
   Poses local_estimate_;   // own poses in the robot's own frame (initialisation)
+  std::unique_ptr<DistributedChordal> chordal_;  // kChordal, until aligned
+  bool tree_aligned_ = false;                    // kChordal: joined the team frame, Jacobi running
+  SeparatorMessage lifted_in_;                   // kChordal: a neighbour's [R t] lifted for the cache
+  int chordal_iterations_ = 0;
   bool aligned_ = false;
   std::atomic<bool> done_{false};              // read by the executor's monitor thread
   std::atomic<std::uint64_t> update_count_{0};  // mirror of telemetry_.updates for other threads

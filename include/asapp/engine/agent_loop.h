@@ -4,7 +4,8 @@
 ///
 ///   repeat until stopped:
 ///     Poll (messages -> cache, statuses)
-///     not aligned yet: TryAlign (spanning tree: join the team frame through a shared closure)
+///     not aligned yet: InitStep (spanning tree: join the team frame through a shared closure;
+///       chordal: a Jacobi step when a neighbour's values changed), publishing new values at once
 ///     publish separators when due: every comm_period (0 = after every update); while the robot
 ///       is aligned but not ready, every init_publish_period so late or lossy peers still get them
 ///     publish status when due (runs the distributed termination test)

@@ -20,6 +20,8 @@ struct SeparatorMessage {
   std::uint64_t iteration = 0;    ///< Sender's update count when the values were taken.
   std::uint64_t global_stamp = 0; ///< In-process executors: team update count at send (else 0).
   bool aligned = true;            ///< Values are in the team frame (initialisation finished).
+  int phase = 0;                  ///< 0: lifted optimisation values; 1, 2: distributed chordal stages
+                                  ///< (agent/distributed_chordal.h: [R t] in the top d rows).
   int d = 0;                      ///< Pose dimension.
   int r = 0;                      ///< Relaxation rank.
   std::vector<std::uint64_t> poses;  ///< Global pose indices, one per (d+1)-column block.
