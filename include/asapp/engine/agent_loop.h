@@ -45,6 +45,11 @@ struct AgentLoopOptions {
   double straggle = 1.0;              ///< >= 1: slow-down factor of this robot (see file comment).
   bool own_stop = true;               ///< Process mode (see file comment).
   double linger = 0.25;               ///< Process mode: seconds of status after done.
+  /// Rate 0: give the core away after this many updates in a row with nothing new from the
+  /// peers (0 = never). With more robots than cores a robot would otherwise spend its whole time
+  /// slice (milliseconds, ~100 updates) against the same stale neighbour values, converging only
+  /// its own subproblem; yielding lets the descheduled neighbours move, at a context switch.
+  int yield_after_stale = 2;
 };
 /// Robot `robot`'s loop options (its --straggle factor included).
 AgentLoopOptions LoopOptionsFrom(const SolveOptions& options, int robot, bool own_stop);
