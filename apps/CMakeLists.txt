@@ -18,3 +18,8 @@ endif()
 add_executable(asapp_certify_bench bench/certify_bench.cc)
 target_link_libraries(asapp_certify_bench PRIVATE asapp::asapp)
 asapp_target_warnings(asapp_certify_bench)
+
+# Speed of the threads executor to gradnorm thresholds (apps/bench/speed_bench.cc).
+add_executable(asapp_speed_bench bench/speed_bench.cc)
+target_link_libraries(asapp_speed_bench PRIVATE asapp::asapp)
+asapp_target_warnings(asapp_speed_bench)
