@@ -60,6 +60,27 @@ void ProjectInPlaceFixed(const Matrix& X, Matrix* V) {
   }
 }
 
+/// S^{-1/2} of a symmetric positive definite D x D matrix (the polar factor's right side).
+template <int D>
+Eigen::Matrix<double, D, D> InverseSqrt(const Eigen::Matrix<double, D, D>& S) {
+  if constexpr (D == 2) {
+    // Closed form: sqrt(S) = (S + s I) / t with s = sqrt(det S), t = sqrt(tr S + 2 s), so
+    // S^{-1/2} = t (S + s I)^{-1} = adj(S + s I) / (s t). Exact to rounding for the near-identity
+    // S of a retraction (s ~ 1, t ~ 2); about 4x cheaper than the eigensolver.
+    const double a = S(0, 0), b = S(0, 1), c = S(1, 1);
+    const double s = std::sqrt(std::max(a * c - b * b, 1e-300));
+    const double t = std::sqrt(a + c + 2.0 * s);
+    Eigen::Matrix2d inv;
+    inv << c + s, -b, -b, a + s;
+    return inv / (s * t);
+  } else {
+    // Iterative (QL) eigensolver: computeDirect's closed form leaves Y^T Y - I at ~1e-9.
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, D, D>> eig(S);
+    return eig.eigenvectors() * eig.eigenvalues().cwiseMax(1e-300).cwiseSqrt().cwiseInverse().asDiagonal() *
+           eig.eigenvectors().transpose();
+  }
+}
+
 template <int D>
 void RetractInPlaceFixed(Matrix* X, const Matrix& V, double scale) {
   using Small = Eigen::Matrix<double, D, D>;
@@ -70,11 +91,7 @@ void RetractInPlaceFixed(Matrix* X, const Matrix& V, double scale) {
     M += scale * V.middleCols<D>(c);
     X->col(c + D) += scale * V.col(c + D);
     const Small S = M.transpose().lazyProduct(M);
-    // Iterative (QL) eigensolver: computeDirect's closed form leaves Y^T Y - I at ~1e-9.
-    Eigen::SelfAdjointEigenSolver<Small> eig(S);
-    const Small inv_sqrt =
-        eig.eigenvectors() * eig.eigenvalues().cwiseMax(1e-300).cwiseSqrt().cwiseInverse().asDiagonal() *
-        eig.eigenvectors().transpose();
+    const Small inv_sqrt = InverseSqrt(S);
     if (M.rows() <= kMaxStackRank) {
       Eigen::Matrix<double, Eigen::Dynamic, D, 0, kMaxStackRank, D> tmp = M.lazyProduct(inv_sqrt);
       M = tmp;
