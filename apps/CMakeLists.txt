@@ -1,5 +1,8 @@
 add_executable(asapp_cli
   asapp/main.cc
+  asapp/bench_common.cc
+  asapp/bench_fig2.cc
+  asapp/bench_table1.cc
   asapp/certify_command.cc
   asapp/cli_common.cc
   asapp/eval_command.cc
@@ -10,6 +13,9 @@ add_executable(asapp_cli
 set_target_properties(asapp_cli PROPERTIES OUTPUT_NAME asapp)
 target_link_libraries(asapp_cli PRIVATE asapp::asapp CLI11::CLI11 nlohmann_json::nlohmann_json)
 asapp_target_warnings(asapp_cli)
+# The bench commands find scripts/plot_bench.py here (ASAPP_PLOT_SCRIPT overrides).
+set_source_files_properties(asapp/bench_common.cc PROPERTIES
+  COMPILE_DEFINITIONS "ASAPP_SOURCE_DIR_FOR_PLOTS=\"${PROJECT_SOURCE_DIR}\"")
 if(ASAPP_INSTALL)
   install(TARGETS asapp_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()

@@ -35,6 +35,8 @@ void RegisterCertifyCommand(CLI::App& app, const GlobalOptions& global, CommandB
 void RegisterSolveCommand(CLI::App& app, const GlobalOptions& global, CommandBody& body);
 /// Registers `asapp simulate` (the simulated multi-robot scenario), like RegisterEvalCommand.
 void RegisterSimulateCommand(CLI::App& app, const GlobalOptions& global, CommandBody& body);
+/// Registers `asapp bench fig2|fig3|table1` (the paper's experiments), like RegisterEvalCommand.
+void RegisterBenchCommand(CLI::App& app, const GlobalOptions& global, CommandBody& body);
 
 /// Prints a JSON object (pretty, 2 spaces) or `key: value` lines to stdout.
 void PrintResult(const nlohmann::json& result, bool as_json);

@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
       "  asapp eval data/tiny_3d.g2o data/tiny_3d.g2o     # cost and gradnorm of an estimate\n"
       "  asapp certify data/tiny_3d.g2o --out out/tiny     # certified global optimum f*\n"
       "  asapp simulate --out data/sim5                    # the paper's 5-robot scenario\n"
+      "  asapp bench fig2 --out results/fig2               # the paper's Fig. 2 with baselines\n"
       "Run 'asapp SUBCOMMAND --help' for the options and an example of each subcommand.\n"
       "Exit codes: 0 success, 1 solver failed, 2 bad input or usage, 130 interrupted.");
   app.set_version_flag("--version", VersionString());
@@ -39,6 +40,7 @@ int main(int argc, char** argv) {
   RegisterEvalCommand(app, global, body);
   RegisterCertifyCommand(app, global, body);
   RegisterSimulateCommand(app, global, body);
+  RegisterBenchCommand(app, global, body);
 
   try {
     app.parse(argc, argv);

@@ -1,6 +1,7 @@
 # engine/: team set-up and the in-process executors (sim, threads).
 target_sources(asapp PRIVATE
   sim_executor.cc
+  sync_executors.cc
   solve.cc
   agent_loop.cc
   agent_setup.cc

@@ -1,0 +1,87 @@
+// Shared pieces of `asapp bench fig2|fig3|table1`: one run of an experiment (asynchronous on the
+// sim executor, or a synchronous baseline), trace CSVs, map files, the plot script, machine facts.
+#ifndef ASAPP_APPS_BENCH_COMMON_H_
+#define ASAPP_APPS_BENCH_COMMON_H_
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "asapp/engine/solve_options.h"
+#include "asapp/engine/solve_result.h"
+#include "asapp/engine/sync_executors.h"
+#include "asapp/graph/partition.h"
+#include "asapp/graph/pose_graph.h"
+
+namespace asapp::cli {
+
+/// Flags every bench subcommand has.
+struct BenchCommonOptions {
+  std::string out;          ///< --out DIR
+  bool quick = false;       ///< --quick: reduced size (tests)
+  bool no_plots = false;    ///< --no-plots
+};
+
+/// What schedules a bench run.
+enum class BenchKind {
+  kAsync,   ///< ASAPP's asynchronous team on the sim executor (virtual time)
+  kJacobi,  ///< synchronous Jacobi rounds
+  kRbcd,    ///< synchronous round-robin RBCD
+};
+/// "async", "jacobi", "rbcd".
+std::string BenchKindName(BenchKind kind);
+
+/// One run of an experiment.
+struct BenchRun {
+  std::string name;                 ///< Series name in CSVs and plots, e.g. "asapp", "rtr-10Hz".
+  BenchKind kind = BenchKind::kAsync;
+  SolveOptions options;             ///< executor forced to sim for kAsync
+  SyncOptions sync;                 ///< schedule of kJacobi / kRbcd (scheme set from kind)
+};
+
+/// A finished run.
+struct BenchOutcome {
+  BenchRun run;
+  SolveResult result;
+  double wall_s = 0.0;              ///< Wall-clock seconds of the whole run (set-up included).
+};
+
+/// Runs one experiment run (progress lines on stderr every 10 s of run time unless quiet).
+BenchOutcome RunBench(const PoseGraph& graph, const BenchRun& run);
+
+/// One-line description of a run's settings (printed before it starts and in RESULTS).
+std::string DescribeRun(const BenchRun& run);
+
+/// Long-format CSV of all traces: run,kind,time_s,updates,lifted_cost,gradnorm,lifted_gap.
+std::string BenchTracesCsv(const std::vector<BenchOutcome>& outcomes, std::optional<double> f_star);
+
+/// The last trace sample at or before `t` (the first sample when none is), or null for an empty trace.
+const TraceSample* SampleAt(const SolveResult& result, double t);
+
+/// Writes DIR/STEM_poses.csv (robot,x,y,z) and DIR/STEM_edges.csv (i,j,inter) for a map plot.
+void WriteMapFiles(const std::string& dir, const std::string& stem, const PoseGraph& graph, const Partition& partition,
+                   const Poses& poses);
+
+/// Runs the plot script (scripts/plot_bench.py by /usr/bin/python3; ASAPP_PLOT_SCRIPT and
+/// ASAPP_PLOT_PYTHON override) with `args`. Returns an empty string on success, else why not.
+std::string RunPlotScript(const std::vector<std::string>& args);
+
+/// The benchmark graph directory: `flag` if set, else $ASAPP_DATASETS. Throws InvalidInput naming
+/// ASAPP_DATASETS when neither gives an existing directory.
+std::string ResolveDatasetsDir(const std::string& flag);
+
+/// CPU model, cores, OS and compiler, one line.
+std::string MachineDescription();
+
+/// Progress line on stderr ("[bench] ...") unless --quiet.
+void BenchLog(const std::string& line);
+
+/// printf-style formatting of one number.
+std::string Fmt(double value, const char* format = "%.4g");
+
+/// Writes `text` to DIR/NAME atomically (DIR created) and returns the path.
+std::string WriteBenchFile(const std::string& dir, const std::string& name, const std::string& text);
+
+}  // namespace asapp::cli
+
+#endif  // ASAPP_APPS_BENCH_COMMON_H_
