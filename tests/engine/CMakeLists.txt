@@ -4,3 +4,4 @@ asapp_add_test(engine_threads_executor_test SOURCES threads_executor_test.cc TIM
 target_link_libraries(engine_threads_executor_test PRIVATE nlohmann_json::nlohmann_json)
 asapp_add_test(engine_solve_cli_test SOURCES solve_cli_test.cc TIMEOUT 60)
 asapp_add_test(engine_local_rtr_test SOURCES local_rtr_test.cc TIMEOUT 120)
+asapp_add_test(engine_sync_executors_test SOURCES sync_executors_test.cc TIMEOUT 120)

@@ -1,0 +1,144 @@
+// `asapp bench fig2|fig3|table1 --quick` end to end: exit status, the CSVs' columns and finite
+// values, and every PNG holding pixels of each series' colour (checked by scripts/plot_bench.py
+// check, run by /usr/bin/python3, which must have matplotlib: scripts/install-deps.sh).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "testing/test_util.h"
+
+namespace asapp {
+namespace {
+
+using testing::RunCli;
+using testing::TempDir;
+
+std::vector<std::string> Split(const std::string& line) {
+  std::vector<std::string> fields;
+  std::string field;
+  std::istringstream in(line);
+  while (std::getline(in, field, ',')) fields.push_back(field);
+  if (!line.empty() && line.back() == ',') fields.push_back("");
+  return fields;
+}
+
+/// Rows of a CSV as column -> value maps; fails when a row's width differs from the header's.
+std::vector<std::map<std::string, std::string>> ReadCsv(const std::string& path) {
+  std::ifstream in(path);
+  EXPECT_TRUE(in.good()) << path;
+  std::string line;
+  std::getline(in, line);
+  const std::vector<std::string> header = Split(line);
+  std::vector<std::map<std::string, std::string>> rows;
+  while (std::getline(in, line)) {
+    const std::vector<std::string> f = Split(line);
+    EXPECT_EQ(f.size(), header.size()) << path << ": " << line;
+    std::map<std::string, std::string> row;
+    for (std::size_t k = 0; k < header.size() && k < f.size(); ++k) row[header[k]] = f[k];
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+void ExpectFinite(const std::map<std::string, std::string>& row, const std::vector<std::string>& columns,
+                  const std::string& what) {
+  for (const std::string& c : columns) {
+    ASSERT_TRUE(row.count(c)) << what << ": no column " << c;
+    char* end = nullptr;
+    const double v = std::strtod(row.at(c).c_str(), &end);
+    EXPECT_TRUE(!row.at(c).empty() && *end == '\0' && std::isfinite(v)) << what << ": " << c << " = '" << row.at(c) << "'";
+  }
+}
+
+/// scripts/plot_bench.py check: every series' colour has pixels inside the axes.
+void ExpectPngSeries(const std::string& png) {
+  ASSERT_TRUE(std::filesystem::exists(png)) << png;
+  const std::string cmd = "/usr/bin/python3 " + std::string(ASAPP_SOURCE_DIR) + "/scripts/plot_bench.py check '" + png + "' > '" +
+                          png + ".check' 2>&1";
+  const int status = std::system(cmd.c_str());
+  std::ifstream log(png + ".check");
+  std::stringstream text;
+  text << log.rdbuf();
+  EXPECT_EQ(status, 0) << png << ":\n" << text.str();
+}
+
+const std::vector<std::string> kTraceColumns = {"time_s", "updates", "lifted_cost", "gradnorm", "lifted_gap"};
+
+void CheckTraces(const std::string& path, std::size_t expected_runs) {
+  const auto rows = ReadCsv(path);
+  std::set<std::string> runs;
+  for (const auto& r : rows) {
+    runs.insert(r.at("run"));
+    ExpectFinite(r, kTraceColumns, path);
+  }
+  EXPECT_EQ(runs.size(), expected_runs) << path;
+}
+
+TEST(BenchCli, Fig2QuickWritesTablesAndPlots) {
+  const std::string out = TempDir() + "/fig2";
+  const auto r = RunCli({"bench", "fig2", "--quick", "--out", out});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("ordering at t = 3 s"), std::string::npos) << r.out;
+  CheckTraces(out + "/traces.csv", 7);
+  const auto summary = ReadCsv(out + "/summary.csv");
+  ASSERT_EQ(summary.size(), 7u * 3u);  // runs x reporting times
+  std::set<std::string> names;
+  for (const auto& row : summary) {
+    names.insert(row.at("run"));
+    ExpectFinite(row, {"time_s", "lifted_gap", "gradnorm", "final_gap", "final_gradnorm", "updates", "wall_s"}, "summary.csv");
+  }
+  for (const char* n : {"asapp", "asapp-precond", "rtr-1Hz", "rtr-10Hz", "rtr-100Hz", "jacobi", "rbcd"})
+    EXPECT_TRUE(names.count(n)) << n;
+  ExpectPngSeries(out + "/fig2.png");
+  ExpectPngSeries(out + "/fig2_map.png");
+}
+
+TEST(BenchCli, Fig3QuickSweepsCommPeriods) {
+  const std::string out = TempDir() + "/fig3";
+  const auto r = RunCli({"bench", "fig3", "--quick", "--out", out});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  CheckTraces(out + "/traces.csv", 4);  // two comm-periods, jacobi, rbcd
+  ExpectPngSeries(out + "/fig3.png");
+}
+
+TEST(BenchCli, Table1QuickOnCsail) {
+  ASAPP_DATASET_DIR_OR_SKIP(datasets);
+  const std::string out = TempDir() + "/table1";
+  const auto r = RunCli({"bench", "table1", "--quick", "--datasets", datasets, "--out", out});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("| CSAIL (2D) | paper |"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("628.7"), std::string::npos) << "the paper's numbers next to ours";
+  const auto rows = ReadCsv(out + "/table1.csv");
+  ASSERT_EQ(rows.size(), 5u);  // paper, best, jacobi, rbcd, certify
+  for (const auto& row : rows) {
+    EXPECT_EQ(row.at("dataset"), "csail");
+    EXPECT_EQ(row.at("poses"), "1045");
+    if (row.at("setting") == "certify") continue;
+    ExpectFinite(row, {"initial_gap", "final_gap", "lifted_gap", "gradnorm", "rotation_rmse_deg", "translation_rmse_m",
+                       "rate_hz", "init_messages", "run_wall_s"},
+                 "table1.csv " + row.at("setting"));
+    EXPECT_LT(std::stod(row.at("lifted_gap")), std::stod(row.at("initial_gap"))) << row.at("setting");
+  }
+  CheckTraces(out + "/csail_traces.csv", 3);  // best = paper on CSAIL: drawn once
+  ExpectPngSeries(out + "/csail.png");
+  ExpectPngSeries(out + "/csail_map.png");
+}
+
+TEST(BenchCli, Table1WithoutDatasetsNamesTheVariable) {
+  const char* saved = std::getenv("ASAPP_DATASETS");
+  const std::string keep = saved ? saved : "";
+  ::unsetenv("ASAPP_DATASETS");
+  const auto r = RunCli({"bench", "table1", "--quick", "--out", TempDir() + "/none"});
+  if (saved) ::setenv("ASAPP_DATASETS", keep.c_str(), 1);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("ASAPP_DATASETS"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace asapp
