@@ -30,14 +30,19 @@ struct TableDataset {
   double paper_step;      ///< the paper's step
   double best_step;       ///< our best asynchronous setting's step (short sim runs at 5-10 s; equal = no better one found)
   double paper_initial_gap, paper_final_gap, paper_gradnorm, paper_rot_deg, paper_trans_m;
+  bool paper_chordal;     ///< the paper initialised it by distributed chordal (else spanning tree)
 };
+
+/// Our best setting: distributed chordal initialisation (spanning tree, then block Jacobi) and
+/// best_step; it differs from the paper's unless the paper also used chordal with that step.
+bool BestDiffers(const TableDataset& d) { return d.best_step != d.paper_step || !d.paper_chordal; }
 
 const std::vector<TableDataset>& Datasets() {
   static const std::vector<TableDataset> k = {
-      {"csail", "CSAIL.g2o", "CSAIL (2D)", 0.1, 0.1, 628.7, 0.10, 0.55, 0.22, 0.004},
-      {"intel", "input_INTEL_g2o.g2o", "Intel Research Lab (2D)", 0.1, 0.2, 342.2, 0.82, 0.62, 0.99, 0.003},
-      {"garage", "parking-garage.g2o", "Parking Garage (3D)", 0.01, 0.05, 418.2, 0.22, 0.17, 3.00, 0.01},
-      {"sphere", "sphere2500.g2o", "Sphere (3D)", 0.2, 0.2, 694.3, 14.7, 2.79, 1.32, 0.01},
+      {"csail", "CSAIL.g2o", "CSAIL (2D)", 0.1, 0.1, 628.7, 0.10, 0.55, 0.22, 0.004, false},
+      {"intel", "input_INTEL_g2o.g2o", "Intel Research Lab (2D)", 0.1, 0.2, 342.2, 0.82, 0.62, 0.99, 0.003, false},
+      {"garage", "parking-garage.g2o", "Parking Garage (3D)", 0.01, 0.05, 418.2, 0.22, 0.17, 3.00, 0.01, false},
+      {"sphere", "sphere2500.g2o", "Sphere (3D)", 0.2, 0.2, 694.3, 14.7, 2.79, 1.32, 0.01, true},
   };
   return k;
 }
@@ -52,14 +57,13 @@ struct TableOptions {
 };
 
 /// The paper's setting (section VI-B): 5 robots, r = 5, preconditioned, 1000 Hz, comm-period
-/// 0.1 s, latency 0, spanning-tree init (the paper used distributed chordal for Sphere; asapp's is
-/// not available yet, so Sphere starts from the spanning tree too and the table says so).
+/// 0.1 s, latency 0, spanning-tree init (distributed chordal for Sphere, as the paper).
 SolveOptions PaperSetting(const TableOptions& o, const TableDataset& d, double f_star) {
   SolveOptions s;
   s.executor = ExecutorKind::kSim;
   s.robots = 5;
   s.rank = 5;
-  s.init = InitMethod::kSpanningTree;
+  s.init = d.paper_chordal ? InitMethod::kChordal : InitMethod::kSpanningTree;
   s.step = d.paper_step;
   s.precondition = true;
   s.rate_hz = 1000.0;
@@ -171,6 +175,7 @@ int RunTable1(TableOptions& o) {
     const SolveOptions ps = PaperSetting(o, *d, p->c.f_star);
     SolveOptions best = ps;
     best.step = d->best_step;
+    best.init = InitMethod::kChordal;
     SolveOptions rtr = ps;
     rtr.local_solver = LocalSolver::kTrustRegion;
     rtr.rtr_iterations = o.rtr_iterations;
@@ -188,7 +193,7 @@ int RunTable1(TableOptions& o) {
     std::vector<std::pair<std::size_t, std::size_t>> tasks;
     for (std::size_t i = 0; i < prepared.size(); ++i)
       for (std::size_t k = 0; k < prepared[i]->plan.size(); ++k)
-        if (k != 1 || prepared[i]->d->best_step != prepared[i]->d->paper_step) tasks.emplace_back(i, k);
+        if (k != 1 || BestDiffers(*prepared[i]->d)) tasks.emplace_back(i, k);
     std::atomic<std::size_t> next{0};
     std::mutex error_mutex;
     std::string first_error;
@@ -211,7 +216,7 @@ int RunTable1(TableOptions& o) {
   }
   const std::vector<std::string> settings = {"paper", "best", "jacobi (paper's update)", "rbcd (RTR)"};
   for (auto& pp : prepared) {
-    if (pp->d->best_step == pp->d->paper_step) {  // best = the paper's setting: one run serves both rows
+    if (!BestDiffers(*pp->d)) {  // best = the paper's setting: one run serves both rows
       pp->outcomes[1] = pp->outcomes[0];
       pp->outcomes[1].run.name = pp->d->key + "/best";
     }
@@ -224,7 +229,7 @@ int RunTable1(TableOptions& o) {
     DatasetFacts f{graph.num_poses(), graph.num_measurements(), c.f_star, c.seconds};
     for (std::size_t k = 0; k < p.plan.size(); ++k) {
       std::string setting = settings[k];
-      if (k == 1 && d->best_step == d->paper_step) setting += " (= paper)";
+      if (k == 1 && !BestDiffers(*d)) setting += " (= paper)";
       Row row{d, setting, p.outcomes[k], {}};
       if (!row.outcome.result.poses.empty()) row.errors = ComputeTrajectoryErrors(row.outcome.result.poses, c.poses);
       csv << CsvRow(row, f);
@@ -232,7 +237,7 @@ int RunTable1(TableOptions& o) {
     }
     std::vector<BenchOutcome> traces;  // the plotted series (a best row equal to the paper's is drawn once)
     for (std::size_t k = 0; k < p.outcomes.size(); ++k)
-      if (k != 1 || d->best_step != d->paper_step) traces.push_back(p.outcomes[k]);
+      if (k != 1 || BestDiffers(*d)) traces.push_back(p.outcomes[k]);
     md << "| " << d->title << " | centralized certify (" << Fmt(c.seconds, "%.2f") << " s) | - | " << f.poses << " | "
        << f.edges << " | - | - | 0 | " << Fmt(c.gradient_norm, "%.3g") << " | 0 | 0 | - | chordal | top-d | - |\n";
     csv << d->key << ",certify,centralized," << f.poses << ',' << f.edges << ",,,,,,,chordal,,0,0,0,"
@@ -258,8 +263,8 @@ int RunTable1(TableOptions& o) {
         "also the RMSE reference. Async rows: sim executor, "
      << Fmt(o.time_limit, "%g")
      << " virtual seconds. jacobi / rbcd: synchronous rounds of max(1/rate, comm-period) = 0.1 s; jacobi does 100 "
-        "updates per robot per round, rbcd one RTR update of one robot per round. Sphere starts from the spanning tree "
-        "(the paper: distributed chordal, not available in asapp yet).\n";
+        "updates per robot per round, rbcd one RTR update of one robot per round. Paper rows: spanning-tree "
+        "initialisation, distributed chordal for Sphere (as the paper); best rows: distributed chordal for all.\n";
   WriteBenchFile(o.common.out, "table1.csv", csv.str());
   WriteBenchFile(o.common.out, "table1.md", md.str() + paper.str());
   std::cout << md.str() << paper.str();
