@@ -1,5 +1,6 @@
 // IdTranslatingTransport: poses travel by vertex id; incoming poses whose id the receiving graph
-// does not hold are left out (their columns with them), and a message with none left is dropped.
+// does not hold (a per-robot graph knows only its own shared edges' neighbour poses) become
+// kUnknownPose, which the neighbour cache skips.
 #include <gtest/gtest.h>
 
 #include "asapp/graph/g2o_io.h"
@@ -40,37 +41,21 @@ SeparatorMessage Message(std::vector<std::uint64_t> ids, int d, int r) {
   return m;
 }
 
-TEST(IdTranslatingTransport, LeavesOutUnknownPosesAndKeepsTheirNeighboursColumns) {
+TEST(IdTranslatingTransport, MarksUnknownPosesAndTranslatesKnownOnes) {
   const PoseGraph graph = ReadG2o(testing::DataPath("tiny_2d.g2o"));  // ids 0..11
   Loopback inner;
   IdTranslatingTransport wire(inner, graph);
-  const int d = 2, r = 3, b = d + 1;
-  inner.incoming.push_back(Message({3, 999, 5}, d, r));
+  const SeparatorMessage sent = Message({3, 999, 5}, 2, 3);
+  inner.incoming.push_back(sent);
   Collect handler;
   wire.Poll(handler);
   ASSERT_EQ(handler.got.size(), 1u);
   const SeparatorMessage& m = handler.got[0];
-  ASSERT_EQ(m.poses.size(), 2u);
+  ASSERT_EQ(m.poses.size(), 3u);
   EXPECT_EQ(m.poses[0], static_cast<std::uint64_t>(graph.IndexOf(3)));
-  EXPECT_EQ(m.poses[1], static_cast<std::uint64_t>(graph.IndexOf(5)));
-  ASSERT_EQ(m.values.cols(), 2 * b);
-  for (Index j = 0; j < b; ++j) {
-    EXPECT_EQ(m.values(0, j), static_cast<double>(j));          // block of id 3
-    EXPECT_EQ(m.values(0, b + j), static_cast<double>(2 * b + j));  // block of id 5 (third sent)
-  }
-  EXPECT_EQ(wire.unknown_poses(), 1u);
-  EXPECT_EQ(wire.dropped(), 0u);
-}
-
-TEST(IdTranslatingTransport, DropsAMessageWithNoKnownPose) {
-  const PoseGraph graph = ReadG2o(testing::DataPath("tiny_2d.g2o"));
-  Loopback inner;
-  IdTranslatingTransport wire(inner, graph);
-  inner.incoming.push_back(Message({998, 999}, 2, 3));
-  Collect handler;
-  wire.Poll(handler);
-  EXPECT_TRUE(handler.got.empty());
-  EXPECT_EQ(wire.dropped(), 1u);
+  EXPECT_EQ(m.poses[1], IdTranslatingTransport::kUnknownPose);
+  EXPECT_EQ(m.poses[2], static_cast<std::uint64_t>(graph.IndexOf(5)));
+  EXPECT_EQ(m.values, sent.values);
 }
 
 TEST(IdTranslatingTransport, PublishesVertexIds) {
