@@ -186,11 +186,11 @@ TEST(MpiSolve, RanksDifferentFromRobotsIsBadUsage) {
   EXPECT_NE(r.err.find("ranks"), std::string::npos) << r.err;
 }
 
-// With --rate 0 every robot updates as fast as it can; the straggler sleeps 9x each update's
-// duration. A synchronous scheme would give every robot the same count; here the others must
-// complete kStraggleRatio times as many. On a loaded machine the scheduler favours the mostly
-// sleeping straggler, so the run is repeated up to kStraggleTries times and the best ratio counts:
-// a synchronous scheme fails every try.
+// --straggle 1:10 runs robot 1's Poisson clock at a tenth of the others' rate. A synchronous
+// scheme would give every robot the same count; here the others must complete kStraggleRatio
+// times as many. The rate is low enough that no robot needs much CPU, so the ratio does not hang
+// on the scheduler; the run is still repeated up to kStraggleTries times and the best ratio
+// counts (a synchronous scheme fails every try).
 TEST(MpiSolve, AStragglerDoesNotSlowTheOthers) {
   ASAPP_MPI_OR_SKIP();
   constexpr int kStraggleTries = 5;
@@ -203,7 +203,7 @@ TEST(MpiSolve, AStragglerDoesNotSlowTheOthers) {
   for (int attempt = 0; attempt < kStraggleTries && best < kStraggleRatio; ++attempt) {
     const std::string out = tmp + "/out" + std::to_string(attempt);
     const testing::CommandResult r = testing::RunMpi(
-        3, {"solve", tmp + "/graph/graph.g2o", "--transport", "mpi", "--robots", "3", "--rate", "0", "--straggle",
+        3, {"solve", tmp + "/graph/graph.g2o", "--transport", "mpi", "--robots", "3", "--rate", "200", "--straggle",
             "1:" + std::to_string(kStraggleFactor), "--grad-tol", "1e-12", "--time-limit", "3", "--trace-period", "1",
             "--out", out, "--quiet"},
         kDeadlineS);

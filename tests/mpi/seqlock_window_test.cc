@@ -33,12 +33,13 @@ bool Consistent(const std::vector<unsigned char>& bytes, std::uint64_t* write) {
   return true;
 }
 
-TEST(SeqlockWindow, NoTornReadsUnderAContinuousWriter) {
+/// The torn-read experiment on a window of `kind`; `min_good` consistent reads are required.
+void TornReadExperiment(WindowKind kind, std::uint64_t min_good, double deadline_s) {
   int rank = 0, size = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &size);
   if (size < 2) GTEST_SKIP() << "needs 2 ranks";
-  SeqlockWindow data(MPI_COMM_WORLD, kWords * 8);
+  SeqlockWindow data(MPI_COMM_WORLD, kWords * 8, kind);
   SeqlockWindow control(MPI_COMM_WORLD, 8);  // rank 0 signals "done" by writing its block
   std::uint64_t torn = 0, overlapped_reads = 0, good = 0, raw_torn = 0, raw_reads = 0, writes = 0;
   const auto start = std::chrono::steady_clock::now();
@@ -49,12 +50,12 @@ TEST(SeqlockWindow, NoTornReadsUnderAContinuousWriter) {
       for (std::size_t i = 1; i < kWords; ++i) block[i] = w * 1000003ULL + i;
       data.Write(block.data(), kWords * 8);
       ++writes;
-      if (w % 64 == 0 && (control.RemoteVersion(0) > 0 || Seconds(start) > kWriterDeadlineS)) break;
+      if (w % 64 == 0 && (control.RemoteVersion(0) > 0 || Seconds(start) > kWriterDeadlineS + deadline_s)) break;
     }
   } else if (rank == 0) {
     std::vector<unsigned char> out;
     while (data.RemoteVersion(1) == 0) std::this_thread::yield();
-    while (good < kReads && Seconds(start) < kWriterDeadlineS) {
+    while (good < kReads && Seconds(start) < deadline_s) {
       std::uint64_t known = 0;  // always read the slot, never "unchanged"
       const std::uint64_t before = data.RemoteVersion(1);
       const auto status = data.Read(1, &known, &out);
@@ -84,16 +85,27 @@ TEST(SeqlockWindow, NoTornReadsUnderAContinuousWriter) {
   unsigned long long sum[7] = {};
   MPI_Allreduce(local, sum, 7, MPI_UNSIGNED_LONG_LONG, MPI_SUM, MPI_COMM_WORLD);
   if (rank == 0) {
-    std::printf("seqlock: %llu consistent reads, %llu torn, %llu overlapped a completed write, %llu slot reads "
+    std::printf("seqlock (%s window): %llu consistent reads, %llu torn, %llu overlapped a completed write, %llu slot reads "
                 "retried (seq changed), writer %llu writes, %llu stale; raw Get: %llu of %llu torn (%.1f%%)\n",
-                sum[2], sum[0], sum[1], sum[6], sum[5], static_cast<unsigned long long>(data.stats().stale), sum[3],
+                data.shared() ? "shared-memory" : "RMA", sum[2], sum[0], sum[1], sum[6], sum[5], static_cast<unsigned long long>(data.stats().stale), sum[3],
                 sum[4], sum[4] > 0 ? 100.0 * static_cast<double>(sum[3]) / static_cast<double>(sum[4]) : 0.0);
     ::testing::Test::RecordProperty("overlapped_reads", std::to_string(sum[1]));
     ::testing::Test::RecordProperty("raw_torn", std::to_string(sum[3]));
     EXPECT_EQ(sum[0], 0u) << "torn reads";
-    EXPECT_GE(sum[2], kReads) << "too few consistent reads before the deadline";
+    EXPECT_GE(sum[2], min_good) << "too few consistent reads before the deadline";
     EXPECT_GT(sum[1] + sum[6], 0u) << "no read overlapped a write: the race was not exercised";
   }
+}
+
+TEST(SeqlockWindow, NoTornReadsUnderAContinuousWriter) {
+  // The window production uses (shared memory on one host): 1e5 consistent reads.
+  TornReadExperiment(WindowKind::kAuto, kReads, kWriterDeadlineS);
+}
+
+TEST(SeqlockWindow, NoTornReadsThroughRmaGets) {
+  // MPI_Get path (across hosts). Where Gets need the owner's progress (MPICH), a writer that
+  // never pauses keeps most reads overlapping, so only some consistent reads are required here.
+  TornReadExperiment(WindowKind::kRma, 1, 20.0);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "asapp/transport/mpi/seqlock_window.h"
 
 #include <atomic>
+#include <cstdlib>
 #include <cstring>
 #include <stdexcept>
 #include <string>
@@ -20,7 +21,12 @@ std::size_t SeqlockWindow::SlotStride(std::size_t capacity) {
   return kSlotHeaderBytes + (capacity + 63) / 64 * 64;
 }
 
-SeqlockWindow::SeqlockWindow(MPI_Comm comm, std::size_t capacity_bytes) {
+bool SeqlockWindow::SharedMemoryWanted() {
+  const char* v = std::getenv("ASAPP_MPI_SHARED_WINDOWS");
+  return v == nullptr || std::string(v) != "0";
+}
+
+SeqlockWindow::SeqlockWindow(MPI_Comm comm, std::size_t capacity_bytes, WindowKind kind) {
   MpiCallLock lock;
   MPI_Comm_rank(comm, &rank_);
   int size = 1;
@@ -32,7 +38,42 @@ SeqlockWindow::SeqlockWindow(MPI_Comm comm, std::size_t capacity_bytes) {
   for (unsigned long long c : caps) capacities_.push_back(static_cast<std::size_t>(c));
   const std::size_t bytes = 2 * SlotStride(capacity_bytes);
   void* base = nullptr;
-  CheckMpi(MPI_Win_allocate(static_cast<MPI_Aint>(bytes), 1, MPI_INFO_NULL, comm, &base, &win_), "MPI_Win_allocate");
+  // Every rank on one node: a shared-memory window, read by plain loads (no owner progress, no
+  // one-sided component needed). Otherwise one-sided Gets.
+  int all_local = 0;
+  if (kind == WindowKind::kAuto && SharedMemoryWanted()) {
+    MPI_Comm node = MPI_COMM_NULL;
+    CheckMpi(MPI_Comm_split_type(comm, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node), "MPI_Comm_split_type");
+    int node_size = 0;
+    MPI_Comm_size(node, &node_size);
+    MPI_Comm_free(&node);
+    const int local = node_size == size ? 1 : 0;
+    CheckMpi(MPI_Allreduce(&local, &all_local, 1, MPI_INT, MPI_MIN, comm), "MPI_Allreduce (window kind)");
+  }
+  if (all_local == 1) {
+    // A one-sided component chosen by the user may not offer shared windows (Open MPI with
+    // --mca osc ucx or pt2pt): then fall back to MPI_Win_allocate.
+    MPI_Comm quiet = MPI_COMM_NULL;
+    CheckMpi(MPI_Comm_dup(comm, &quiet), "MPI_Comm_dup (window)");
+    MPI_Comm_set_errhandler(quiet, MPI_ERRORS_RETURN);
+    const int rc = MPI_Win_allocate_shared(static_cast<MPI_Aint>(bytes), 1, MPI_INFO_NULL, quiet, &base, &win_);
+    MPI_Comm_free(&quiet);
+    int ok = rc == MPI_SUCCESS ? 1 : 0, all_ok = 0;
+    CheckMpi(MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, comm), "MPI_Allreduce (shared window)");
+    if (all_ok == 0 && ok == 1) MPI_Win_free(&win_);
+    all_local = all_ok;
+  }
+  if (all_local == 1) {
+    for (int k = 0; k < size; ++k) {
+      MPI_Aint peer_bytes = 0;
+      int disp = 0;
+      void* ptr = nullptr;
+      CheckMpi(MPI_Win_shared_query(win_, k, &peer_bytes, &disp, &ptr), "MPI_Win_shared_query");
+      peers_.push_back(static_cast<unsigned char*>(ptr));
+    }
+  } else {
+    CheckMpi(MPI_Win_allocate(static_cast<MPI_Aint>(bytes), 1, MPI_INFO_NULL, comm, &base, &win_), "MPI_Win_allocate");
+  }
   MPI_Win_set_errhandler(win_, MPI_ERRORS_RETURN);
   base_ = static_cast<unsigned char*>(base);
   std::memset(base_, 0, bytes);
@@ -40,6 +81,25 @@ SeqlockWindow::SeqlockWindow(MPI_Comm comm, std::size_t capacity_bytes) {
   MPI_Win_sync(win_);
   // Nobody reads before every block is zeroed.
   CheckMpi(MPI_Barrier(comm), "MPI_Barrier (window creation)");
+}
+
+void SeqlockWindow::Fetch(int owner, std::size_t offset, void* to, std::size_t bytes) {
+  if (shared()) {
+    std::memcpy(to, peers_[static_cast<std::size_t>(owner)] + offset, bytes);
+    return;
+  }
+  CheckMpi(MPI_Get(to, static_cast<int>(bytes), MPI_BYTE, owner, static_cast<MPI_Aint>(offset), static_cast<int>(bytes),
+                   MPI_BYTE, win_),
+           "MPI_Get");
+}
+
+void SeqlockWindow::Complete(int owner) {
+  if (shared()) {
+    std::atomic_thread_fence(std::memory_order_seq_cst);
+    return;
+  }
+  CheckMpi(MPI_Win_flush(owner, win_), "MPI_Win_flush");
+  std::atomic_thread_fence(std::memory_order_seq_cst);
 }
 
 SeqlockWindow::~SeqlockWindow() {
@@ -70,9 +130,14 @@ void SeqlockWindow::Write(const void* data, std::size_t bytes) {
 }
 
 std::uint64_t SeqlockWindow::GetWord(int owner, std::size_t offset) {
+  if (shared()) {
+    std::atomic_thread_fence(std::memory_order_seq_cst);
+    return __atomic_load_n(reinterpret_cast<const std::uint64_t*>(peers_[static_cast<std::size_t>(owner)] + offset),
+                           __ATOMIC_ACQUIRE);
+  }
   std::uint64_t value = 0;
-  CheckMpi(MPI_Get(&value, 8, MPI_BYTE, owner, static_cast<MPI_Aint>(offset), 8, MPI_BYTE, win_), "MPI_Get");
-  CheckMpi(MPI_Win_flush(owner, win_), "MPI_Win_flush");
+  Fetch(owner, offset, &value, 8);
+  Complete(owner);
   return value;
 }
 
@@ -80,9 +145,12 @@ bool SeqlockWindow::LatestSlot(int owner, std::size_t* slot, std::uint64_t* seq)
   // Both slots' seq words in one round trip (two Gets, one flush).
   const std::size_t stride = SlotStride(capacity(owner));
   std::uint64_t seqs[2] = {0, 0};
-  for (int k = 0; k < 2; ++k)
-    CheckMpi(MPI_Get(&seqs[k], 8, MPI_BYTE, owner, static_cast<MPI_Aint>(k * stride), 8, MPI_BYTE, win_), "MPI_Get");
-  CheckMpi(MPI_Win_flush(owner, win_), "MPI_Win_flush");
+  if (shared()) {
+    for (int k = 0; k < 2; ++k) seqs[k] = GetWord(owner, static_cast<std::size_t>(k) * stride);
+  } else {
+    for (int k = 0; k < 2; ++k) Fetch(owner, static_cast<std::size_t>(k) * stride, &seqs[k], 8);
+    Complete(owner);
+  }
   // The newest completed write: the larger even seq (an odd one is being written).
   int best = -1;
   for (int k = 0; k < 2; ++k)
@@ -117,11 +185,8 @@ SeqlockWindow::ReadStatus SeqlockWindow::Read(int owner, std::uint64_t* known_ve
     ++stats_.attempts;
     // Size word and the whole payload capacity in one Get, then the seq again.
     buffer_.resize(8 + cap);
-    CheckMpi(MPI_Get(buffer_.data(), static_cast<int>(8 + cap), MPI_BYTE, owner, static_cast<MPI_Aint>(slot + 8),
-                     static_cast<int>(8 + cap), MPI_BYTE, win_),
-             "MPI_Get");
-    CheckMpi(MPI_Win_flush(owner, win_), "MPI_Win_flush");
-    std::atomic_thread_fence(std::memory_order_seq_cst);
+    Fetch(owner, slot + 8, buffer_.data(), 8 + cap);
+    Complete(owner);
     if (GetWord(owner, slot) != seq) {
       ++stats_.overlapped;
       continue;
@@ -149,10 +214,8 @@ bool SeqlockWindow::UnprotectedRead(int owner, std::vector<unsigned char>* out) 
   const std::size_t next = slot == 0 ? SlotStride(capacity(owner)) : 0;  // the slot written next
   const std::uint64_t bytes = capacity(owner);
   out->resize(bytes);
-  CheckMpi(MPI_Get(out->data(), static_cast<int>(bytes), MPI_BYTE, owner, static_cast<MPI_Aint>(next + kSlotHeaderBytes),
-                   static_cast<int>(bytes), MPI_BYTE, win_),
-           "MPI_Get");
-  CheckMpi(MPI_Win_flush(owner, win_), "MPI_Win_flush");
+  Fetch(owner, next + kSlotHeaderBytes, out->data(), bytes);
+  Complete(owner);
   return true;
 }
 

@@ -17,6 +17,11 @@
 /// only. Alternating slots keep the reader off the slot being written unless the writer laps it;
 /// then it retries a bounded number of times and otherwise reports kStale so the caller keeps its
 /// previous copy. The owner never waits for a reader and vice versa.
+///
+/// When every rank runs on one node (MPI_COMM_TYPE_SHARED), the window is an MPI-3 shared-memory
+/// window (MPI_Win_allocate_shared) and reads are plain loads from the owner's memory, whatever the
+/// MPI library and its one-sided components (MPICH's RMA would otherwise wait for the owner's
+/// progress even on one host). ASAPP_MPI_SHARED_WINDOWS=0 or WindowKind::kRma forces MPI_Get.
 #ifndef ASAPP_TRANSPORT_MPI_SEQLOCK_WINDOW_H_
 #define ASAPP_TRANSPORT_MPI_SEQLOCK_WINDOW_H_
 
@@ -37,13 +42,16 @@ struct SeqlockReadStats {
   std::uint64_t stale = 0;       ///< Calls that gave up after the retry bound (caller kept its copy).
 };
 
+/// How readers reach a block: kAuto = shared memory when all ranks share a node, else RMA.
+enum class WindowKind { kAuto, kRma };
+
 class SeqlockWindow {
  public:
   enum class ReadStatus { kEmpty, kUnchanged, kFresh, kStale };
 
   /// Collective over `comm`: every rank allocates its block for payloads up to
   /// `capacity_bytes` (ranks may differ) and learns everyone's capacity.
-  SeqlockWindow(MPI_Comm comm, std::size_t capacity_bytes);
+  SeqlockWindow(MPI_Comm comm, std::size_t capacity_bytes, WindowKind kind = WindowKind::kAuto);
   /// Collective: closes the epoch and frees the window.
   ~SeqlockWindow();
   SeqlockWindow(const SeqlockWindow&) = delete;
@@ -67,18 +75,26 @@ class SeqlockWindow {
 
   std::size_t capacity(int owner) const { return capacities_.at(static_cast<std::size_t>(owner)); }
   int rank() const { return rank_; }
+  /// Reads are loads from a shared-memory window (see file comment).
+  bool shared() const { return !peers_.empty(); }
   int size() const { return static_cast<int>(capacities_.size()); }
   const SeqlockReadStats& stats() const { return stats_; }
 
  private:
   static constexpr std::size_t kSlotHeaderBytes = 16;
   static std::size_t SlotStride(std::size_t capacity);
+  static bool SharedMemoryWanted();
   std::uint64_t GetWord(int owner, std::size_t offset);
+  /// Starts copying `bytes` at `offset` of `owner`'s block (Get, or memcpy when shared).
+  void Fetch(int owner, std::size_t offset, void* to, std::size_t bytes);
+  /// Completes the fetches from `owner` (flush, or a fence when shared).
+  void Complete(int owner);
   /// Offset and seq of `owner`'s newest complete slot; false when none is complete.
   bool LatestSlot(int owner, std::size_t* slot, std::uint64_t* seq);
 
   MPI_Win win_ = MPI_WIN_NULL;
   unsigned char* base_ = nullptr;  // own block
+  std::vector<unsigned char*> peers_;  // every rank's block when shared (else empty)
   int rank_ = 0;
   std::vector<std::size_t> capacities_;
   std::uint64_t version_ = 0;
