@@ -5,6 +5,7 @@ add_executable(asapp_cli
   asapp/eval_command.cc
   asapp/simulate_command.cc
   asapp/solve_command.cc
+  asapp/solve_lcm.cc
   asapp/solve_output.cc
 )
 set_target_properties(asapp_cli PROPERTIES OUTPUT_NAME asapp)

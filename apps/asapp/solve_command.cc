@@ -13,6 +13,7 @@
 #include "asapp/graph/g2o_io.h"
 #include "asapp/solver/certifying_solver.h"
 #include "cli_common.h"
+#include "solve_lcm.h"
 #include "solve_output.h"
 
 namespace asapp::cli {
@@ -40,6 +41,7 @@ struct SolveCliOptions {
   bool no_safeguard = false;
   bool json = false;
   SolveOptions solve;
+  LcmCliFlags lcm;
 };
 
 SolveOptions Resolve(SolveCliOptions& o) {
@@ -51,7 +53,7 @@ SolveOptions Resolve(SolveCliOptions& o) {
     throw InvalidInput("this build of asapp has no MPI transport (configured with -DASAPP_WITH_MPI=OFF)");
   if (s.executor == ExecutorKind::kLcm && !ASAPP_WITH_LCM)
     throw InvalidInput("this build of asapp has no LCM transport (configured with -DASAPP_WITH_LCM=OFF)");
-  if (s.executor == ExecutorKind::kMpi || s.executor == ExecutorKind::kLcm)
+  if (s.executor == ExecutorKind::kMpi)
     throw InvalidInput("the " + o.transport + " transport is not available yet in asapp " ASAPP_VERSION_STRING
                        "; use --transport threads or sim");
   if (o.robot >= 0 && s.executor != ExecutorKind::kLcm) throw InvalidInput("--robot is for --transport lcm only");
@@ -113,6 +115,13 @@ void PrintProgress(const SolveProgress& p, const SolveOptions& s, int robots) {
 
 int RunSolve(SolveCliOptions& o) {
   const SolveOptions s = Resolve(o);
+  if (s.executor == ExecutorKind::kLcm) {
+    g_interrupted.store(false);
+    std::signal(SIGINT, OnSigint);
+    const int code = RunSolveLcm({o.graph, o.initial, o.reference, o.out, o.certify, o.json}, s, o.lcm, &g_interrupted);
+    std::signal(SIGINT, SIG_DFL);
+    return code;
+  }
   const PoseGraph graph = ReadG2o(o.graph);
   Poses initial, reference;
   if (!o.initial.empty()) initial = ReadG2oEstimate(o.initial, graph);
@@ -219,6 +228,7 @@ void RegisterSolveCommand(CLI::App& app, const GlobalOptions& /*global*/, Comman
   cmd->add_option("--seed", o->solve.seed, "Seed of all randomness (clocks, lift)")->capture_default_str();
   cmd->add_option("--out", o->out, "Output directory")->capture_default_str();
   cmd->add_flag("--json", o->json, "Print summary.json to stdout");
+  AddLcmFlags(cmd, &o->lcm);
   cmd->callback([o, &body] { body = [o] { return RunSolve(*o); }; });
 }
 

@@ -23,6 +23,8 @@ nlohmann::json Gap(double value, std::optional<double> f_star) {
   return f_star ? JsonNumber(value - *f_star) : nlohmann::json(nullptr);
 }
 
+}  // namespace
+
 std::string TumLines(const PoseGraph& graph, const std::vector<std::size_t>& poses, const Poses& estimate) {
   std::ostringstream out;
   for (std::size_t k : poses) {
@@ -39,8 +41,6 @@ std::string TumLines(const PoseGraph& graph, const std::vector<std::size_t>& pos
   }
   return out.str();
 }
-
-}  // namespace
 
 std::string TraceCsv(const SolveResult& result, std::optional<double> f_star) {
   std::ostringstream out;

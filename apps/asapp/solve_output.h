@@ -21,6 +21,9 @@ nlohmann::json SolveSummaryJson(const PoseGraph& graph, const SolveOptions& opti
 void WriteSolveOutputs(const std::string& dir, const PoseGraph& graph, const Partition& partition,
                        const SolveOptions& options, const SolveResult& result, const nlohmann::json& summary);
 
+/// TUM lines (`index tx ty tz qx qy qz qw`) of `poses` (indices into graph and estimate).
+std::string TumLines(const PoseGraph& graph, const std::vector<std::size_t>& poses, const Poses& estimate);
+
 /// trace.csv text: time_s,updates,lifted_cost,gradnorm,lifted_gap (gap empty without f*).
 std::string TraceCsv(const SolveResult& result, std::optional<double> f_star);
 

@@ -8,3 +8,6 @@ target_sources(asapp PRIVATE
   team.cc
   threads_executor.cc
 )
+if(ASAPP_WITH_LCM)
+  target_sources(asapp PRIVATE lcm_executor.cc)
+endif()

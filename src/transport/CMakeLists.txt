@@ -3,3 +3,23 @@ target_sources(asapp PRIVATE
   id_translation.cc
   in_process_network.cc
 )
+
+if(ASAPP_WITH_LCM)
+  # LCM message types (package asapp_lcm), generated with lcm-gen at build time.
+  set(ASAPP_LCM_TYPES
+    ${CMAKE_CURRENT_SOURCE_DIR}/lcm/types/separators_t.lcm
+    ${CMAKE_CURRENT_SOURCE_DIR}/lcm/types/status_t.lcm
+    ${CMAKE_CURRENT_SOURCE_DIR}/lcm/types/hello_t.lcm
+    ${CMAKE_CURRENT_SOURCE_DIR}/lcm/types/team_t.lcm
+    ${CMAKE_CURRENT_SOURCE_DIR}/lcm/types/gather_t.lcm)
+  set(ASAPP_LCM_GEN_DIR ${PROJECT_BINARY_DIR}/lcmtypes CACHE INTERNAL "lcm-gen output of asapp's types")
+  set(ASAPP_LCM_TYPES ${ASAPP_LCM_TYPES} CACHE INTERNAL "asapp's .lcm files")
+  asapp_lcm_gen_cpp(asapp_lcm_headers ${ASAPP_LCM_GEN_DIR} ${ASAPP_LCM_TYPES})
+  add_custom_target(asapp_lcm_types DEPENDS ${asapp_lcm_headers})
+  add_dependencies(asapp asapp_lcm_types)
+  target_sources(asapp PRIVATE
+    lcm/lcm_transport.cc
+    lcm/lcm_wire.cc
+  )
+  target_include_directories(asapp PRIVATE ${ASAPP_LCM_GEN_DIR})
+endif()

@@ -1,0 +1,41 @@
+// `asapp solve --transport lcm`: one robot of a team per process (include/asapp/engine/lcm_executor.h).
+#ifndef ASAPP_APPS_SOLVE_LCM_H_
+#define ASAPP_APPS_SOLVE_LCM_H_
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <string>
+
+#include "asapp/engine/solve_options.h"
+
+namespace asapp::cli {
+
+/// The flags only --transport lcm reads.
+struct LcmCliFlags {
+  std::string url = "udpm://239.255.76.67:7667?ttl=0";  ///< --lcm-url
+  std::string team = "asapp";                           ///< --team
+  double drop_rate = 0.0;                               ///< --drop-rate
+  bool gather = false;                                  ///< --gather
+  bool trace_snapshots = false;                         ///< --trace-snapshots
+};
+
+/// Adds --lcm-url, --team, --drop-rate, --gather, --trace-snapshots to `cmd`.
+void AddLcmFlags(CLI::App* cmd, LcmCliFlags* flags);
+
+/// What RunSolveLcm needs of the solve command line besides SolveOptions.
+struct LcmSolveInputs {
+  std::string graph;      ///< GRAPH (not read with --robot-graph)
+  std::string initial;    ///< --initial
+  std::string reference;  ///< --reference
+  std::string out;        ///< --out
+  bool certify = false;   ///< --certify
+  bool json = false;      ///< --json
+};
+
+/// Runs this process's robot and writes its outputs; returns the exit code.
+int RunSolveLcm(const LcmSolveInputs& in, const SolveOptions& options, const LcmCliFlags& flags,
+                const std::atomic<bool>* interrupt);
+
+}  // namespace asapp::cli
+
+#endif  // ASAPP_APPS_SOLVE_LCM_H_

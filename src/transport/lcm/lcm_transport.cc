@@ -1,0 +1,519 @@
+// LcmTransport (see include/asapp/transport/lcm_transport.h): publishing, the receive path with
+// fault injection, layout check, validation, incarnation-aware newest-wins and chunk reassembly.
+#include "asapp/transport/lcm_transport.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <random>
+#include <regex>
+#include <thread>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "asapp/common/logging.h"
+#include "lcm_wire.h"
+
+namespace asapp {
+
+using lcm_wire::WireType;
+
+std::string LcmSeparatorChannel(const std::string& team, int robot) { return team + "/sep/" + std::to_string(robot); }
+std::string LcmStatusChannel(const std::string& team) { return team + "/status"; }
+std::string LcmHelloChannel(const std::string& team) { return team + "/hello"; }
+std::string LcmTeamChannel(const std::string& team) { return team + "/team"; }
+std::string LcmGatherChannel(const std::string& team) { return team + "/gather"; }
+
+bool LcmTransportOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& e) {
+    if (error) *error = e;
+    return false;
+  };
+  if (url.empty()) return fail("expected an LCM URL (e.g. udpm://239.255.76.67:7667?ttl=0), found ''");
+  if (team.empty() || !std::regex_match(team, std::regex("[A-Za-z0-9_-]+")))
+    return fail("expected --team made of letters, digits, '_' or '-', found '" + team + "'");
+  if (num_robots < 1 || robot < 0 || robot >= num_robots)
+    return fail("expected --robot in 0.." + std::to_string(num_robots - 1) + ", found '" + std::to_string(robot) + "'");
+  if (d != 2 && d != 3) return fail("pose dimension must be 2 or 3");
+  if (r < d) return fail("rank must be >= d");
+  for (double p : {drop_rate, duplicate_rate, reorder_rate})
+    if (!(p >= 0.0 && p < 1.0)) return fail("expected --drop-rate in [0, 1), found '" + std::to_string(p) + "'");
+  for (int n : neighbours)
+    if (n < 0 || n >= num_robots || n == robot) return fail("neighbour " + std::to_string(n) + " out of range");
+  if (max_message_bytes < 1024) return fail("max_message_bytes must be >= 1024");
+  return true;
+}
+
+std::ostream& operator<<(std::ostream& os, const LcmTransportOptions& o) {
+  os << "lcm " << o.url << " team '" << o.team << "' robot " << o.robot << "/" << o.num_robots;
+  if (o.drop_rate > 0.0) os << " drop-rate " << o.drop_rate;
+  if (o.duplicate_rate > 0.0) os << " duplicate-rate " << o.duplicate_rate;
+  if (o.reorder_rate > 0.0) os << " reorder-rate " << o.reorder_rate;
+  return os << " max message " << o.max_message_bytes << " B";
+}
+
+class LcmTransport::Impl {
+ public:
+  Impl(const LcmTransportOptions& o, lcm::LCM* lcm, std::unique_ptr<lcm::LCM> owned)
+      : o_(o), lcm_(lcm), owned_(std::move(owned)), start_(std::chrono::steady_clock::now()), rng_(o.seed * 2654435761ULL + 17) {
+    boot_ = static_cast<std::uint64_t>(
+        std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+    self_.robot = o.robot;
+    self_.num_robots = o.num_robots;
+    self_.d = o.d;
+    self_.r = o.r;
+    max_poses_ = lcm_wire::PosesPerChunk(o.max_message_bytes, o.d, o.r);
+    peers_.resize(static_cast<std::size_t>(o.num_robots));
+    pending_status_.resize(peers_.size());
+    hellos_.resize(peers_.size());
+    for (int n : o.neighbours) Subscribe(LcmSeparatorChannel(o.team, n), WireType::kSeparators);
+    Subscribe(LcmStatusChannel(o.team), WireType::kStatus);
+    Subscribe(LcmHelloChannel(o.team), WireType::kHello);
+    Subscribe(LcmTeamChannel(o.team), WireType::kTeam);
+    Subscribe(LcmGatherChannel(o.team), WireType::kGather);
+    if (o.receive_thread) thread_ = std::thread([this] { ReceiveLoop(); });
+  }
+
+  ~Impl() {
+    stop_.store(true);
+    if (thread_.joinable()) thread_.join();
+    for (lcm::Subscription* s : subscriptions_) lcm_->unsubscribe(s);
+  }
+
+  double Now() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count(); }
+
+  template <typename T>
+  void Publish(const std::string& channel, const T& msg) {
+    std::lock_guard<std::mutex> lock(send_mutex_);
+    const int size = msg.getEncodedSize();
+    buffer_.resize(static_cast<std::size_t>(size));
+    msg.encode(buffer_.data(), 0, size);
+    if (lcm_->publish(channel, buffer_.data(), static_cast<unsigned int>(size)) == 0) {
+      std::lock_guard<std::mutex> l(mutex_);
+      ++counters_.messages_sent;
+      counters_.bytes_sent += static_cast<std::uint64_t>(size);
+    }
+  }
+
+  void PublishSeparators(const SeparatorMessage& m) {
+    for (const auto& chunk : lcm_wire::EncodeSeparators(m, o_.num_robots, boot_, max_poses_))
+      Publish(LcmSeparatorChannel(o_.team, o_.robot), chunk);
+  }
+  void PublishStatus(const StatusMessage& m) { Publish(LcmStatusChannel(o_.team), lcm_wire::EncodeStatus(m, o_.num_robots, boot_)); }
+  void PublishHello(const LcmHello& h) { Publish(LcmHelloChannel(o_.team), lcm_wire::EncodeHello(h, self_, boot_, ++hello_sequence_)); }
+  void PublishTeam(const LcmTeamRecord& t) { Publish(LcmTeamChannel(o_.team), lcm_wire::EncodeTeam(t, self_, boot_, ++team_sequence_)); }
+  void PublishPoseSet(const LcmPoseSet& s) {
+    for (const auto& chunk : lcm_wire::EncodePoseSet(s, self_, boot_, max_poses_)) Publish(LcmGatherChannel(o_.team), chunk);
+  }
+
+  void Poll(MessageHandler& handler) {
+    if (!o_.receive_thread) Drain(0);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      out_separators_.clear();
+      for (auto& kv : pending_separators_) out_separators_.push_back(std::move(kv.second));
+      pending_separators_.clear();
+      out_status_.clear();
+      for (auto& s : pending_status_)
+        if (s) {
+          out_status_.push_back(*s);
+          s.reset();
+        }
+    }
+    // Per sender, ascending receiver-side sequence: the cache keeps every chunk.
+    std::sort(out_separators_.begin(), out_separators_.end(), [](const SeparatorMessage& a, const SeparatorMessage& b) {
+      return a.robot != b.robot ? a.robot < b.robot : a.sequence < b.sequence;
+    });
+    for (const SeparatorMessage& m : out_separators_) handler.OnSeparators(m);
+    for (const StatusMessage& m : out_status_) handler.OnStatus(m);
+  }
+
+  void Drain(int timeout_ms) {
+    if (o_.receive_thread) {  // the thread drains; just wait
+      std::this_thread::sleep_for(std::chrono::milliseconds(timeout_ms));
+      return;
+    }
+    if (lcm_->handleTimeout(timeout_ms) <= 0) return;
+    for (int k = 0; k < 10000 && lcm_->handleTimeout(0) > 0; ++k) {
+    }
+  }
+
+  std::optional<LcmTeamRecord> LatestTeam() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return team_;
+  }
+  std::vector<LcmHello> Hellos() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<LcmHello> out;
+    for (const auto& h : hellos_)
+      if (h) out.push_back(*h);
+    return out;
+  }
+  std::vector<LcmPoseSet> TakePoseSets() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<LcmPoseSet> out;
+    out.swap(complete_sets_);
+    return out;
+  }
+  LcmTransportCounters counters() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    LcmTransportCounters c = counters_;
+    if (!latencies_.empty()) {
+      std::vector<double> v = latencies_;
+      std::sort(v.begin(), v.end());
+      c.latency_median_s = v[v.size() / 2];
+      c.latency_p99_s = v[std::min(v.size() - 1, v.size() * 99 / 100)];
+    }
+    return c;
+  }
+  std::uint64_t boot() const { return boot_; }
+  const LcmTransportOptions& options() const { return o_; }
+
+ private:
+  struct Peer {
+    std::uint64_t boot = 0;
+    std::vector<std::int64_t> separator_seq;  // per chunk, newest wire sequence taken
+    std::int64_t status_seq = -1, hello_seq = -1, team_seq = -1;
+    std::uint64_t delivered_separators = 0, delivered_status = 0;
+    // Pose-set reassembly of the newest gather sequence.
+    std::int64_t gather_seq = -1;
+    std::vector<std::optional<LcmPoseSet>> gather_parts;
+    bool gather_complete = false;
+  };
+
+  struct Raw {
+    WireType type;
+    std::vector<std::uint8_t> bytes;
+  };
+
+  void Subscribe(const std::string& channel, WireType type) {
+    types_[channel] = type;
+    // LCM subscribes by regular expression; team names have no regex metacharacters.
+    subscriptions_.push_back(lcm_->subscribe(channel, &Impl::OnRaw, this));
+  }
+
+  void ReceiveLoop() {
+    while (!stop_.load()) lcm_->handleTimeout(20);
+  }
+
+  void OnRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
+    const auto t = types_.find(channel);
+    if (t == types_.end()) return;  // another endpoint's subscription on a shared instance
+    Raw raw{t->second, std::vector<std::uint8_t>(static_cast<std::uint8_t*>(rbuf->data),
+                                                 static_cast<std::uint8_t*>(rbuf->data) + rbuf->data_size)};
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      ++counters_.messages_received;
+      counters_.bytes_received += rbuf->data_size;
+    }
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    if (o_.drop_rate > 0.0 && u(rng_) < o_.drop_rate) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      ++counters_.injected_drops;
+      return;
+    }
+    const bool duplicate = o_.duplicate_rate > 0.0 && u(rng_) < o_.duplicate_rate;
+    if (o_.reorder_rate > 0.0 && !held_ && u(rng_) < o_.reorder_rate) {
+      held_ = std::move(raw);  // delivered after the next message
+      return;
+    }
+    Process(raw);
+    if (duplicate) {
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        ++counters_.injected_duplicates;
+      }
+      Process(raw);
+    }
+    if (held_) {
+      Raw late = std::move(*held_);
+      held_.reset();
+      Process(late);
+    }
+  }
+
+  void Process(const Raw& raw) {
+    const void* data = raw.bytes.data();
+    const int size = static_cast<int>(raw.bytes.size());
+    if (!lcm_wire::CheckLayout(raw.type, data, raw.bytes.size())) return Count(&LcmTransportCounters::malformed);
+    try {
+      switch (raw.type) {
+        case WireType::kSeparators: {
+          asapp_lcm::separators_t w;
+          if (w.decode(data, 0, size) != size) return Count(&LcmTransportCounters::malformed);
+          return OnSeparators(w);
+        }
+        case WireType::kStatus: {
+          asapp_lcm::status_t w;
+          if (w.decode(data, 0, size) != size) return Count(&LcmTransportCounters::malformed);
+          return OnStatus(w);
+        }
+        case WireType::kHello: {
+          asapp_lcm::hello_t w;
+          if (w.decode(data, 0, size) != size) return Count(&LcmTransportCounters::malformed);
+          return OnHello(w);
+        }
+        case WireType::kTeam: {
+          asapp_lcm::team_t w;
+          if (w.decode(data, 0, size) != size) return Count(&LcmTransportCounters::malformed);
+          return OnTeam(w);
+        }
+        case WireType::kGather: {
+          asapp_lcm::gather_t w;
+          if (w.decode(data, 0, size) != size) return Count(&LcmTransportCounters::malformed);
+          return OnGather(w);
+        }
+      }
+    } catch (const std::exception&) {
+      Count(&LcmTransportCounters::malformed);
+    }
+  }
+
+  void Count(std::uint64_t LcmTransportCounters::*field) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++(counters_.*field);
+  }
+
+  void Reject(const char* kind, const std::string& why) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++counters_.rejected;
+    if (counters_.rejected <= 5)
+      Log(LogLevel::kSummary, "[lcm " + std::to_string(o_.robot) + "] rejected a " + kind + " message: " + why);
+  }
+
+  // Own message looped back, another process with our id, or a fresh incarnation: sorts the
+  // message (under mutex_). False when it must be dropped.
+  bool Admit(int robot, std::int64_t wire_boot) {
+    const std::uint64_t b = static_cast<std::uint64_t>(wire_boot);
+    if (robot == o_.robot) {
+      if (b == boot_) {
+        ++counters_.own;
+      } else {
+        if (++counters_.impostors == 1)
+          Log(LogLevel::kSummary, "[lcm " + std::to_string(o_.robot) + "] another process also runs robot " +
+                                      std::to_string(robot) + " in team '" + o_.team + "'; its messages are ignored");
+      }
+      return false;
+    }
+    Peer& p = peers_[static_cast<std::size_t>(robot)];
+    if (b == p.boot) return true;
+    if (b < p.boot) {
+      ++counters_.stale;  // a late message of an earlier incarnation
+      return false;
+    }
+    if (p.boot != 0)
+      Log(LogLevel::kSummary, "[lcm " + std::to_string(o_.robot) + "] robot " + std::to_string(robot) + " restarted");
+    const std::uint64_t delivered_sep = p.delivered_separators, delivered_status = p.delivered_status;
+    p = Peer{};
+    p.boot = b;
+    p.delivered_separators = delivered_sep;
+    p.delivered_status = delivered_status;
+    return true;
+  }
+
+  void OnSeparators(const asapp_lcm::separators_t& w) {
+    SeparatorMessage m;
+    std::string why;
+    if (!lcm_wire::ValidateSeparators(w, self_, &m, &why)) return Reject("separator", why);
+    const double now_sys = lcm_wire::SystemSeconds(), now = Now();
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!Admit(w.robot, w.boot)) return;
+    Peer& p = peers_[static_cast<std::size_t>(w.robot)];
+    if (p.separator_seq.size() != static_cast<std::size_t>(w.chunks)) p.separator_seq.assign(static_cast<std::size_t>(w.chunks), -1);
+    std::int64_t& last = p.separator_seq[static_cast<std::size_t>(w.chunk)];
+    if (w.sequence <= last) {
+      ++counters_.stale;
+      return;
+    }
+    last = w.sequence;
+    ++counters_.accepted;
+    const double age = std::max(0.0, now_sys - w.send_time);
+    if (latencies_.size() < kLatencySamples) {
+      latencies_.push_back(age);
+    } else {
+      latencies_[latency_next_++ % kLatencySamples] = age;
+    }
+    m.send_time = now - age;
+    m.sequence = ++p.delivered_separators;
+    pending_separators_[{w.robot, w.chunk}] = std::move(m);
+  }
+
+  void OnStatus(const asapp_lcm::status_t& w) {
+    StatusMessage m;
+    std::string why;
+    if (!lcm_wire::ValidateStatus(w, self_, &m, &why)) return Reject("status", why);
+    const double age = std::max(0.0, lcm_wire::SystemSeconds() - w.send_time), now = Now();
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!Admit(w.robot, w.boot)) return;
+    Peer& p = peers_[static_cast<std::size_t>(w.robot)];
+    if (w.sequence <= p.status_seq) {
+      ++counters_.stale;
+      return;
+    }
+    p.status_seq = w.sequence;
+    ++counters_.accepted;
+    m.send_time = now - age;
+    m.sequence = ++p.delivered_status;
+    pending_status_[static_cast<std::size_t>(w.robot)] = m;
+  }
+
+  void OnHello(const asapp_lcm::hello_t& w) {
+    LcmHello h;
+    std::string why;
+    if (!lcm_wire::ValidateHello(w, self_, &h, &why)) return Reject("hello", why);
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!Admit(w.robot, w.boot)) return;
+    Peer& p = peers_[static_cast<std::size_t>(w.robot)];
+    if (w.sequence <= p.hello_seq) {
+      ++counters_.stale;
+      return;
+    }
+    p.hello_seq = w.sequence;
+    ++counters_.accepted;
+    h.received_at = Now();
+    hellos_[static_cast<std::size_t>(w.robot)] = h;
+  }
+
+  void OnTeam(const asapp_lcm::team_t& w) {
+    LcmTeamRecord t;
+    std::string why;
+    if (!lcm_wire::ValidateTeam(w, self_, &t, &why)) return Reject("team", why);
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!Admit(0, w.boot)) return;
+    Peer& p = peers_[0];
+    if (w.sequence <= p.team_seq) {
+      ++counters_.stale;
+      return;
+    }
+    p.team_seq = w.sequence;
+    ++counters_.accepted;
+    team_ = std::move(t);
+  }
+
+  void OnGather(const asapp_lcm::gather_t& w) {
+    LcmPoseSet part;
+    int chunk = 0, chunks = 1;
+    std::string why;
+    if (!lcm_wire::ValidatePoseChunk(w, self_, &part, &chunk, &chunks, &why)) return Reject("gather", why);
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!Admit(w.robot, w.boot)) return;
+    Peer& p = peers_[static_cast<std::size_t>(w.robot)];
+    if (w.sequence < p.gather_seq || (w.sequence == p.gather_seq && p.gather_complete)) {
+      ++counters_.stale;
+      return;
+    }
+    if (w.sequence > p.gather_seq || p.gather_parts.size() != static_cast<std::size_t>(chunks)) {
+      p.gather_seq = w.sequence;
+      p.gather_parts.assign(static_cast<std::size_t>(chunks), std::nullopt);
+      p.gather_complete = false;
+    }
+    ++counters_.accepted;
+    p.gather_parts[static_cast<std::size_t>(chunk)] = std::move(part);
+    if (!std::all_of(p.gather_parts.begin(), p.gather_parts.end(), [](const auto& x) { return x.has_value(); })) return;
+    LcmPoseSet set = *p.gather_parts.front();
+    const Index b = o_.d + 1;
+    Index cols = 0;
+    for (const auto& x : p.gather_parts) cols += static_cast<Index>(x->pose_ids.size()) * b;
+    set.values.resize(o_.r, cols);
+    set.pose_ids.clear();
+    Index at = 0;
+    for (const auto& x : p.gather_parts) {
+      set.pose_ids.insert(set.pose_ids.end(), x->pose_ids.begin(), x->pose_ids.end());
+      set.values.middleCols(at, x->values.cols()) = x->values;
+      at += x->values.cols();
+    }
+    set.send_time = Now() - std::max(0.0, lcm_wire::SystemSeconds() - set.send_time);
+    p.gather_complete = true;
+    p.gather_parts.clear();
+    complete_sets_.push_back(std::move(set));
+  }
+
+  static constexpr std::size_t kLatencySamples = 8192;
+
+  LcmTransportOptions o_;
+  lcm::LCM* lcm_;
+  std::unique_ptr<lcm::LCM> owned_;
+  std::chrono::steady_clock::time_point start_;
+  std::uint64_t boot_ = 0;
+  lcm_wire::Expect self_;
+  std::size_t max_poses_ = 1;
+  std::map<std::string, WireType> types_;
+  std::vector<lcm::Subscription*> subscriptions_;
+  std::thread thread_;
+  std::atomic<bool> stop_{false};
+  std::mt19937_64 rng_;         // receive thread only
+  std::optional<Raw> held_;     // receive thread only
+  std::mutex send_mutex_;       // guards buffer_ and the sequences below
+  std::vector<std::uint8_t> buffer_;
+  std::uint64_t hello_sequence_ = 0, team_sequence_ = 0;
+
+  mutable std::mutex mutex_;  // guards everything below
+  std::vector<Peer> peers_;
+  std::map<std::pair<int, int>, SeparatorMessage> pending_separators_;  // newest per (robot, chunk)
+  std::vector<std::optional<StatusMessage>> pending_status_;
+  std::optional<LcmTeamRecord> team_;
+  std::vector<std::optional<LcmHello>> hellos_;
+  std::vector<LcmPoseSet> complete_sets_;
+  LcmTransportCounters counters_;
+  std::vector<double> latencies_;
+  std::size_t latency_next_ = 0;
+  // Poll's scratch (agent thread only).
+  std::vector<SeparatorMessage> out_separators_;
+  std::vector<StatusMessage> out_status_;
+};
+
+namespace {
+
+std::string WithReceiveBuffer(const std::string& url, int size) {
+  if (url.rfind("udpm://", 0) != 0 || url.find("recv_buf_size") != std::string::npos || size <= 0) return url;
+  return url + (url.find('?') == std::string::npos ? "?" : "&") + "recv_buf_size=" + std::to_string(size);
+}
+
+}  // namespace
+
+std::unique_ptr<LcmTransport> LcmTransport::Create(const LcmTransportOptions& options, std::string* error) {
+  if (!options.IsValid(error)) return nullptr;
+  const std::string url = WithReceiveBuffer(options.url, options.recv_buf_size);
+  auto lcm = std::make_unique<lcm::LCM>(url);
+  if (!lcm->good()) {
+    if (error)
+      *error = "could not open LCM URL '" + options.url +
+               "'; udpm:// needs a multicast route in this network namespace "
+               "(e.g. ip route add 224.0.0.0/4 dev lo), see README.md \"LCM\"";
+    return nullptr;
+  }
+  lcm::LCM* raw = lcm.get();
+  return std::unique_ptr<LcmTransport>(new LcmTransport(std::make_unique<Impl>(options, raw, std::move(lcm))));
+}
+
+std::unique_ptr<LcmTransport> LcmTransport::CreateShared(const LcmTransportOptions& options, lcm::LCM* shared,
+                                                         std::string* error) {
+  if (!options.IsValid(error)) return nullptr;
+  if (shared == nullptr || !shared->good() || options.receive_thread) {
+    if (error) *error = "a shared LCM instance must be good and used without a receive thread";
+    return nullptr;
+  }
+  return std::unique_ptr<LcmTransport>(new LcmTransport(std::make_unique<Impl>(options, shared, nullptr)));
+}
+
+LcmTransport::LcmTransport(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+LcmTransport::~LcmTransport() = default;
+void LcmTransport::PublishSeparators(const SeparatorMessage& m) { impl_->PublishSeparators(m); }
+void LcmTransport::PublishStatus(const StatusMessage& m) { impl_->PublishStatus(m); }
+void LcmTransport::Poll(MessageHandler& handler) { impl_->Poll(handler); }
+double LcmTransport::Now() const { return impl_->Now(); }
+void LcmTransport::PublishHello(const LcmHello& h) { impl_->PublishHello(h); }
+void LcmTransport::PublishTeam(const LcmTeamRecord& t) { impl_->PublishTeam(t); }
+void LcmTransport::PublishPoseSet(const LcmPoseSet& s) { impl_->PublishPoseSet(s); }
+std::optional<LcmTeamRecord> LcmTransport::LatestTeam() const { return impl_->LatestTeam(); }
+std::vector<LcmHello> LcmTransport::Hellos() const { return impl_->Hellos(); }
+std::vector<LcmPoseSet> LcmTransport::TakePoseSets() { return impl_->TakePoseSets(); }
+void LcmTransport::Drain(int timeout_ms) { impl_->Drain(timeout_ms); }
+LcmTransportCounters LcmTransport::counters() const { return impl_->counters(); }
+std::uint64_t LcmTransport::boot() const { return impl_->boot(); }
+const LcmTransportOptions& LcmTransport::options() const { return impl_->options(); }
+
+}  // namespace asapp
