@@ -17,15 +17,25 @@ void IdTranslatingTransport::Poll(MessageHandler& handler) {
 }
 
 void IdTranslatingTransport::OnSeparators(const SeparatorMessage& message) {
+  // A sender publishes all its separators to every neighbour; a per-robot graph holds only the
+  // neighbour poses of its own shared edges, so ids it does not have are skipped, not fatal.
   scratch_ = message;
-  for (std::uint64_t& p : scratch_.poses) {
-    const long index = graph_.IndexOf(p);
-    if (index < 0) {
-      ++dropped_;
-      return;
-    }
-    p = static_cast<std::uint64_t>(index);
+  scratch_.poses.clear();
+  const Index b = message.d + 1;
+  Index kept = 0;
+  for (std::size_t k = 0; k < message.poses.size(); ++k) {
+    const long index = graph_.IndexOf(message.poses[k]);
+    if (index < 0) continue;
+    scratch_.poses.push_back(static_cast<std::uint64_t>(index));
+    if (kept != static_cast<Index>(k) && b > 0 && message.values.cols() >= (static_cast<Index>(k) + 1) * b)
+      scratch_.values.middleCols(kept * b, b) = message.values.middleCols(static_cast<Index>(k) * b, b);
+    ++kept;
   }
+  if (kept == 0 || b <= 0 || message.values.cols() != b * static_cast<Index>(message.poses.size())) {
+    ++dropped_;
+    return;
+  }
+  scratch_.values.conservativeResize(Eigen::NoChange, kept * b);
   target_->OnSeparators(scratch_);
 }
 

@@ -7,3 +7,16 @@ if(ASAPP_WITH_LCM)
   target_include_directories(transport_lcm_test PRIVATE ${ASAPP_LCM_GEN_DIR} ${PROJECT_SOURCE_DIR}/src/transport/lcm)
   target_link_libraries(transport_lcm_test PRIVATE LCM::lcm)
 endif()
+
+if(ASAPP_WITH_LCM)
+  # A decoder of every asapp message on a team's channels (the logger/logplayer test's listener).
+  add_executable(asapp_lcm_listen lcm_listen_tool.cc)
+  add_dependencies(asapp_lcm_listen asapp_lcm_types)
+  target_include_directories(asapp_lcm_listen PRIVATE ${ASAPP_LCM_GEN_DIR} ${PROJECT_SOURCE_DIR}/src/transport/lcm)
+  target_link_libraries(asapp_lcm_listen PRIVATE asapp::asapp LCM::lcm)
+
+  asapp_add_test(transport_lcm_multiprocess_test SOURCES lcm_multiprocess_test.cc netns_util.cc LABELS lcm TIMEOUT 240)
+  target_compile_definitions(transport_lcm_multiprocess_test PRIVATE
+    ASAPP_LCM_LISTEN_PATH="$<TARGET_FILE:asapp_lcm_listen>")
+  add_dependencies(transport_lcm_multiprocess_test asapp_lcm_listen)
+endif()

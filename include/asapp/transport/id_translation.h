@@ -3,7 +3,8 @@
 /// processes (mpi, lcm). Agents name poses by index into their process's PoseGraph; processes
 /// that read different files (--robot-graph) index differently, so on the wire poses are named by
 /// vertex id (the g2o id or symbol key). Outgoing separators are translated index -> id, incoming
-/// ones id -> index; a message naming an id the graph does not have is dropped and counted.
+/// ones id -> index. Poses whose id the graph does not have are skipped (a per-robot graph holds
+/// only the neighbour poses it shares edges with); a message with none left is dropped and counted.
 #ifndef ASAPP_TRANSPORT_ID_TRANSLATION_H_
 #define ASAPP_TRANSPORT_ID_TRANSLATION_H_
 
@@ -24,7 +25,7 @@ class IdTranslatingTransport : public Transport, private MessageHandler {
   void Poll(MessageHandler& handler) override;
   double Now() const override { return inner_.Now(); }
 
-  /// Received separator messages dropped because they named an unknown vertex id.
+  /// Received separator messages dropped because they named no vertex id of the graph.
   std::uint64_t dropped() const { return dropped_; }
 
  private:
