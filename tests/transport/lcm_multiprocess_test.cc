@@ -5,6 +5,7 @@
 #include <signal.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <fstream>
@@ -157,6 +158,38 @@ TEST(LcmMultiProcess, ThreeHostsRobotKilledAndRestartedMidRunRejoins) {
   ExpectOptimal(out, Logs(dir));
 }
 
+TEST(LcmMultiProcess, RobotThatDiesLeavesTheOthersToFinish) {
+  ASAPP_NAMESPACES_OR_SKIP();
+  HostNamespace ns;
+  ASSERT_TRUE(ns.ok());
+  const std::string dir = TempDir(), out = dir + "/out", team = Team();
+  const std::string url = "udpm://239.255.76.67:7667?ttl=0";
+  auto args = [&](int k) {
+    std::vector<std::string> a = SolveArgs(k, url, team, out, {"--rate", "100"});
+    a.erase(std::remove(a.begin(), a.end(), std::string("--gather")), a.end());  // nobody to gather from
+    *(std::find(a.begin(), a.end(), std::string("--grad-tol")) + 1) = "1e-3";     // frozen neighbour: slow tail
+    return a;
+  };
+  Child r2(ns.name(), args(2), dir + "/log2");
+  Child r1(ns.name(), args(1), dir + "/log1");
+  Child r0(ns.name(), args(0), dir + "/log0");
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  int status = 0;
+  ASSERT_EQ(waitpid(r2.pid(), &status, WNOHANG), 0) << "robot 2 ended before it could be killed";
+  r2.Kill();
+  EXPECT_EQ(r2.Wait(5.0), 128 + SIGKILL);
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_EQ(r1.Wait(kRunDeadline), 0) << Logs(dir);
+  EXPECT_EQ(r0.Wait(kRunDeadline), 0) << Logs(dir);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_LT(seconds, 30.0) << "the survivors must leave the silent peer out after its timeout";
+  for (int k = 0; k < 2; ++k) {
+    const nlohmann::json own = ReadJson(out + "/robot_" + std::to_string(k) + ".summary.json");
+    ASSERT_TRUE(own.is_object()) << Logs(dir);
+    EXPECT_EQ(own.value("termination", ""), "converged") << own.dump(2);
+  }
+}
+
 TEST(LcmMultiProcess, LoggedRunReplaysIntoADecoder) {
   ASAPP_NAMESPACES_OR_SKIP();
   HostNamespace ns;
@@ -196,7 +229,7 @@ TEST(LcmMultiProcess, LoggedRunReplaysIntoADecoder) {
   const std::string listen = std::string(ASAPP_LCM_LISTEN_PATH);
   Child listener(ns.name(), {listen, url, team, "2.0"}, dir + "/listen.out");
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  Child player(ns.name(), {"lcm-logplayer", "--lcm-url=" + url, "-s", "2", log}, dir + "/player.out");
+  Child player(ns.name(), {"lcm-logplayer", "--lcm-url=" + url, "-s", "0.5", log}, dir + "/player.out");
   EXPECT_EQ(player.Wait(60.0), 0) << ReadText(dir + "/player.out");
   EXPECT_EQ(listener.Wait(30.0), 0);
   const std::string result = ReadText(dir + "/listen.out");
