@@ -4,6 +4,7 @@
 # Reports per run: time to the global gradnorm TOL (LCM: from robot 0's trace of shared snapshots,
 # --trace-snapshots; threads: its trace.csv), one-way latency of separator messages (median, p99)
 # and bytes per second sent per robot. Needs root (ip netns). Uses /usr/bin/python3 for the figures.
+# ASAPP_BENCH_TIME_LIMIT (default 60 s) bounds each run; ASAPP_BENCH_KEEP=1 keeps the run directory.
 #
 #   scripts/bench-lcm.sh [GRAPH] [N] [REPEAT] [TOL] -- extra solve flags
 #   e.g. scripts/bench-lcm.sh "$ASAPP_DATASETS/CSAIL.g2o" 5 3 1e-2
@@ -20,11 +21,11 @@ export OMP_NUM_THREADS=1
 work="$(mktemp -d /tmp/asapp-bench-lcm.XXXXXX)"
 ns="asapp-bench-$$"
 cleanup() { ip netns del "$ns" 2>/dev/null || true; rm -rf "$work"; }
-trap cleanup EXIT
+[ -n "${ASAPP_BENCH_KEEP:-}" ] && trap "ip netns del $ns 2>/dev/null; echo kept $work" EXIT || trap cleanup EXIT
 ip netns add "$ns"
 ip -n "$ns" link set lo up
 ip -n "$ns" route add 224.0.0.0/4 dev lo
-common=(--robots "$robots" --time-limit 60 --grad-tol 1e-4 --trace-period 0.05 "$@")
+common=(--robots "$robots" --time-limit "${ASAPP_BENCH_TIME_LIMIT:-60}" --grad-tol 1e-4 --trace-period 0.05 "$@")
 
 for rep in $(seq 1 "$repeat"); do
   out="$work/lcm$rep"

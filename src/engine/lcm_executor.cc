@@ -233,6 +233,7 @@ LcmRobotOutcome RunLcmRobot(const PoseGraph& graph, const SolveOptions& options,
 
   // The lift: robot 0 draws it from --seed (as the in-process team does); the others take robot 0's.
   Matrix lift;
+  bool trace_snapshots = lo.trace_snapshots;  // robot 0's choice reaches the others in its record
   const double t_start = lcm->Now();
   if (K == 0) {
     std::mt19937 rng(static_cast<std::mt19937::result_type>(options.seed));
@@ -243,6 +244,7 @@ LcmRobotOutcome RunLcmRobot(const PoseGraph& graph, const SolveOptions& options,
       maybe_hello(now);
       if (const auto team = lcm->LatestTeam()) {
         lift = team->lift;
+        trace_snapshots = trace_snapshots || team->snapshots;
         break;
       }
       if (Interrupted(interrupt) || now - t_start >= options.time_limit) {
@@ -272,6 +274,7 @@ LcmRobotOutcome RunLcmRobot(const PoseGraph& graph, const SolveOptions& options,
   LcmTeamRecord record;
   record.lift = lift;
   record.gather = lo.gather;
+  record.snapshots = lo.trace_snapshots;
   Matrix X_a;
   auto refresh_anchor = [&] {
     agent.CopyState(&X_a);
@@ -296,7 +299,7 @@ LcmRobotOutcome RunLcmRobot(const PoseGraph& graph, const SolveOptions& options,
       lcm->PublishTeam(record);
       next_team = now + lo.team_period;
     }
-    if (lo.trace_snapshots && agent.aligned() && now >= next_trace) {
+    if (trace_snapshots && agent.aligned() && now >= next_trace) {
       agent.CopyState(&X_a);
       LcmPoseSet own = OwnPoseSet(graph, view, X_a, false, ++snapshot_seq);
       if (K == 0) {

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <thread>
 
 #include "asapp/graph/g2o_io.h"
@@ -89,10 +90,29 @@ TEST(LcmMultiProcess, OneHostTeamConvergesToTheCertifiedOptimum) {
   const std::string dir = TempDir(), out = dir + "/out", team = Team();
   std::vector<std::unique_ptr<Child>> robots;
   for (int k = kRobots - 1; k >= 0; --k)  // robot 0 last: the others wait for its lift
-    robots.push_back(std::make_unique<Child>(ns.name(), SolveArgs(k, "udpm://239.255.76.67:7667?ttl=0", team, out, {}),
-                                             dir + "/log" + std::to_string(k)));
+    robots.push_back(std::make_unique<Child>(
+        ns.name(),
+        SolveArgs(k, "udpm://239.255.76.67:7667?ttl=0", team, out,
+                  k == 0 ? std::vector<std::string>{"--trace-snapshots"} : std::vector<std::string>{}),
+        dir + "/log" + std::to_string(k)));
   for (auto& r : robots) EXPECT_EQ(r->Wait(kRunDeadline), 0) << Logs(dir);
   ExpectOptimal(out, Logs(dir));
+  // The evaluation trace from shared snapshots: several samples, the global gradnorm falling.
+  std::istringstream trace(ReadText(out + "/trace.csv"));
+  std::string line;
+  std::vector<double> gradnorms;
+  std::getline(trace, line);
+  while (std::getline(trace, line)) {
+    std::istringstream fields(line);
+    std::string time, updates, cost, gradnorm;
+    std::getline(fields, time, ',');
+    std::getline(fields, updates, ',');
+    std::getline(fields, cost, ',');
+    std::getline(fields, gradnorm, ',');
+    gradnorms.push_back(std::stod(gradnorm));
+  }
+  ASSERT_GE(gradnorms.size(), 3u) << ReadText(out + "/trace.csv");
+  EXPECT_LT(gradnorms.back(), 1e-2 * gradnorms.front());
 }
 
 /// Per-robot graph files for robots 1..N-1 (robot 0 keeps the whole graph to gather).

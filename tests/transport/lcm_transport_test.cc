@@ -127,6 +127,7 @@ TEST(LcmTransport, TeamHelloAndPoseSetRoundTrip) {
   team.anchor = Matrix::Random(5, 4);
   team.gathered = {2};
   team.gather = true;
+  team.snapshots = true;
   ta->PublishTeam(team);
   LcmHello hello;
   hello.num_poses = 20;
@@ -144,7 +145,7 @@ TEST(LcmTransport, TeamHelloAndPoseSetRoundTrip) {
   tb->Drain(0);
   const auto got = tb->LatestTeam();
   ASSERT_TRUE(got);
-  EXPECT_TRUE(got->gather && got->anchor_valid && !got->anchor_final);
+  EXPECT_TRUE(got->gather && got->snapshots && got->anchor_valid && !got->anchor_final);
   EXPECT_EQ((got->lift - team.lift).norm(), 0.0);
   EXPECT_EQ((got->anchor - team.anchor).norm(), 0.0);
   EXPECT_EQ(got->gathered, std::vector<int>{2});

@@ -87,6 +87,7 @@ struct LcmTeamRecord {
   bool anchor_final = false;   ///< Robot 0 finished; the anchor no longer moves.
   Matrix anchor;               ///< r x (d+1): [Y_a p_a].
   bool gather = false;         ///< Robot 0 gathers: every robot sends its final poses.
+  bool snapshots = false;      ///< Robot 0 traces: every robot sends lifted snapshots.
   std::vector<int> gathered;   ///< Robots whose final poses robot 0 gathered.
 };
 

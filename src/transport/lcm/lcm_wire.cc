@@ -116,7 +116,7 @@ bool CheckLayout(WireType type, const void* data, std::size_t size) {
       w.Array(8);
       w.Skip(1 + 1);
       w.Array(8);
-      w.Skip(1);
+      w.Skip(1 + 1);
       w.Array(4);
       break;
     case WireType::kGather:
@@ -265,6 +265,7 @@ asapp_lcm::team_t EncodeTeam(const LcmTeamRecord& t, const Expect& self, std::ui
   if (t.anchor_valid) w.anchor = FromMatrix(t.anchor);
   w.num_anchor = static_cast<std::int32_t>(w.anchor.size());
   w.gather = t.gather ? 1 : 0;
+  w.snapshots = t.snapshots ? 1 : 0;
   w.gathered.assign(t.gathered.begin(), t.gathered.end());
   w.num_gathered = static_cast<std::int32_t>(w.gathered.size());
   return w;
@@ -290,6 +291,7 @@ bool ValidateTeam(const asapp_lcm::team_t& w, const Expect& e, LcmTeamRecord* ou
   out->anchor_final = w.anchor_final != 0;
   out->anchor = w.anchor_valid ? ToMatrix(w.anchor, w.r, w.d + 1) : Matrix();
   out->gather = w.gather != 0;
+  out->snapshots = w.snapshots != 0;
   out->gathered.assign(w.gathered.begin(), w.gathered.end());
   return true;
 }
