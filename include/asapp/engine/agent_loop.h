@@ -4,12 +4,14 @@
 ///
 ///   repeat until stopped:
 ///     Poll (messages -> cache, statuses)
-///     not aligned yet: TryAlign (spanning tree: join the team frame through a shared closure)
+///     not aligned yet: InitStep (spanning tree: join the team frame through a shared closure;
+///       chordal: a Jacobi step when a neighbour's values changed), publishing new values at once
 ///     publish separators when due: every comm_period (0 = after every update); while the robot
 ///       is aligned but not ready, every init_publish_period so late or lossy peers still get them
 ///     publish status when due (runs the distributed termination test)
 ///     ready and not finished: Update on the Poisson clock (rate 0 = as fast as possible);
-///       --straggle F sleeps (F - 1) times the update's duration after it
+///       --straggle F makes the robot F times slower: its clock runs at rate / F, or, without a
+///       clock, it idles (F - 1) times the duration of each pass (poll, publish, update) after it
 ///
 /// A loop in process mode (own_stop = true) ends by itself: when the team converged (after
 /// lingering `linger` seconds so peers hear the done flag), at max_updates, or at time_limit
@@ -40,9 +42,14 @@ struct AgentLoopOptions {
   double time_limit = 60.0;           ///< Process mode: seconds from the loop's start.
   std::uint64_t max_updates = 0;      ///< Stop updating after this many (0 = no limit).
   std::uint64_t seed = 1;             ///< Poisson clock seed (mixed with the robot id).
-  double straggle = 1.0;              ///< >= 1: slow-down factor of this robot's updates.
+  double straggle = 1.0;              ///< >= 1: slow-down factor of this robot (see file comment).
   bool own_stop = true;               ///< Process mode (see file comment).
   double linger = 0.25;               ///< Process mode: seconds of status after done.
+  /// Rate 0: give the core away after this many updates in a row with nothing new from the
+  /// peers (0 = never). With more robots than cores a robot would otherwise spend its whole time
+  /// slice (milliseconds, ~100 updates) against the same stale neighbour values, converging only
+  /// its own subproblem; yielding lets the descheduled neighbours move, at a context switch.
+  int yield_after_stale = 2;
 };
 /// Robot `robot`'s loop options (its --straggle factor included).
 AgentLoopOptions LoopOptionsFrom(const SolveOptions& options, int robot, bool own_stop);
