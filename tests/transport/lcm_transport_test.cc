@@ -76,7 +76,8 @@ TEST(LcmTransport, RoundTripOfSeparatorsInChunksAndStatus) {
   a.max_message_bytes = 4096;  // 100 poses of 5 x 4 doubles: several chunks
   auto ta = Make(bus, a), tb = Make(bus, b);
   ASSERT_TRUE(ta && tb);
-  const SeparatorMessage sent = Separators(0, 100, 7, 0.5);
+  SeparatorMessage sent = Separators(0, 100, 7, 0.5);
+  sent.phase = 2;
   ta->PublishSeparators(sent);
   StatusMessage status;
   status.robot = 0;
@@ -95,6 +96,7 @@ TEST(LcmTransport, RoundTripOfSeparatorsInChunksAndStatus) {
   std::uint64_t last_sequence = 0;
   for (const SeparatorMessage& m : inbox_b.separators) {
     EXPECT_EQ(m.robot, 0);
+    EXPECT_EQ(m.phase, 2);
     EXPECT_GT(m.sequence, last_sequence) << "chunks must carry increasing receiver-side sequences";
     last_sequence = m.sequence;
     for (std::size_t k = 0; k < m.poses.size(); ++k) {
@@ -207,7 +209,7 @@ TEST(LcmTransport, RejectsHostileAndInconsistentMessages) {
   std::vector<std::uint8_t> garbage(100, 0xab);
   bus.publish(channel, garbage.data(), static_cast<unsigned>(garbage.size()));
   std::vector<std::uint8_t> huge = Encode(good);
-  const std::size_t count_at = 8 + 4 + 4 + 8 + 8 + 8 + 8 + 1 + 2 + 2 + 1 + 2;
+  const std::size_t count_at = 8 + 4 + 4 + 8 + 8 + 8 + 8 + 1 + 1 + 2 + 2 + 1 + 2;
   huge[count_at] = 0x7f;
   huge[count_at + 1] = huge[count_at + 2] = huge[count_at + 3] = 0xff;
   bus.publish(channel, huge.data(), static_cast<unsigned>(huge.size()));
@@ -223,7 +225,9 @@ TEST(LcmTransport, RejectsHostileAndInconsistentMessages) {
   bad_team.num_robots = 4;
   auto low_rank = good;
   low_rank.r = 2;
-  for (const auto& m : {nan, bad_d, bad_count, bad_team, low_rank}) bus.publish(channel, &m);
+  auto bad_phase = good;
+  bad_phase.phase = 3;
+  for (const auto& m : {nan, bad_d, bad_count, bad_team, low_rank, bad_phase}) bus.publish(channel, &m);
   // 8: a message naming the receiver itself, from another process (impostor).
   auto impostor = lcm_wire::EncodeSeparators(Separators(1, 2, 1, 0.1), 3, 78, 10).front();
   bus.publish(LcmStatusChannel("unit"), &impostor);  // wrong type on the status channel: malformed
@@ -236,7 +240,7 @@ TEST(LcmTransport, RejectsHostileAndInconsistentMessages) {
   EXPECT_TRUE(inbox.separators.empty());
   const LcmTransportCounters c = tb->counters();
   EXPECT_EQ(c.malformed, 3u);
-  EXPECT_EQ(c.rejected, 5u);
+  EXPECT_EQ(c.rejected, 6u);
   EXPECT_EQ(c.impostors, 1u);
   // The good message still goes through afterwards.
   bus.publish(channel, &good);

@@ -96,7 +96,7 @@ bool CheckLayout(WireType type, const void* data, std::size_t size) {
   switch (type) {
     case WireType::kSeparators:
       if (!HashMatches<asapp_lcm::separators_t>(w)) return false;
-      w.Skip(4 + 4 + 8 + 8 + 8 + 8 + 1 + 2 + 2 + 1 + 2);
+      w.Skip(4 + 4 + 8 + 8 + 8 + 8 + 1 + 1 + 2 + 2 + 1 + 2);
       w.Array(8);
       w.Array(8);
       break;
@@ -153,6 +153,7 @@ std::vector<asapp_lcm::separators_t> EncodeSeparators(const SeparatorMessage& m,
     w.send_time = now;
     w.iteration = static_cast<std::int64_t>(m.iteration);
     w.aligned = m.aligned ? 1 : 0;
+    w.phase = static_cast<std::int8_t>(m.phase);
     w.chunk = static_cast<std::int16_t>(c);
     w.chunks = static_cast<std::int16_t>(chunks);
     w.d = static_cast<std::int8_t>(m.d);
@@ -171,6 +172,7 @@ bool ValidateSeparators(const asapp_lcm::separators_t& w, const Expect& e, Separ
   if (!CheckSender(w.robot, w.num_robots, e, why) || !CheckDims(w.d, w.r, e, why)) return false;
   if (w.chunks < 1 || w.chunk < 0 || w.chunk >= w.chunks) return Fail(why, "chunk " + std::to_string(w.chunk) + " of " + std::to_string(w.chunks));
   if (w.boot <= 0 || w.sequence < 0 || w.iteration < 0) return Fail(why, "negative counters");
+  if (w.phase < 0 || w.phase > 2) return Fail(why, "phase " + std::to_string(w.phase));
   const std::int64_t b = w.d + 1;
   if (w.num_poses < 1 || static_cast<std::size_t>(w.num_poses) != w.pose_ids.size() ||
       static_cast<std::int64_t>(w.num_values) != static_cast<std::int64_t>(w.r) * b * w.num_poses ||
@@ -183,6 +185,7 @@ bool ValidateSeparators(const asapp_lcm::separators_t& w, const Expect& e, Separ
   out->iteration = static_cast<std::uint64_t>(w.iteration);
   out->global_stamp = 0;
   out->aligned = w.aligned != 0;
+  out->phase = w.phase;
   out->d = w.d;
   out->r = w.r;
   out->poses.assign(w.pose_ids.begin(), w.pose_ids.end());
