@@ -166,6 +166,8 @@ bool LcmRunOptions::IsValid(std::string* error) const {
   };
   if (!(drop_rate >= 0.0 && drop_rate < 1.0))
     return fail("expected --drop-rate in [0, 1), found '" + std::to_string(drop_rate) + "'");
+  if (team.empty() || team.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-") != std::string::npos)
+    return fail("expected --team made of letters, digits, '_' or '-', found '" + team + "'");
   if (!(hello_period > 0.0 && team_period > 0.0 && anchor_wait >= 0.0 && gather_timeout >= 0.0 && final_linger >= 0.0))
     return fail("LCM periods and timeouts must be positive");
   return true;
