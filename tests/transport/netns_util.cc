@@ -6,6 +6,9 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
@@ -17,11 +20,31 @@ namespace {
 
 std::atomic<int> g_counter{0};
 
+constexpr const char* kPrefix = "asapp-lcm-";  // asapp-lcm-<pid>-<n><tag>: made by these tests
+
 std::string UniqueName(const std::string& tag) {
-  return "asapp-" + std::to_string(getpid()) + "-" + std::to_string(g_counter.fetch_add(1)) + tag;
+  return kPrefix + std::to_string(getpid()) + "-" + std::to_string(g_counter.fetch_add(1)) + tag;
 }
 
 bool Run(const std::string& command) { return Shell(command + " >/dev/null 2>&1") == 0; }
+
+/// Deletes namespaces left by an earlier test process that died before its destructors ran
+/// (killed, or SIGPIPE): those whose pid no longer exists.
+void RemoveOrphans() {
+  FILE* list = popen("ip netns list 2>/dev/null", "r");
+  if (list == nullptr) return;
+  char line[512];
+  std::vector<std::string> orphans;
+  while (std::fgets(line, sizeof(line), list) != nullptr) {
+    std::string name(line);
+    name = name.substr(0, name.find_first_of(" \n"));
+    if (name.rfind(kPrefix, 0) != 0) continue;
+    const long pid = std::strtol(name.c_str() + std::strlen(kPrefix), nullptr, 10);
+    if (pid > 0 && kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH) orphans.push_back(name);
+  }
+  pclose(list);
+  for (const std::string& n : orphans) Run("ip netns del " + n);
+}
 
 }  // namespace
 
@@ -40,6 +63,7 @@ bool NamespacesAvailable(std::string* why) {
     *why = "not running as root (ip netns needs it)";
     return false;
   }
+  RemoveOrphans();
   const std::string probe = UniqueName("-probe");
   if (!Run("ip netns add " + probe)) {
     *why = "'ip netns add' failed (iproute2 missing or no permission)";
