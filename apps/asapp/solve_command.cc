@@ -14,6 +14,7 @@
 #include "asapp/solver/certifying_solver.h"
 #include "cli_common.h"
 #include "solve_mpi.h"
+#include "solve_lcm.h"
 #include "solve_output.h"
 
 namespace asapp::cli {
@@ -42,6 +43,7 @@ struct SolveCliOptions {
   bool json = false;
   SolveOptions solve;
   MpiCliFlags mpi;
+  LcmCliFlags lcm;
 };
 
 SolveOptions Resolve(SolveCliOptions& o) {
@@ -53,9 +55,6 @@ SolveOptions Resolve(SolveCliOptions& o) {
     throw InvalidInput("this build of asapp has no MPI transport (configured with -DASAPP_WITH_MPI=OFF)");
   if (s.executor == ExecutorKind::kLcm && !ASAPP_WITH_LCM)
     throw InvalidInput("this build of asapp has no LCM transport (configured with -DASAPP_WITH_LCM=OFF)");
-  if (s.executor == ExecutorKind::kLcm)
-    throw InvalidInput("the " + o.transport + " transport is not available yet in asapp " ASAPP_VERSION_STRING
-                       "; use --transport threads or sim");
   if (o.robot >= 0 && s.executor != ExecutorKind::kLcm) throw InvalidInput("--robot is for --transport lcm only");
   s.robot = o.robot;
   if (!s.robot_graph.empty() && s.executor != ExecutorKind::kMpi && s.executor != ExecutorKind::kLcm)
@@ -111,6 +110,13 @@ void PrintProgress(const SolveProgress& p, const SolveOptions& s, int robots) {
 int RunSolve(SolveCliOptions& o) {
   const SolveOptions s = Resolve(o);
   if (s.executor == ExecutorKind::kMpi) return RunSolveMpi({o.graph, o.initial, o.reference, o.out, o.certify, o.json, s, o.mpi});
+  if (s.executor == ExecutorKind::kLcm) {
+    g_interrupted.store(false);
+    std::signal(SIGINT, OnSigint);
+    const int code = RunSolveLcm({o.graph, o.initial, o.reference, o.out, o.certify, o.json}, s, o.lcm, &g_interrupted);
+    std::signal(SIGINT, SIG_DFL);
+    return code;
+  }
   const PoseGraph graph = ReadG2o(o.graph);
   Poses initial, reference;
   if (!o.initial.empty()) initial = ReadG2oEstimate(o.initial, graph);
@@ -218,6 +224,7 @@ void RegisterSolveCommand(CLI::App& app, const GlobalOptions& /*global*/, Comman
   cmd->add_option("--out", o->out, "Output directory")->capture_default_str();
   cmd->add_flag("--json", o->json, "Print summary.json to stdout");
   AddMpiFlags(cmd, &o->mpi);
+  AddLcmFlags(cmd, &o->lcm);
   cmd->callback([o, &body] { body = [o] { return RunSolve(*o); }; });
 }
 

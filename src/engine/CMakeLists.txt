@@ -15,3 +15,6 @@ if(ASAPP_WITH_MPI)
     mpi_snapshot.cc
   )
 endif()
+if(ASAPP_WITH_LCM)
+  target_sources(asapp PRIVATE lcm_executor.cc)
+endif()

@@ -1,2 +1,23 @@
 asapp_add_test(transport_in_process_network_test SOURCES in_process_network_test.cc TIMEOUT 60)
 asapp_add_test(transport_id_translation_test SOURCES id_translation_test.cc TIMEOUT 60)
+
+if(ASAPP_WITH_LCM)
+  # LCM: memq unit tests, and multi-process runs inside network namespaces the tests create.
+  asapp_add_test(transport_lcm_test SOURCES lcm_transport_test.cc LABELS lcm TIMEOUT 120)
+  add_dependencies(transport_lcm_test asapp_lcm_types)
+  target_include_directories(transport_lcm_test PRIVATE ${ASAPP_LCM_GEN_DIR} ${PROJECT_SOURCE_DIR}/src/transport/lcm)
+  target_link_libraries(transport_lcm_test PRIVATE LCM::lcm)
+endif()
+
+if(ASAPP_WITH_LCM)
+  # A decoder of every asapp message on a team's channels (the logger/logplayer test's listener).
+  add_executable(asapp_lcm_listen lcm_listen_tool.cc)
+  add_dependencies(asapp_lcm_listen asapp_lcm_types)
+  target_include_directories(asapp_lcm_listen PRIVATE ${ASAPP_LCM_GEN_DIR} ${PROJECT_SOURCE_DIR}/src/transport/lcm)
+  target_link_libraries(asapp_lcm_listen PRIVATE asapp::asapp LCM::lcm)
+
+  asapp_add_test(transport_lcm_multiprocess_test SOURCES lcm_multiprocess_test.cc netns_util.cc LABELS lcm TIMEOUT 240)
+  target_compile_definitions(transport_lcm_multiprocess_test PRIVATE
+    ASAPP_LCM_LISTEN_PATH="$<TARGET_FILE:asapp_lcm_listen>")
+  add_dependencies(transport_lcm_multiprocess_test asapp_lcm_listen)
+endif()
