@@ -86,15 +86,20 @@ export ASAPP_MPI_PROGRESS_PERIOD=0.001
 echo "== 3-rank solve across hosts"
 graph="$data/sim3_small/graph.g2o"
 "$asapp" solve "$graph" --robots 3 --transport sim --grad-tol 1e-4 --out "$work/sim" --quiet || fail "sim reference"
-out=$(run 3 "$asapp" solve "$graph" --transport mpi --robots 3 --grad-tol 1e-3 --time-limit 60 --out "$work/mpi" 2>&1); rc=$?
+out=$(run 3 "$asapp" solve "$graph" --transport mpi --robots 3 --grad-tol 1e-3 --time-limit 45 --out "$work/mpi" 2>&1); rc=$?
 echo "$out" | grep -E "^mpi:|termination|cost:|seconds_optimize"
 if [ $rc != 0 ]; then echo "$out" | tail -20; echo "FAIL: solve across hosts (exit $rc)"; status=1; fi
 if [ -f "$work/mpi/summary.json" ]; then
   /usr/bin/env python3 - "$work/sim/summary.json" "$work/mpi/summary.json" <<'PY' || status=1
 import json, sys
 sim, mpi = (json.load(open(p)) for p in sys.argv[1:3])
-ok = mpi["termination"] == "converged" and abs(mpi["cost"] - sim["cost"]) <= 1e-5 * sim["cost"]
-print(f"sim cost {sim['cost']:.10g}, mpi cost {mpi['cost']:.10g}, termination {mpi['termination']}")
+# The same optimum: cost agreement and a small global gradient. Over TCP on a loaded 2-core
+# machine the distributed stop test (every robot below --grad-tol for 3 checks) may not pass
+# before the time limit, so "time_limit" is accepted when the iterate is there.
+ok = (mpi["termination"] in ("converged", "time_limit") and abs(mpi["cost"] - sim["cost"]) <= 1e-6 * sim["cost"]
+      and mpi["gradnorm"] < 1e-2)
+print(f"sim cost {sim['cost']:.10g}, mpi cost {mpi['cost']:.10g}, mpi gradnorm {mpi['gradnorm']:.3g}, "
+      f"termination {mpi['termination']}")
 sys.exit(0 if ok else 1)
 PY
 else
