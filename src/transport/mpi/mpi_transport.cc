@@ -108,7 +108,10 @@ MpiTransport::MpiTransport(MPI_Comm comm, std::vector<int> neighbours, std::size
   }
   separators_ = std::make_unique<SeqlockWindow>(comm_, SeparatorWireBytes(max_separator_poses, r, d));
   status_ = std::make_unique<SeqlockWindow>(comm_, 8 * kStatusWords);
-  progress_ = std::make_unique<MpiProgressThread>(comm_, options_.progress_period);
+  // Shared-memory windows (every rank on one node) are read by loads and need nobody's progress.
+  const bool shared = separators_->shared() && status_->shared();
+  progress_ = std::make_unique<MpiProgressThread>(
+      comm_, shared && !options_.progress_when_shared ? 0.0 : options_.progress_period);
   known_separators_.assign(static_cast<std::size_t>(size_), 0);
   known_status_.assign(static_cast<std::size_t>(size_), 0);
   last_status_.robot = rank_;

@@ -36,6 +36,9 @@ struct MpiTransportOptions {
   /// Seconds between the progress thread's MPI calls; 0 = no thread. 1 ms: ~2% of a core,
   /// reads of a busy owner across hosts in ~1-2 ms (README "MPI", measured).
   double progress_period = 1e-3;
+  /// Run the progress thread even when every window is shared memory (one node), where reads
+  /// are plain loads and need no progress; off by default.
+  bool progress_when_shared = false;
 };
 
 /// Encoded size of a separator message of `poses` poses at rank r, dimension d.
