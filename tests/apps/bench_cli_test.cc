@@ -125,7 +125,7 @@ TEST(BenchCli, Table1QuickOnCsail) {
                  "table1.csv " + row.at("setting"));
     EXPECT_LT(std::stod(row.at("lifted_gap")), std::stod(row.at("initial_gap"))) << row.at("setting");
   }
-  CheckTraces(out + "/csail_traces.csv", 3);  // best = paper on CSAIL: drawn once
+  CheckTraces(out + "/csail_traces.csv", 4);  // paper (spanning tree), best (chordal), jacobi, rbcd
   ExpectPngSeries(out + "/csail.png");
   ExpectPngSeries(out + "/csail_map.png");
 }
