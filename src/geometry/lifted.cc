@@ -81,6 +81,29 @@ Eigen::Matrix<double, D, D> InverseSqrt(const Eigen::Matrix<double, D, D>& S) {
   }
 }
 
+/// Near the Stiefel manifold (max |M^T M - I| < 0.1, the usual size of a gradient step) the polar
+/// factor by Newton-Schulz steps M <- M (3 I - M^T M) / 2: each maps the error E of M^T M = I + E
+/// to about 3/4 E^2, so at most four steps reach rounding, several times cheaper than a 3 x 3
+/// eigensolver. False (M untouched) when M is too far for it.
+template <int D, typename Block>
+bool NewtonSchulzPolar(Block* M, const Eigen::Matrix<double, D, D>& S0) {
+  using Small = Eigen::Matrix<double, D, D>;
+  const Small I = Small::Identity();
+  double err = (S0 - I).cwiseAbs().maxCoeff();
+  if (!(err < 0.1)) return false;
+  Eigen::Matrix<double, Eigen::Dynamic, D, 0, kMaxStackRank, D> Y = *M;
+  Small S = S0;
+  for (int k = 0; k < 6 && err > 1e-15; ++k) {
+    const Small P = 0.5 * (3.0 * I - S);
+    Eigen::Matrix<double, Eigen::Dynamic, D, 0, kMaxStackRank, D> next = Y.lazyProduct(P);
+    Y = next;
+    S = Y.transpose().lazyProduct(Y);
+    err = (S - I).cwiseAbs().maxCoeff();
+  }
+  *M = Y;
+  return true;
+}
+
 template <int D>
 void RetractInPlaceFixed(Matrix* X, const Matrix& V, double scale) {
   using Small = Eigen::Matrix<double, D, D>;
@@ -91,6 +114,9 @@ void RetractInPlaceFixed(Matrix* X, const Matrix& V, double scale) {
     M += scale * V.middleCols<D>(c);
     X->col(c + D) += scale * V.col(c + D);
     const Small S = M.transpose().lazyProduct(M);
+    if constexpr (D == 3) {
+      if (M.rows() <= kMaxStackRank && NewtonSchulzPolar<D>(&M, S)) continue;
+    }
     const Small inv_sqrt = InverseSqrt(S);
     if (M.rows() <= kMaxStackRank) {
       Eigen::Matrix<double, Eigen::Dynamic, D, 0, kMaxStackRank, D> tmp = M.lazyProduct(inv_sqrt);

@@ -118,7 +118,7 @@ TEST_P(LiftedProperties, InPlaceFunctionsAgreeWithTheAllocatingOnes) {
     LiftedTangentProjectionInPlace(X, &P, d);
     EXPECT_LE((P - LiftedTangentProjection(X, A, d)).norm(), kTolerance * A.norm());
     const Matrix V = RandomLiftedTangent(X, d, rng);
-    for (double scale : {0.0, 1e-3, -0.5, 4.0}) {
+    for (double scale : {0.0, 1e-3, 0.05, -0.2, -0.5, 4.0}) {  // small ones take the Newton-Schulz path in 3D
       Matrix Z = X;
       LiftedRetractionInPlace(&Z, V, scale, d);
       EXPECT_LE((Z - LiftedRetraction(X, scale * V, d)).norm(), 1e2 * kTolerance * (1.0 + std::abs(scale)))
