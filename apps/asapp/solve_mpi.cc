@@ -75,16 +75,7 @@ int Report(const MpiSolveRequest& q, const PoseGraph& graph, const SolveOptions&
        << "\nfactorize " << result.seconds_factorize << " s, init " << result.seconds_init << " s\nwrote " << q.out
        << "/{solution.g2o,robot_K.tum,trace.csv,summary.json}";
   Log(LogLevel::kSummary, tail.str());
-  if (q.json) {
-    std::cout << summary.dump(2) << std::endl;
-  } else if (GetLogLevel() != LogLevel::kSilent) {
-    nlohmann::json brief;
-    for (const char* key : {"termination", "cost", "lifted_cost", "gradnorm", "optimality_gap", "lifted_gap",
-                            "initial_lifted_gap", "rotation_rmse_deg", "translation_rmse_m", "step", "rate_hz", "total_updates"})
-      brief[key] = summary[key];
-    brief["seconds_optimize"] = summary["seconds"]["optimize"];
-    PrintResult(brief, false);
-  }
+  PrintSolveSummary(summary, q.json);
   if (result.termination == TerminationReason::kFailed) std::cerr << "asapp: solve failed: " << result.message << std::endl;
   return ExitCode(result);
 }

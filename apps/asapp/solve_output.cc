@@ -1,6 +1,7 @@
 #include "solve_output.h"
 
 #include <cstdio>
+#include <iostream>
 #include <sstream>
 
 #include "asapp/common/file_util.h"
@@ -8,6 +9,7 @@
 #include "asapp/geometry/rotation.h"
 #include "asapp/graph/g2o_io.h"
 #include "asapp/graph/symbol_key.h"
+#include "asapp/common/logging.h"
 #include "cli_common.h"
 
 namespace asapp::cli {
@@ -127,6 +129,20 @@ void WriteSolveOutputs(const std::string& dir, const PoseGraph& graph, const Par
   }
   WriteFileAtomically(dir + "/trace.csv", TraceCsv(result, options.f_star));
   WriteFileAtomically(dir + "/summary.json", summary.dump(2) + "\n");
+}
+
+void PrintSolveSummary(const nlohmann::json& summary, bool json) {
+  if (json) {
+    std::cout << summary.dump(2) << std::endl;
+    return;
+  }
+  if (GetLogLevel() == LogLevel::kSilent) return;
+  nlohmann::json brief;
+  for (const char* key : {"termination", "cost", "lifted_cost", "gradnorm", "optimality_gap", "lifted_gap",
+                          "initial_lifted_gap", "rotation_rmse_deg", "translation_rmse_m", "step", "rate_hz", "total_updates"})
+    if (summary.contains(key)) brief[key] = summary[key];
+  if (summary.contains("seconds")) brief["seconds_optimize"] = summary["seconds"]["optimize"];
+  PrintResult(brief, false);
 }
 
 }  // namespace asapp::cli

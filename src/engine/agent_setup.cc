@@ -1,9 +1,14 @@
 #include "asapp/engine/agent_setup.h"
 
 #include <algorithm>
+#include <chrono>
+#include <random>
+#include <thread>
 
 #include "asapp/agent/step_size.h"
+#include "asapp/geometry/lifted.h"
 #include "asapp/problem/evaluation.h"
+#include "asapp/solver/local_gradient_step.h"
 
 namespace asapp {
 
@@ -29,6 +34,30 @@ void ChooseStep(const SolveOptions& options, const TeamStepFacts& facts, bool co
   result->step_inputs = in;
   result->step_auto = !options.step.has_value();
   result->step = options.step ? *options.step : TheoremOneStep(in);
+}
+
+double MeasureStepRate(const RobotView& view, const SolveOptions& options, double fallback) {
+  const LocalProblem problem(view);
+  LocalGradientStepper stepper;
+  LocalStepOptions so;
+  so.precondition = options.precondition;
+  so.step = 1e-9;  // keep the copy where it is
+  std::string message;
+  if (!stepper.Initialize(problem, so, &message)) return fallback;
+  std::mt19937 rng(static_cast<std::mt19937::result_type>(options.seed));
+  Matrix X = RandomLiftedPoint(options.rank, view.dim, static_cast<Index>(view.own_poses.size()), rng);
+  const Matrix Xhat = Matrix::Zero(options.rank, (view.dim + 1) * static_cast<Index>(view.neighbour_poses.size()));
+  constexpr int kSteps = 50;
+  stepper.Step(Xhat, &X);  // first step sizes the work buffers
+  const auto start = std::chrono::steady_clock::now();
+  for (int k = 0; k < kSteps; ++k) stepper.Step(Xhat, &X);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return 1.0 / std::max(1e-7, seconds / kSteps);
+}
+
+double CoreShare(int robots_on_this_machine) {
+  const double cores = std::max(1u, std::thread::hardware_concurrency());
+  return std::min(1.0, cores / std::max(1, robots_on_this_machine));
 }
 
 AgentOptions MakeAgentOptions(const SolveOptions& options, double step, bool warm_start) {

@@ -58,24 +58,6 @@ Layout MakeLayout(const PoseGraph& graph, const SolveOptions& o) {
   return l;
 }
 
-/// Updates per second of this robot's step on this machine (for --rate 0).
-double CalibrateOwnRate(const RobotView& view, const SolveOptions& o) {
-  const LocalProblem problem(view);
-  LocalGradientStepper stepper;
-  LocalStepOptions so;
-  so.precondition = o.precondition;
-  so.step = 1e-9;
-  std::string message;
-  if (!stepper.Initialize(problem, so, &message)) return 1000.0;
-  std::mt19937 rng(static_cast<std::mt19937::result_type>(o.seed));
-  Matrix X = RandomLiftedPoint(o.rank, view.dim, static_cast<Index>(view.own_poses.size()), rng);
-  const Matrix Xhat = Matrix::Zero(o.rank, (view.dim + 1) * static_cast<Index>(view.neighbour_poses.size()));
-  const auto start = std::chrono::steady_clock::now();
-  constexpr int kSteps = 30;
-  for (int k = 0; k < kSteps; ++k) stepper.Step(Xhat, &X);
-  const double per_step = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / kSteps;
-  return 1.0 / std::max(1e-7, per_step);
-}
 
 LcmRobotSummary SummaryOf(const RobotReport& r, double seconds_optimize, TerminationReason t) {
   LcmRobotSummary s;
@@ -194,7 +176,7 @@ LcmRobotOutcome RunLcmRobot(const PoseGraph& graph, const SolveOptions& options,
   out.own_poses = view.own_poses;
   SolveResult& result = out.result;
   result.executor = ExecutorName(ExecutorKind::kLcm);
-  const double measured_rate = options.rate_hz == 0.0 ? CalibrateOwnRate(view, options) : 0.0;
+  const double measured_rate = options.rate_hz == 0.0 ? MeasureStepRate(view, options, 1000.0) : 0.0;
   ChooseStep(options, layout.facts, /*concurrent=*/true, measured_rate, &result);
 
   LcmTransportOptions to;

@@ -37,26 +37,6 @@ enum Field {
 };
 constexpr int kMessageChars = 256;
 
-/// --rate 0: this rank's update rate (a few steps on a copy of its problem), cores shared by ranks.
-double CalibrateRate(const RobotView& view, const SolveOptions& options, int ranks) {
-  const LocalProblem problem(view);
-  LocalGradientStepper stepper;
-  LocalStepOptions so;
-  so.precondition = options.precondition;
-  so.step = 1e-9;
-  std::string message;
-  if (!stepper.Initialize(problem, so, &message)) return 1000.0;
-  std::mt19937 rng(static_cast<std::mt19937::result_type>(options.seed));
-  Matrix X = RandomLiftedPoint(options.rank, view.dim, static_cast<Index>(view.own_poses.size()), rng);
-  const Matrix Xhat = Matrix::Zero(options.rank, (view.dim + 1) * static_cast<Index>(view.neighbour_poses.size()));
-  constexpr int kSteps = 30;
-  stepper.Step(Xhat, &X);
-  const WallTimer timer;
-  for (int k = 0; k < kSteps; ++k) stepper.Step(Xhat, &X);
-  const double per_step = std::max(1e-7, timer.Seconds() / kSteps);
-  const double cores = std::max(1u, std::thread::hardware_concurrency());
-  return std::min(1.0, cores / ranks) / per_step;
-}
 
 TerminationReason CombineTerminations(const std::vector<TerminationReason>& t) {
   for (TerminationReason r : {TerminationReason::kFailed, TerminationReason::kInterrupted})
@@ -226,7 +206,7 @@ SolveResult SolveMpi(MPI_Comm comm, const MpiSolveInput& input, const SolveOptio
   Matrix lift;
   {
     double local[3] = {static_cast<double>(view.neighbours.size()), LocalGershgorinBound(view),
-                       options.rate_hz == 0.0 ? CalibrateRate(view, options, size) : 0.0};
+                       options.rate_hz == 0.0 ? CoreShare(size) * MeasureStepRate(view, options, 1000.0) : 0.0};
     double team[3] = {0, 0, 0};
     MpiCallLock lock;
     CheckMpi(MPI_Allreduce(local, team, 3, MPI_DOUBLE, MPI_MAX, comm), "MPI_Allreduce (step inputs)");

@@ -1,13 +1,10 @@
 // SolveInProcess: partition, team set-up, initialisation, and dispatch to an executor.
 #include <algorithm>
 #include <cmath>
-#include <random>
-#include <thread>
 
 #include "asapp/common/errors.h"
+#include "asapp/engine/agent_setup.h"
 #include "asapp/engine/executors_internal.h"
-#include "asapp/geometry/lifted.h"
-#include "asapp/solver/local_gradient_step.h"
 
 namespace asapp {
 
@@ -40,33 +37,6 @@ SolveProgress MakeProgress(Team& team, const TraceSample& s) {
   return p;
 }
 
-namespace {
-
-/// Per-robot update rate of `--rate 0` on this machine: time a few steps of robot 0's update on
-/// a copy of its problem, and share the cores among the robots' threads.
-double CalibrateRate(const Team& team, const SolveOptions& options) {
-  const RobotView& view = team.views().front();
-  const LocalProblem problem(view);
-  LocalGradientStepper stepper;
-  LocalStepOptions so;
-  so.precondition = options.precondition;
-  so.step = 1e-9;  // keep the copy where it is
-  std::string message;
-  if (!stepper.Initialize(problem, so, &message)) return options.rate_hz;
-  std::mt19937 rng(static_cast<std::mt19937::result_type>(options.seed));
-  Matrix X = RandomLiftedPoint(options.rank, view.dim, static_cast<Index>(view.own_poses.size()), rng);
-  const Matrix Xhat = Matrix::Zero(options.rank, (view.dim + 1) * static_cast<Index>(view.neighbour_poses.size()));
-  constexpr int kSteps = 50;
-  stepper.Step(Xhat, &X);
-  const WallTimer timer;
-  for (int k = 0; k < kSteps; ++k) stepper.Step(Xhat, &X);
-  const double per_step = std::max(1e-7, timer.Seconds() / kSteps);
-  const double cores = std::max(1u, std::thread::hardware_concurrency());
-  return std::min(1.0, cores / team.size()) / per_step;
-}
-
-}  // namespace
-
 SolveResult SolveInProcess(const PoseGraph& graph, const SolveOptions& options, const Poses* warm_start,
                            const ProgressCallback& progress, const std::atomic<bool>* interrupt) {
   SolveResult result;
@@ -84,7 +54,9 @@ SolveResult SolveInProcess(const PoseGraph& graph, const SolveOptions& options, 
                        " (the graph's symbol keys name that many robots), found '" + std::to_string(options.robots) + "'");
   Team team(graph, partition, options, warm_start);
   const bool concurrent = options.executor == ExecutorKind::kThreads;
-  const double measured_rate = (concurrent && options.rate_hz == 0.0) ? CalibrateRate(team, options) : 0.0;
+  const double measured_rate = (concurrent && options.rate_hz == 0.0)
+                                   ? CoreShare(team.size()) * MeasureStepRate(team.views().front(), options, 1000.0)
+                                   : 0.0;
   if (!team.Prepare(concurrent, measured_rate, &result)) return result;
   if (!team.InitialiseByRounds(&result)) return result;
   if (options.executor == ExecutorKind::kSim) {

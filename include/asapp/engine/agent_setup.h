@@ -30,6 +30,14 @@ TeamStepFacts ComputeTeamStepFacts(const std::vector<RobotView>& views);
 void ChooseStep(const SolveOptions& options, const TeamStepFacts& facts, bool concurrent, double measured_rate_hz,
                 SolveResult* result);
 
+/// Updates per second of one robot's local step on one core of this machine (a few steps on a
+/// copy of its problem; for --rate 0, where B of the step rule needs a rate). `fallback` when the
+/// copy cannot be set up. Executors scale it by the share of cores each robot gets.
+double MeasureStepRate(const RobotView& view, const SolveOptions& options, double fallback);
+
+/// min(1, cores / robots): the share of a core each of that many robot threads or ranks gets.
+double CoreShare(int robots_on_this_machine);
+
 /// One agent's options for this solve and step. `warm_start`: poses were given (--initial).
 AgentOptions MakeAgentOptions(const SolveOptions& options, double step, bool warm_start);
 
