@@ -63,14 +63,7 @@ nlohmann::json OwnSummary(const LcmRobotOutcome& o, const SolveOptions& s, const
   j["local_gradnorm"] = JsonNumber(t.final_local_gradnorm);
   j["rounding"] = o.anchor_final ? "anchor (robot 0's final)" : "anchor (robot 0's latest)";
   j["seconds"] = {{"init", r.seconds_init}, {"factorize", r.seconds_factorize}, {"optimize", r.seconds_optimize}};
-  j["telemetry"] = {{"messages_sent", t.messages_sent},
-                    {"messages_received", t.messages_received},
-                    {"messages_rejected", t.messages_rejected},
-                    {"bytes_sent", t.bytes_sent},
-                    {"bytes_received", t.bytes_received},
-                    {"init_messages_sent", t.init_messages_sent},
-                    {"staleness_updates", {{"median", t.staleness_updates_median}, {"p99", t.staleness_updates_p99}}},
-                    {"staleness_s", {{"median", t.staleness_s_median}, {"p99", t.staleness_s_p99}}}};
+  j["telemetry"] = RobotTelemetryJson(t);
   j["lcm"] = CountersJson(o.counters);
   j["lcm"]["url"] = f.url;
   j["lcm"]["team"] = f.team;

@@ -100,17 +100,10 @@ nlohmann::json SolveSummaryJson(const PoseGraph& graph, const SolveOptions& opti
   nlohmann::json robots = nlohmann::json::array();
   for (std::size_t a = 0; a < r.robots.size(); ++a) {
     const RobotReport& t = r.robots[a];
-    robots.push_back({{"robot", a},
-                      {"updates", t.updates},
-                      {"messages_sent", t.messages_sent},
-                      {"messages_received", t.messages_received},
-                      {"messages_rejected", t.messages_rejected},
-                      {"bytes_sent", t.bytes_sent},
-                      {"bytes_received", t.bytes_received},
-                      {"init_messages_sent", t.init_messages_sent},
-                      {"staleness_updates", {{"median", t.staleness_updates_median}, {"p99", t.staleness_updates_p99}}},
-                      {"staleness_s", {{"median", t.staleness_s_median}, {"p99", t.staleness_s_p99}}},
-                      {"local_gradnorm", JsonNumber(t.final_local_gradnorm)}});
+    nlohmann::json robot = {{"robot", a}, {"updates", t.updates}};
+    robot.update(RobotTelemetryJson(t));
+    robot["local_gradnorm"] = JsonNumber(t.final_local_gradnorm);
+    robots.push_back(robot);
   }
   j["robots"] = robots;
   return j;
@@ -129,6 +122,17 @@ void WriteSolveOutputs(const std::string& dir, const PoseGraph& graph, const Par
   }
   WriteFileAtomically(dir + "/trace.csv", TraceCsv(result, options.f_star));
   WriteFileAtomically(dir + "/summary.json", summary.dump(2) + "\n");
+}
+
+nlohmann::json RobotTelemetryJson(const RobotReport& t) {
+  return {{"messages_sent", t.messages_sent},
+          {"messages_received", t.messages_received},
+          {"messages_rejected", t.messages_rejected},
+          {"bytes_sent", t.bytes_sent},
+          {"bytes_received", t.bytes_received},
+          {"init_messages_sent", t.init_messages_sent},
+          {"staleness_updates", {{"median", t.staleness_updates_median}, {"p99", t.staleness_updates_p99}}},
+          {"staleness_s", {{"median", t.staleness_s_median}, {"p99", t.staleness_s_p99}}}};
 }
 
 void PrintSolveSummary(const nlohmann::json& summary, bool json) {

@@ -25,6 +25,9 @@ void WriteSolveOutputs(const std::string& dir, const PoseGraph& graph, const Par
 std::string TumLines(const PoseGraph& graph, const std::vector<std::size_t>& poses, const Poses& estimate);
 
 /// trace.csv text: time_s,updates,lifted_cost,gradnorm,lifted_gap (gap empty without f*).
+/// A robot's telemetry as summary.json records it (messages, bytes, staleness median/p99).
+nlohmann::json RobotTelemetryJson(const RobotReport& t);
+
 /// Prints a solve's summary: all of it as JSON with `json`, else the headline keys (unless --quiet).
 void PrintSolveSummary(const nlohmann::json& summary, bool json);
 

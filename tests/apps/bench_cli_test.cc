@@ -19,25 +19,16 @@ namespace {
 using testing::RunCli;
 using testing::TempDir;
 
-std::vector<std::string> Split(const std::string& line) {
-  std::vector<std::string> fields;
-  std::string field;
-  std::istringstream in(line);
-  while (std::getline(in, field, ',')) fields.push_back(field);
-  if (!line.empty() && line.back() == ',') fields.push_back("");
-  return fields;
-}
-
 /// Rows of a CSV as column -> value maps; fails when a row's width differs from the header's.
 std::vector<std::map<std::string, std::string>> ReadCsv(const std::string& path) {
   std::ifstream in(path);
   EXPECT_TRUE(in.good()) << path;
   std::string line;
   std::getline(in, line);
-  const std::vector<std::string> header = Split(line);
+  const std::vector<std::string> header = testing::SplitCsvLine(line);
   std::vector<std::map<std::string, std::string>> rows;
   while (std::getline(in, line)) {
-    const std::vector<std::string> f = Split(line);
+    const std::vector<std::string> f = testing::SplitCsvLine(line);
     EXPECT_EQ(f.size(), header.size()) << path << ": " << line;
     std::map<std::string, std::string> row;
     for (std::size_t k = 0; k < header.size() && k < f.size(); ++k) row[header[k]] = f[k];

@@ -46,15 +46,6 @@ std::vector<std::string> Lines(const std::string& text) {
   return lines;
 }
 
-std::vector<std::string> SplitCsv(const std::string& line) {
-  std::vector<std::string> fields;
-  std::string field;
-  std::istringstream in(line);
-  while (std::getline(in, field, ',')) fields.push_back(field);
-  if (!line.empty() && line.back() == ',') fields.push_back("");
-  return fields;
-}
-
 nlohmann::json ReadJson(const std::string& path) { return nlohmann::json::parse(Slurp(path)); }
 
 const std::string& Sim3Graph() {
@@ -172,7 +163,7 @@ TEST(SimExecutor, TerminationReasons) {
     EXPECT_EQ(s["termination"], "time_limit");
     EXPECT_DOUBLE_EQ(s["seconds"]["optimize"].get<double>(), 0.5);
     const std::vector<std::string> trace = Lines(Slurp(dir + "/time/trace.csv"));
-    EXPECT_DOUBLE_EQ(std::stod(SplitCsv(trace.back())[0]), 0.5) << "the trace ends at the limit";
+    EXPECT_DOUBLE_EQ(std::stod(testing::SplitCsvLine(trace.back())[0]), 0.5) << "the trace ends at the limit";
   }
   {
     SCOPED_TRACE("--max-updates: iteration_limit");
@@ -215,7 +206,7 @@ TEST(SolveOutputs, SummaryTraceTumAndSolutionFollowTheContract) {
   ASSERT_GE(trace.size(), 3u);
   EXPECT_EQ(trace[0], "time_s,updates,lifted_cost,gradnorm,lifted_gap");
   for (std::size_t k = 1; k < trace.size(); ++k) {
-    const std::vector<std::string> f = SplitCsv(trace[k]);
+    const std::vector<std::string> f = testing::SplitCsvLine(trace[k]);
     ASSERT_EQ(f.size(), 5u) << trace[k];
     EXPECT_TRUE(f[4].empty()) << "gap without f*: " << trace[k];
   }
@@ -249,7 +240,7 @@ TEST(SolveOutputs, SummaryTraceTumAndSolutionFollowTheContract) {
   ASSERT_GE(gap_trace.size(), 3u);
   EXPECT_EQ(gap_trace[0], "time_s,updates,lifted_cost,gradnorm,lifted_gap");
   for (std::size_t k = 1; k < gap_trace.size(); ++k) {
-    const std::vector<std::string> f = SplitCsv(gap_trace[k]);
+    const std::vector<std::string> f = testing::SplitCsvLine(gap_trace[k]);
     ASSERT_EQ(f.size(), 5u);
     ASSERT_FALSE(f[4].empty()) << gap_trace[k];
     EXPECT_NEAR(std::stod(f[4]), std::stod(f[2]) - f_star, kFileNumberTolerance * std::stod(f[2]));

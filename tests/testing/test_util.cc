@@ -116,4 +116,13 @@ std::string WriteFile(const std::string& dir, const std::string& name, const std
   return p.string();
 }
 
+std::vector<std::string> SplitCsvLine(const std::string& line) {
+  std::vector<std::string> fields;
+  std::string field;
+  std::istringstream in(line);
+  while (std::getline(in, field, ',')) fields.push_back(field);
+  if (!line.empty() && line.back() == ',') fields.push_back("");
+  return fields;
+}
+
 }  // namespace asapp::testing

@@ -55,6 +55,9 @@ struct CommandResult {
 CommandResult RunCli(const std::vector<std::string>& args);
 
 /// Writes `contents` to a file in `dir` and returns its path.
+/// The comma-separated fields of one CSV line (a trailing comma gives a last empty field).
+std::vector<std::string> SplitCsvLine(const std::string& line);
+
 std::string WriteFile(const std::string& dir, const std::string& name, const std::string& contents);
 
 }  // namespace asapp::testing
