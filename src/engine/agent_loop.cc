@@ -66,7 +66,16 @@ AgentLoopResult RunAgentLoop(Agent& agent, Transport& transport, const AgentLoop
       next_publish = now + std::max(o.comm_period, o.init_publish_period);
     }
     const bool ready = agent.ready();
-    if (ready && std::isnan(result.ready_time)) result.ready_time = now;
+    if (ready && std::isnan(result.ready_time)) {
+      result.ready_time = now;
+      // Periodic publication starts at a random phase, as robots with their own timers would:
+      // robots that start together and publish in lockstep behave like synchronous Jacobi rounds
+      // (every robot moves on the same stale snapshot), which is slower and can oscillate.
+      if (o.comm_period > 0.0) {
+        agent.PublishSeparators(transport, now, team_count());
+        next_publish = now + std::uniform_real_distribution<double>(0.0, o.comm_period)(rng);
+      }
+    }
     const double period = ready ? o.comm_period : std::max(o.comm_period, o.init_publish_period);
     if ((period > 0.0 || !ready) && now >= next_publish) {
       agent.PublishSeparators(transport, now, team_count());
