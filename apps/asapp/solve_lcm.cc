@@ -24,6 +24,11 @@ void AddLcmFlags(CLI::App* cmd, LcmCliFlags* f) {
       ->capture_default_str();
   cmd->add_option("--drop-rate", f->drop_rate, "Drop this fraction of received messages (lcm only; loss tests)")
       ->capture_default_str();
+  cmd->add_option("--lcm-min-interval", f->min_interval,
+                  "lcm: seconds between two separator messages of a robot at least; newer sets published sooner "
+                  "replace the held one (newest wins), so fast robots do not flood the network; 0 = every publication")
+      ->check(CLI::Range(0.0, 10.0))
+      ->capture_default_str();
   cmd->add_flag("--gather", f->gather,
                 "lcm: robot 0 collects every robot's final poses and writes the full outputs (else each process "
                 "writes its own robot's part)");
@@ -41,7 +46,8 @@ nlohmann::json CountersJson(const LcmTransportCounters& c) {
           {"injected_drops", c.injected_drops},       {"malformed", c.malformed},
           {"rejected", c.rejected},                   {"stale", c.stale},
           {"own", c.own},                             {"impostors", c.impostors},
-          {"accepted", c.accepted},                   {"latency_median_s", c.latency_median_s},
+          {"accepted", c.accepted},                   {"coalesced", c.coalesced},
+          {"latency_median_s", c.latency_median_s},
           {"latency_p99_s", c.latency_p99_s}};
 }
 
@@ -68,6 +74,7 @@ nlohmann::json OwnSummary(const LcmRobotOutcome& o, const SolveOptions& s, const
   j["lcm"]["url"] = f.url;
   j["lcm"]["team"] = f.team;
   j["lcm"]["drop_rate"] = f.drop_rate;
+  j["lcm"]["min_publish_interval"] = f.min_interval;
   nlohmann::json peers = nlohmann::json::array();
   for (const LcmHello& h : o.peers) peers.push_back({{"robot", h.robot}, {"poses", h.num_poses}, {"neighbours", h.neighbours}});
   j["peers_heard"] = peers;
@@ -96,6 +103,7 @@ int RunSolveLcm(const LcmSolveInputs& in, const SolveOptions& s, const LcmCliFla
   lo.url = f.url;
   lo.team = f.team;
   lo.drop_rate = f.drop_rate;
+  lo.min_publish_interval = f.min_interval;
   lo.gather = f.gather;
   lo.trace_snapshots = f.trace_snapshots;
   {

@@ -152,6 +152,8 @@ bool LcmRunOptions::IsValid(std::string* error) const {
     return fail("expected --team made of letters, digits, '_' or '-', found '" + team + "'");
   if (!(hello_period > 0.0 && team_period > 0.0 && anchor_wait >= 0.0 && gather_timeout >= 0.0 && final_linger >= 0.0))
     return fail("LCM periods and timeouts must be positive");
+  if (!(min_publish_interval >= 0.0 && min_publish_interval <= 10.0))
+    return fail("expected --lcm-min-interval in [0, 10] s, found '" + std::to_string(min_publish_interval) + "'");
   return true;
 }
 
@@ -188,6 +190,7 @@ LcmRobotOutcome RunLcmRobot(const PoseGraph& graph, const SolveOptions& options,
   to.r = r;
   to.neighbours = view.neighbours;
   to.drop_rate = lo.drop_rate;
+  to.min_publish_interval = lo.min_publish_interval;
   to.seed = options.seed * 7919 + static_cast<std::uint64_t>(K);
   to.max_message_bytes = lo.max_message_bytes;
   std::unique_ptr<LcmTransport> lcm = LcmTransport::Create(to, &error);
@@ -311,6 +314,7 @@ LcmRobotOutcome RunLcmRobot(const PoseGraph& graph, const SolveOptions& options,
     }
   };
   const AgentLoopResult loop = RunAgentLoop(agent, wire, LoopOptionsFrom(options, K, /*own_stop=*/true), hooks);
+  lcm->FlushSeparators();  // the newest set, if coalescing still holds it
   result.termination = loop.termination;
   result.message = loop.message;
   const double opt_start = std::isnan(loop.first_update_time) ? loop.end_time : loop.first_update_time;

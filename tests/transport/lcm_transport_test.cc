@@ -7,6 +7,8 @@
 #include <cmath>
 #include <lcm/lcm-cpp.hpp>
 #include <random>
+#include <thread>
+#include <chrono>
 
 #include "asapp/agent/agent.h"
 #include "asapp/engine/agent_setup.h"
@@ -40,6 +42,7 @@ LcmTransportOptions Endpoint(int robot, int robots, std::vector<int> neighbours)
   o.r = 5;
   o.neighbours = std::move(neighbours);
   o.receive_thread = false;
+  o.min_publish_interval = 0.0;  // every publication goes out (coalescing has its own test)
   return o;
 }
 
@@ -114,6 +117,41 @@ TEST(LcmTransport, RoundTripOfSeparatorsInChunksAndStatus) {
   EXPECT_TRUE(inbox_b.statuses[0].ready);
   EXPECT_EQ(ta->counters().own, 1u);  // its status looped back; separators are not subscribed
   EXPECT_EQ(tb->counters().rejected + tb->counters().malformed, 0u);
+}
+
+TEST(LcmTransport, CoalescesSeparatorSetsPublishedFasterThanTheMinimumInterval) {
+  lcm::LCM bus("memq://");
+  ASSERT_TRUE(bus.good());
+  LcmTransportOptions a = Endpoint(0, 2, {1}), b = Endpoint(1, 2, {0});
+  a.min_publish_interval = 0.05;
+  auto ta = Make(bus, a), tb = Make(bus, b);
+  ASSERT_TRUE(ta && tb);
+  Inbox inbox_a, inbox_b;
+  for (int k = 1; k <= 20; ++k) ta->PublishSeparators(Separators(0, 3, static_cast<std::uint64_t>(k), k));
+  tb->Poll(inbox_b);
+  ASSERT_EQ(inbox_b.separators.size(), 1u) << "only the first set may leave within the interval";
+  EXPECT_EQ(inbox_b.separators[0].values(0, 1), 1.0);
+  EXPECT_EQ(ta->counters().coalesced, 19u);
+  // Before the interval is over a Poll keeps holding; after it, the newest held set (20) leaves.
+  ta->Poll(inbox_a);
+  inbox_b.separators.clear();
+  tb->Poll(inbox_b);
+  EXPECT_TRUE(inbox_b.separators.empty());
+  std::this_thread::sleep_for(std::chrono::milliseconds(60));
+  ta->Poll(inbox_a);
+  tb->Poll(inbox_b);
+  ASSERT_EQ(inbox_b.separators.size(), 1u);
+  EXPECT_EQ(inbox_b.separators[0].values(0, 1), 20.0) << "the held set must be the newest one";
+  // FlushSeparators sends a held set at once (end of a run).
+  ta->PublishSeparators(Separators(0, 3, 21, 21.0));
+  inbox_b.separators.clear();
+  tb->Poll(inbox_b);
+  EXPECT_TRUE(inbox_b.separators.empty());
+  ta->FlushSeparators();
+  tb->Poll(inbox_b);
+  ASSERT_EQ(inbox_b.separators.size(), 1u);
+  EXPECT_EQ(inbox_b.separators[0].values(0, 1), 21.0);
+  EXPECT_EQ(ta->counters().messages_sent, 3u);
 }
 
 TEST(LcmTransport, TeamHelloAndPoseSetRoundTrip) {

@@ -56,6 +56,10 @@ struct LcmTransportOptions {
   std::size_t max_message_bytes = 60000;  ///< Split separator/gather sets above this encoded size.
   int recv_buf_size = 4194304;            ///< Appended to udpm URLs that do not set recv_buf_size.
   bool receive_thread = true;             ///< false: Poll drains LCM itself (single-threaded tests).
+  /// Separator sets go out at most once per this many seconds; a newer set published sooner
+  /// replaces the pending one and leaves with the next Poll after the interval (newest wins, as
+  /// on the wire). Bounds packets per robot when the agent publishes after every update. 0 = off.
+  double min_publish_interval = 0.002;
 
   bool IsValid(std::string* error) const;
 };
@@ -75,6 +79,7 @@ struct LcmTransportCounters {
   std::uint64_t own = 0;               ///< Our own messages looped back by multicast.
   std::uint64_t impostors = 0;         ///< Messages naming our robot from another process.
   std::uint64_t accepted = 0;          ///< Passed everything.
+  std::uint64_t coalesced = 0;         ///< Separator sets replaced by a newer one before sending (min_publish_interval).
   double latency_median_s = 0.0;       ///< One-way latency of accepted separator messages (system clock).
   double latency_p99_s = 0.0;
 };
@@ -156,6 +161,8 @@ class LcmTransport : public Transport {
   std::vector<LcmPoseSet> TakePoseSets();
   /// When receive_thread is false: drain what LCM has (waits at most timeout_ms for the first).
   void Drain(int timeout_ms);
+  /// Sends a separator set held back by min_publish_interval now (end of a run).
+  void FlushSeparators();
 
   LcmTransportCounters counters() const;
   std::uint64_t boot() const;

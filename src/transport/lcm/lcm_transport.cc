@@ -44,6 +44,7 @@ bool LcmTransportOptions::IsValid(std::string* error) const {
   for (int n : neighbours)
     if (n < 0 || n >= num_robots || n == robot) return fail("neighbour " + std::to_string(n) + " out of range");
   if (max_message_bytes < 1024) return fail("max_message_bytes must be >= 1024");
+  if (!(min_publish_interval >= 0.0)) return fail("min_publish_interval must be >= 0");
   return true;
 }
 
@@ -99,6 +100,20 @@ class LcmTransport::Impl {
   }
 
   void PublishSeparators(const SeparatorMessage& m) {
+    const double now = Now();
+    if (o_.min_publish_interval > 0.0 && now - last_separator_send_ < o_.min_publish_interval) {
+      held_separators_ = m;  // coalesced: the newest set leaves with a later Poll
+      ++counters_coalesced_;
+      return;
+    }
+    SendSeparators(m, now);
+  }
+  void FlushSeparators() {
+    if (held_separators_) SendSeparators(*held_separators_, Now());
+  }
+  void SendSeparators(const SeparatorMessage& m, double now) {
+    last_separator_send_ = now;
+    held_separators_.reset();
     for (const auto& chunk : lcm_wire::EncodeSeparators(m, o_.num_robots, boot_, max_poses_))
       Publish(LcmSeparatorChannel(o_.team, o_.robot), chunk);
   }
@@ -110,6 +125,10 @@ class LcmTransport::Impl {
   }
 
   void Poll(MessageHandler& handler) {
+    if (held_separators_) {
+      const double now = Now();
+      if (now - last_separator_send_ >= o_.min_publish_interval) SendSeparators(*held_separators_, now);
+    }
     if (!o_.receive_thread) Drain(0);
     {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -161,6 +180,7 @@ class LcmTransport::Impl {
   LcmTransportCounters counters() const {
     std::lock_guard<std::mutex> lock(mutex_);
     LcmTransportCounters c = counters_;
+    c.coalesced = counters_coalesced_.load();
     if (!latencies_.empty()) {
       std::vector<double> v = latencies_;
       std::sort(v.begin(), v.end());
@@ -460,6 +480,10 @@ class LcmTransport::Impl {
   LcmTransportCounters counters_;
   std::vector<double> latencies_;
   std::size_t latency_next_ = 0;
+  // Send-side coalescing (agent thread only; the count is read by counters()).
+  std::optional<SeparatorMessage> held_separators_;
+  double last_separator_send_ = -1e300;
+  std::atomic<std::uint64_t> counters_coalesced_{0};
   // Poll's scratch (agent thread only).
   std::vector<SeparatorMessage> out_separators_;
   std::vector<StatusMessage> out_status_;
@@ -512,6 +536,7 @@ std::optional<LcmTeamRecord> LcmTransport::LatestTeam() const { return impl_->La
 std::vector<LcmHello> LcmTransport::Hellos() const { return impl_->Hellos(); }
 std::vector<LcmPoseSet> LcmTransport::TakePoseSets() { return impl_->TakePoseSets(); }
 void LcmTransport::Drain(int timeout_ms) { impl_->Drain(timeout_ms); }
+void LcmTransport::FlushSeparators() { impl_->FlushSeparators(); }
 LcmTransportCounters LcmTransport::counters() const { return impl_->counters(); }
 std::uint64_t LcmTransport::boot() const { return impl_->boot(); }
 const LcmTransportOptions& LcmTransport::options() const { return impl_->options(); }
