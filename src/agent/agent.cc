@@ -171,7 +171,9 @@ void Agent::OnSeparators(const SeparatorMessage& m) {
       lifted_in_.values.middleCols(k * b, view_.dim) = m.phase == 1 ? Matrix(lift_ * ProjectToSO(R)) : Matrix(lift_ * R);
       lifted_in_.values.col(k * b + view_.dim) = lift_ * m.values.block(0, k * b + view_.dim, view_.dim, 1);
     }
-    if (cache_.Apply(lifted_in_) == CacheUpdate::kInvalid) ++telemetry_.messages_rejected;
+    const CacheUpdate u = cache_.Apply(lifted_in_);
+    if (u == CacheUpdate::kInvalid) ++telemetry_.messages_rejected;
+    if (u == CacheUpdate::kApplied) cache_changed_ = true;
     return;
   }
   if (chordal_ && shape_ok && m.aligned) {
@@ -183,7 +185,9 @@ void Agent::OnSeparators(const SeparatorMessage& m) {
     }
     chordal_->OnValues(m.robot, m.sequence, 2, m.poses, values);
   }
-  if (cache_.Apply(m) == CacheUpdate::kInvalid) ++telemetry_.messages_rejected;
+  const CacheUpdate u = cache_.Apply(m);
+  if (u == CacheUpdate::kInvalid) ++telemetry_.messages_rejected;
+  if (u == CacheUpdate::kApplied) cache_changed_ = true;
 }
 
 void Agent::OnStatus(const StatusMessage& m) {
@@ -237,8 +241,18 @@ void Agent::PublishSeparators(Transport& transport, double now, std::uint64_t gl
 void Agent::PublishStatus(Transport& transport, double now) {
   clock_ = now;
   if (std::isnan(start_time_)) start_time_ = now;
+  // Own gradnorm for the test: fresh_gradnorm() while a neighbour still talks; when every
+  // neighbour fell silent its last values are all there is, and the last gradnorm says how well
+  // this robot fits them.
+  bool neighbour_alive = false;
+  for (int b : view_.neighbours) {
+    const bool heard = peer_status_[static_cast<std::size_t>(b)].has_value();
+    if (now - (heard ? peer_status_time_[static_cast<std::size_t>(b)] : start_time_) <= options_.peer_timeout)
+      neighbour_alive = true;
+  }
+  const double own_gradnorm = neighbour_alive ? fresh_gradnorm() : last_gradnorm_;
   if (!done() && ready()) {
-    bool pass = last_gradnorm_ < options_.grad_tol;
+    bool pass = own_gradnorm < options_.grad_tol;
     for (int b = 0; b < num_robots_ && !done(); ++b) {
       if (b == view_.robot) continue;
       const auto& s = peer_status_[static_cast<std::size_t>(b)];
@@ -258,7 +272,7 @@ void Agent::PublishStatus(Transport& transport, double now) {
   s.sequence = ++status_sequence_;
   s.send_time = now;
   s.iteration = telemetry_.updates;
-  s.gradnorm = last_gradnorm_;
+  s.gradnorm = own_gradnorm;
   s.ready = ready();
   s.done = done();
   transport.PublishStatus(s);
@@ -351,6 +365,10 @@ LocalStepResult Agent::Update(double now, std::uint64_t global_updates) {
   ++telemetry_.updates;
   update_count_.store(telemetry_.updates, std::memory_order_relaxed);
   last_gradnorm_ = result.gradnorm;
+  if (cache_changed_) {
+    fresh_gradnorm_ = result.gradnorm;
+    cache_changed_ = false;
+  }
   return result;
 }
 

@@ -37,7 +37,7 @@ class RoundWire : public Transport {
 
 bool AllBelow(Team& team, double tol) {
   for (int a = 0; a < team.size(); ++a)
-    if (!(team.agent(a).last_gradnorm() < tol)) return false;
+    if (!(team.agent(a).fresh_gradnorm() < tol)) return false;  // Jacobi: not the 100th update's on one snapshot
   return true;
 }
 

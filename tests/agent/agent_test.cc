@@ -339,6 +339,46 @@ TEST(AgentTermination, SilentPeerIsLeftOutAfterItsTimeout) {
   EXPECT_FALSE(team.agent(1).done());
 }
 
+TEST(AgentTermination, ManyUpdatesOnStaleSeparatorsDoNotPassTheTest) {
+  // Rounds of a long comm-period: 200 updates per robot on the same neighbour values, then one
+  // exchange. The last local gradnorm of each round falls below grad_tol (the local problem is
+  // solved), but the team is far from converged: the status must carry the gradnorm of the first
+  // update after the exchange, and nobody may stop while that is above grad_tol.
+  PairFixture f(TerminationOptions());
+  HandTeam& team = f.team;
+  team.InitializeAll();
+  team.AlignByRounds();
+  ASSERT_TRUE(team.agent(0).ready() && team.agent(1).ready());
+  bool last_fell_below = false;
+  double t = 0.0;
+  for (int round = 0; round < 3; ++round) {
+    double first = 0.0;
+    for (int k = 0; k < 200; ++k) {
+      t += 1e-3;
+      for (int a = 0; a < 2; ++a) team.agent(a).Update(t, 0);
+      if (k == 0) first = team.agent(0).last_gradnorm();
+      if (k % 20 == 19)
+        for (int a = 0; a < 2; ++a) {
+          team.agent(a).PublishStatus(team.wire(a), t);
+          team.wire(a).separators.clear();
+        }
+      for (int a = 0; a < 2; ++a) team.Deliver(a);  // statuses only: separators wait for the exchange
+    }
+    ASSERT_GT(first, 10.0 * TerminationOptions().grad_tol) << "the scenario must start each round far from converged";
+    last_fell_below = last_fell_below || team.agent(0).last_gradnorm() < TerminationOptions().grad_tol;
+    EXPECT_EQ(team.agent(0).fresh_gradnorm(), first) << "round " << round;
+    EXPECT_FALSE(team.agent(0).done() || team.agent(1).done()) << "stopped on stale values in round " << round;
+    for (int a = 0; a < 2; ++a) {
+      team.agent(a).PublishSeparators(team.wire(a), t, 0);
+      team.agent(a).PublishStatus(team.wire(a), t);
+      EXPECT_GE(team.wire(a).statuses.back().gradnorm, team.agent(a).fresh_gradnorm());
+    }
+    team.Deliver(0);
+    team.Deliver(1);
+  }
+  EXPECT_TRUE(last_fell_below) << "the local problem should be solved within a round, or the test shows nothing";
+}
+
 TEST(AgentTermination, PeerAnnouncingDoneEndsTheRun) {
   PairFixture f(TerminationOptions());
   HandTeam& team = f.team;

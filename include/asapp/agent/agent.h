@@ -17,6 +17,7 @@
 #ifndef ASAPP_AGENT_AGENT_H_
 #define ASAPP_AGENT_AGENT_H_
 
+#include <algorithm>
 #include <atomic>
 #include <limits>
 #include <memory>
@@ -132,6 +133,12 @@ class Agent : public MessageHandler {
   std::uint64_t updates() const { return update_count_.load(std::memory_order_relaxed); }
   /// Latest local gradnorm (infinity before the first update).
   double last_gradnorm() const { return last_gradnorm_; }
+  /// The local gradnorm that the termination test uses: the larger of the last one and the one
+  /// of the first update after neighbour values last changed. Right after fresh values the local
+  /// gradnorm measures the coupling with the neighbours; later updates on the same (stale) values
+  /// only solve the local problem, so with a comm-period of many updates the last gradnorm alone
+  /// falls far below the team's while the team is still far from converged.
+  double fresh_gradnorm() const { return std::max(last_gradnorm_, fresh_gradnorm_); }
 
   // --- evaluation (in-process executors, final gather) ---------------------------------------
   /// Thread-safe copy of X_a.
@@ -166,6 +173,8 @@ class Agent : public MessageHandler {
   std::vector<Index> separator_columns_;        // local block of each separator (publication)
   int consecutive_passes_ = 0;
   double last_gradnorm_ = std::numeric_limits<double>::infinity();
+  double fresh_gradnorm_ = std::numeric_limits<double>::infinity();  // see fresh_gradnorm()
+  bool cache_changed_ = true;  // neighbour values applied since the last update (agent thread)
   double clock_ = 0.0;      // latest time the executor gave us
   double start_time_ = std::numeric_limits<double>::quiet_NaN();
   double first_update_time_ = std::numeric_limits<double>::quiet_NaN();
