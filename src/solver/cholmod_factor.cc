@@ -32,6 +32,39 @@ cholmod_sparse View(const SparseMatrix& A) {
   return v;
 }
 
+// Y = G A^{-1} with A = P^T L L^T P read straight from a simplicial LL^T factor (CHOLMOD keeps the
+// diagonal first in every column). Each of the n "components" is an R-vector (the k = rows of G
+// right-hand sides side by side), so one pass over L per triangle serves every right-hand side;
+// cholmod_solve2 walks L once per group of four. `work` holds n R-vectors.
+template <int R>
+void SolveRightSimplicial(const cholmod_factor& L, const Matrix& G, Matrix* Y, Matrix* work) {
+  using Vec = Eigen::Matrix<double, R, 1>;
+  const Index k = G.rows(), n = static_cast<Index>(L.n);
+  const auto* p = static_cast<const int*>(L.p);
+  const auto* nz = static_cast<const int*>(L.nz);
+  const auto* row = static_cast<const int*>(L.i);
+  const auto* x = static_cast<const double*>(L.x);
+  const auto* perm = static_cast<const int*>(L.Perm);
+  if (work->rows() != k || work->cols() != n) work->resize(k, n);
+  double* w = work->data();
+  auto at = [&](Index j) { return Eigen::Map<Vec>(w + j * k, k); };
+  for (Index j = 0; j < n; ++j) at(j) = Eigen::Map<const Vec>(G.data() + static_cast<Index>(perm[j]) * k, k);
+  for (Index j = 0; j < n; ++j) {  // L y = P b
+    const int start = p[j], end = p[j] + nz[j];
+    at(j) /= x[start];
+    const Vec yj = at(j);
+    for (int q = start + 1; q < end; ++q) at(row[q]) -= x[q] * yj;
+  }
+  for (Index j = n - 1; j >= 0; --j) {  // L^T z = y
+    const int start = p[j], end = p[j] + nz[j];
+    Vec acc = at(j);
+    for (int q = start + 1; q < end; ++q) acc -= x[q] * at(row[q]);
+    at(j) = acc / x[start];
+  }
+  if (Y->rows() != k || Y->cols() != n) Y->resize(k, n);
+  for (Index j = 0; j < n; ++j) Eigen::Map<Vec>(Y->data() + static_cast<Index>(perm[j]) * k, k) = at(j);
+}
+
 }  // namespace
 
 struct CholmodFactor::Impl {
@@ -213,6 +246,18 @@ void CholmodFactor::Solve(const Matrix& B, Matrix* X) const {
 void CholmodFactor::SolveRight(const Matrix& G, Matrix* Y) const {
   ASAPP_CHECK(is_factorized()) << "SolveRight without a valid factorization";
   ASAPP_CHECK(G.cols() == impl_->n) << "G has " << G.cols() << " columns, factor is " << impl_->n;
+  const cholmod_factor& L = *impl_->factor;
+  if (!L.is_super && L.is_ll && L.xtype == CHOLMOD_REAL && L.itype == CHOLMOD_INT && Y != &G) {
+    switch (G.rows()) {  // the lifted ranks: one pass over L for all right-hand sides
+      case 3: return SolveRightSimplicial<3>(L, G, Y, &impl_->transposed);
+      case 4: return SolveRightSimplicial<4>(L, G, Y, &impl_->transposed);
+      case 5: return SolveRightSimplicial<5>(L, G, Y, &impl_->transposed);
+      case 6: return SolveRightSimplicial<6>(L, G, Y, &impl_->transposed);
+      case 7: return SolveRightSimplicial<7>(L, G, Y, &impl_->transposed);
+      case 8: return SolveRightSimplicial<8>(L, G, Y, &impl_->transposed);
+      default: break;
+    }
+  }
   Matrix& Gt = impl_->transposed;
   if (Gt.rows() != G.cols() || Gt.cols() != G.rows()) Gt.resize(G.cols(), G.rows());
   Gt.noalias() = G.transpose();

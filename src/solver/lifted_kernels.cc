@@ -145,8 +145,7 @@ double EdgeCost(const Matrix& X, const std::vector<EdgeTerm>& edges, int d, Matr
 }
 
 void MultiplyRight(const Matrix& V, const SparseMatrix& Q, Matrix* out) {
-  ASAPP_CHECK(V.cols() == Q.rows() && Q.rows() == Q.cols()) << "V Q: V has " << V.cols() << " columns, Q is "
-                                                            << Q.rows() << "x" << Q.cols();
+  ASAPP_CHECK(V.cols() == Q.rows()) << "V Q: V has " << V.cols() << " columns, Q is " << Q.rows() << "x" << Q.cols();
   ASAPP_CHECK(Q.isCompressed()) << "Q must be compressed";
   if (out->rows() != V.rows() || out->cols() != Q.cols()) out->resize(V.rows(), Q.cols());
   switch (V.rows()) {

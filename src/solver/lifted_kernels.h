@@ -33,7 +33,8 @@ std::vector<EdgeTerm> MakeEdgeTerms(const Measurements& ms);
 /// X Q = sum_e (block j: E_e W_e, block i: -E_e W_e T_ij^T), likewise accurate.
 double EdgeCost(const Matrix& X, const std::vector<EdgeTerm>& edges, int d, Matrix* XQ);
 
-/// out = V Q for V dense r x N and Q sparse N x N (symmetric, column-major, full storage).
+/// out = V Q for V dense r x N and Q sparse N x M (column-major, compressed); fixed-size columns
+/// for r = 2..6.
 void MultiplyRight(const Matrix& V, const SparseMatrix& Q, Matrix* out);
 
 /// Frobenius inner product <A, B> = tr(A^T B) of two matrices of the same shape.

@@ -4,6 +4,7 @@
 
 #include "asapp/common/check.h"
 #include "asapp/geometry/lifted.h"
+#include "lifted_kernels.h"
 
 namespace asapp {
 
@@ -42,12 +43,12 @@ bool LocalGradientStepper::Initialize(const LocalProblem& problem, const LocalSt
 void LocalGradientStepper::EuclideanGradient(const Matrix& X_a, const Matrix& Xhat_s) {
   ASAPP_DCHECK(problem_ != nullptr) << "Step before Initialize";
   if (G_.rows() != X_a.rows() || G_.cols() != X_a.cols()) G_.resize(X_a.rows(), X_a.cols());
-  if (!product_valid_) AX_.noalias() = X_a * problem_->Q_aa();
+  if (!product_valid_) internal::MultiplyRight(X_a, problem_->Q_aa(), &AX_);
   ASAPP_DCHECK((AX_ - X_a * problem_->Q_aa()).norm() <= 1e-9 * (1.0 + AX_.norm()))
       << "stale X Q_aa: InvalidateCache() missing after an outside change of X_a";
   product_valid_ = false;
   if (Xhat_s.cols() > 0) {
-    BX_.noalias() = Xhat_s * Q_sa_;
+    internal::MultiplyRight(Xhat_s, Q_sa_, &BX_);
   } else {
     BX_.setZero(X_a.rows(), X_a.cols());
   }
@@ -102,7 +103,7 @@ LocalStepResult LocalGradientStepper::Step(const Matrix& Xhat_s, Matrix* X_a) {
   for (int k = 0; k <= options_.max_backtracks; ++k, gamma *= 0.5) {
     trial_ = *X_a;
     LiftedRetractionInPlace(&trial_, direction_, -gamma, d);
-    trial_Q_.noalias() = trial_ * problem_->Q_aa();
+    internal::MultiplyRight(trial_, problem_->Q_aa(), &trial_Q_);
     if (LocalCostChange(*X_a, trial_, trial_Q_) <= -options_.armijo * gamma * slope) {
       X_a->swap(trial_);
       AX_.swap(trial_Q_);  // X_a Q_aa of the new iterate: reused by the next Step

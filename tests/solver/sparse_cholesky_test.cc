@@ -48,6 +48,13 @@ TEST(SparseCholesky, SolveMatchesDenseSolve) {
   Matrix Y2 = Y;
   chol.SolveRight(G, &Y2);
   EXPECT_EQ((Y2 - Y).norm(), 0.0);
+  // Every rank: the fixed-size direct solve (3..8 rows) and cholmod_solve2 (others) agree with A.
+  for (Index k : {1, 2, 3, 4, 6, 7, 8, 9}) {
+    const Matrix Gk = Matrix::Random(k, 30);
+    Matrix Yk;
+    chol.SolveRight(Gk, &Yk);
+    EXPECT_LE((Yk * Matrix(A) - Gk).norm(), kTolerance * Gk.norm()) << k << " rows";
+  }
 }
 
 TEST(SparseCholesky, RejectsIndefiniteMatrix) {
