@@ -4,6 +4,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -11,7 +13,9 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <mutex>
 #include <sstream>
+#include <stdexcept>
 #include <thread>
 
 #include "asapp/common/errors.h"
@@ -55,7 +59,9 @@ std::string BenchKindName(BenchKind kind) {
 std::string DescribeRun(const BenchRun& run) {
   const SolveOptions& o = run.options;
   std::ostringstream s;
-  s << run.name << ": " << (run.kind == BenchKind::kAsync ? "asynchronous (sim executor)" : BenchKindName(run.kind) + " (synchronous rounds)")
+  s << run.name << ": "
+    << (run.kind == BenchKind::kAsync ? "asynchronous (" + ExecutorName(run.options.executor) + " executor)"
+                                      : BenchKindName(run.kind) + " (synchronous rounds)")
     << ", local " << LocalSolverName(o.local_solver);
   if (o.local_solver == LocalSolver::kTrustRegion) s << " (" << o.rtr_iterations << " RTR iterations per update)";
   s << ", step " << (o.step ? Fmt(*o.step) : std::string("auto")) << (o.precondition ? ", preconditioned" : ", no preconditioner")
@@ -74,7 +80,7 @@ BenchOutcome RunBench(const PoseGraph& graph, const BenchRun& run) {
   BenchOutcome out;
   out.run = run;
   SolveOptions o = run.options;
-  o.executor = ExecutorKind::kSim;
+  if (run.kind != BenchKind::kAsync || o.executor != ExecutorKind::kThreads) o.executor = ExecutorKind::kSim;
   o.progress_period = 10.0;
   const auto progress = [&](const SolveProgress& p) {
     std::ostringstream line;
@@ -101,6 +107,87 @@ BenchOutcome RunBench(const PoseGraph& graph, const BenchRun& run) {
   if (!out.result.message.empty()) done << " (" << out.result.message << ")";
   BenchLog(done.str());
   return out;
+}
+
+std::vector<BenchOutcome> RunBenchPlan(const PoseGraph& graph, const std::vector<BenchRun>& plan, int jobs) {
+  return RunBenchPlan(std::vector<const PoseGraph*>(plan.size(), &graph), plan, jobs);
+}
+
+std::vector<BenchOutcome> RunBenchPlan(const std::vector<const PoseGraph*>& graphs, const std::vector<BenchRun>& plan,
+                                       int jobs) {
+  if (graphs.size() != plan.size()) throw std::invalid_argument("RunBenchPlan: one graph per run expected");
+  std::vector<BenchOutcome> outcomes(plan.size());
+  std::vector<std::size_t> sim_runs, wall_runs;
+  for (std::size_t k = 0; k < plan.size(); ++k)
+    (plan[k].kind == BenchKind::kAsync && plan[k].options.executor == ExecutorKind::kThreads ? wall_runs : sim_runs)
+        .push_back(k);
+  // Longest first, so the last worker does not run a big graph alone: cost ~ poses (an RBCD round
+  // updates one robot once, about 1/100 of a Jacobi round or of the asynchronous team).
+  auto cost = [&](std::size_t k) {
+    return static_cast<double>(graphs[k]->num_poses()) * (plan[k].kind == BenchKind::kRbcd ? 0.05 : 1.0) *
+           plan[k].options.time_limit;
+  };
+  std::stable_sort(sim_runs.begin(), sim_runs.end(), [&](std::size_t a, std::size_t b) { return cost(a) > cost(b); });
+  std::atomic<std::size_t> next{0};
+  std::mutex error_mutex;
+  std::string first_error;
+  auto run = [&](std::size_t k) {
+    try {
+      outcomes[k] = RunBench(*graphs[k], plan[k]);
+    } catch (const std::exception& e) {
+      std::lock_guard<std::mutex> lock(error_mutex);
+      if (first_error.empty()) first_error = plan[k].name + ": " + e.what();
+    }
+  };
+  auto worker = [&] {
+    for (std::size_t t; (t = next.fetch_add(1)) < sim_runs.size();) run(sim_runs[t]);
+  };
+  std::vector<std::thread> threads;
+  for (int j = 1; j < std::max(1, jobs); ++j) threads.emplace_back(worker);
+  worker();
+  for (std::thread& t : threads) t.join();
+  for (std::size_t k : wall_runs) run(k);
+  if (!first_error.empty()) throw std::runtime_error(first_error);
+  return outcomes;
+}
+
+namespace {
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+}  // namespace
+
+BenchOutcome MedianOverSeeds(const std::vector<BenchOutcome>& runs) {
+  if (runs.empty()) throw std::invalid_argument("MedianOverSeeds: no runs");
+  BenchOutcome m = runs.front();
+  if (runs.size() == 1) return m;
+  for (TraceSample& s : m.result.trace) {
+    std::vector<double> cost, grad, updates;
+    for (const BenchOutcome& r : runs) {
+      const TraceSample* x = SampleAt(r.result, s.time_s);
+      if (x == nullptr) continue;
+      cost.push_back(x->lifted_cost);
+      grad.push_back(x->gradnorm);
+      updates.push_back(static_cast<double>(x->updates));
+    }
+    s.lifted_cost = Median(cost);
+    s.gradnorm = Median(grad);
+    s.updates = static_cast<std::uint64_t>(Median(updates));
+  }
+  std::vector<double> cost, lifted, grad, wall;
+  for (const BenchOutcome& r : runs) {
+    cost.push_back(r.result.cost);
+    lifted.push_back(r.result.lifted_cost);
+    grad.push_back(r.result.gradnorm);
+    wall.push_back(r.wall_s);
+  }
+  m.result.cost = Median(cost);
+  m.result.lifted_cost = Median(lifted);
+  m.result.gradnorm = Median(grad);
+  m.wall_s = Median(wall);
+  return m;
 }
 
 std::string BenchTracesCsv(const std::vector<BenchOutcome>& outcomes, std::optional<double> f_star) {

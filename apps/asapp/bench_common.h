@@ -1,5 +1,5 @@
 // Shared pieces of `asapp bench fig2|fig3|table1`: one run of an experiment (asynchronous on the
-// sim executor, or a synchronous baseline), trace CSVs, map files, the plot script, machine facts.
+// sim or threads executor, or a synchronous baseline), trace CSVs, map files, the plot script, machine facts.
 #ifndef ASAPP_APPS_BENCH_COMMON_H_
 #define ASAPP_APPS_BENCH_COMMON_H_
 
@@ -24,7 +24,7 @@ struct BenchCommonOptions {
 
 /// What schedules a bench run.
 enum class BenchKind {
-  kAsync,   ///< ASAPP's asynchronous team on the sim executor (virtual time)
+  kAsync,   ///< ASAPP's asynchronous team: sim executor (virtual time) or threads (wall time)
   kJacobi,  ///< synchronous Jacobi rounds
   kRbcd,    ///< synchronous round-robin RBCD
 };
@@ -35,7 +35,7 @@ std::string BenchKindName(BenchKind kind);
 struct BenchRun {
   std::string name;                 ///< Series name in CSVs and plots, e.g. "asapp", "rtr-10Hz".
   BenchKind kind = BenchKind::kAsync;
-  SolveOptions options;             ///< executor forced to sim for kAsync
+  SolveOptions options;             ///< executor: threads honoured for kAsync, else sim
   SyncOptions sync;                 ///< schedule of kJacobi / kRbcd (scheme set from kind)
 };
 
@@ -48,6 +48,20 @@ struct BenchOutcome {
 
 /// Runs one experiment run (progress lines on stderr every 10 s of run time unless quiet).
 BenchOutcome RunBench(const PoseGraph& graph, const BenchRun& run);
+
+/// Runs every run of `plan` on `jobs` worker threads (each run is single-threaded on the sim
+/// executor; threads-executor runs always go one at a time, so they do not share cores). Outcomes
+/// in plan order; the first exception of any run is rethrown after all finished.
+std::vector<BenchOutcome> RunBenchPlan(const PoseGraph& graph, const std::vector<BenchRun>& plan, int jobs);
+/// The same with run k on *graphs[k] (one plan over several datasets keeps the workers busy).
+std::vector<BenchOutcome> RunBenchPlan(const std::vector<const PoseGraph*>& graphs, const std::vector<BenchRun>& plan,
+                                       int jobs);
+
+/// The median of runs that differ only in their seed: at each sample time of the first run, the
+/// median over runs of the lifted cost and of the gradnorm (each taken separately, the last sample
+/// at or before that time); final cost, gradnorm and wall time are medians too; poses are the
+/// first run's. `runs` must not be empty.
+BenchOutcome MedianOverSeeds(const std::vector<BenchOutcome>& runs);
 
 /// One-line description of a run's settings (printed before it starts and in RESULTS).
 std::string DescribeRun(const BenchRun& run);

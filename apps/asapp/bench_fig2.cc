@@ -1,6 +1,9 @@
 // `asapp bench fig2` and `asapp bench fig3`: the paper's Fig. 2 (ASAPP against per-robot RTR at
 // 1, 10, 100 Hz and the synchronous baselines, comm-period 0.5 s) and Fig. 3 (ASAPP over a sweep
-// of comm-periods) on the `asapp simulate` default scenario, in the sim executor's virtual time.
+// of comm-periods) on the `asapp simulate` default scenario. Asynchronous runs use the sim
+// executor's virtual time by default (compute is free there, which favours the RTR baseline), or
+// wall-clock time on the threads executor with --executor threads. Each asynchronous series is the
+// median over --seeds seeds (Poisson clocks and publication phases differ per seed).
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -23,6 +26,9 @@ struct ScenarioOptions {
   double time_limit = 60.0;
   double rate_hz = 1000.0;
   int rtr_iterations = 10;
+  std::string executor = "sim";  // of the asynchronous runs: sim (virtual time) or threads (wall time)
+  int seeds = 3;                 // asynchronous runs: median over seeds 1..seeds
+  int jobs = 2;                  // sim runs in parallel
   std::vector<double> comm_periods = {0.05, 0.1, 0.5, 1.0, 2.0};  // fig3
 };
 
@@ -52,7 +58,7 @@ Scenario MakeScenario(const ScenarioOptions& o) {
 /// ASAPP as in the paper's section VI-A: gamma = 5e-4, no preconditioner, odometry init.
 SolveOptions PaperAsapp(const ScenarioOptions& o, double f_star, double comm_period) {
   SolveOptions s;
-  s.executor = ExecutorKind::kSim;
+  s.executor = o.executor == "sim" ? ExecutorKind::kSim : ExecutorKind::kThreads;
   s.robots = 5;
   s.init = InitMethod::kOdometry;
   s.step = 5e-4;
@@ -66,6 +72,31 @@ SolveOptions PaperAsapp(const ScenarioOptions& o, double f_star, double comm_per
   return s;
 }
 
+/// Runs `plan`: every asynchronous run once per seed 1..o.seeds (the series is their median),
+/// synchronous runs once (they have no clocks).
+std::vector<BenchOutcome> RunSeeded(const Scenario& sc, const ScenarioOptions& o, const std::vector<BenchRun>& plan) {
+  std::vector<BenchRun> expanded;
+  std::vector<std::size_t> owner;
+  for (std::size_t k = 0; k < plan.size(); ++k) {
+    const int n = plan[k].kind == BenchKind::kAsync ? std::max(1, o.seeds) : 1;
+    for (int seed = 1; seed <= n; ++seed) {
+      BenchRun r = plan[k];
+      r.options.seed = static_cast<std::uint64_t>(seed);
+      expanded.push_back(r);
+      owner.push_back(k);
+    }
+  }
+  const std::vector<BenchOutcome> all = RunBenchPlan(sc.sim.graph, expanded, o.jobs);
+  std::vector<BenchOutcome> out;
+  for (std::size_t k = 0; k < plan.size(); ++k) {
+    std::vector<BenchOutcome> mine;
+    for (std::size_t j = 0; j < all.size(); ++j)
+      if (owner[j] == k) mine.push_back(all[j]);
+    out.push_back(MedianOverSeeds(mine));
+  }
+  return out;
+}
+
 std::string SeriesValues(const BenchOutcome& b, double f_star, const std::vector<double>& times, bool gap) {
   std::ostringstream s;
   for (double t : times) {
@@ -77,7 +108,7 @@ std::string SeriesValues(const BenchOutcome& b, double f_star, const std::vector
 
 /// Markdown summary of the runs at `times`, the ordering test, and the CSV files.
 int Report(const std::string& figure, const ScenarioOptions& o, const Scenario& sc, const std::vector<BenchOutcome>& runs,
-           const std::vector<double>& times, const std::string& reference_run) {
+           const std::vector<double>& times, const std::vector<std::string>& reference_runs) {
   const std::string& dir = o.common.out;
   WriteBenchFile(dir, "traces.csv", BenchTracesCsv(runs, sc.f_star));
   std::ostringstream csv, md;
@@ -110,13 +141,19 @@ int Report(const std::string& figure, const ScenarioOptions& o, const Scenario& 
   WriteBenchFile(dir, "summary.csv", csv.str());
   md << "\nf* = " << Fmt(sc.f_star, "%.6f") << " (certified by the centralized solver in " << Fmt(sc.certify_seconds, "%.2f")
      << " s). Gaps are lifted gaps f(X) - f* in asapp's scaling (no 1/2); the paper's scaling is 0.5x.\n"
-     << "Time is the sim executor's virtual time (compute is free; every update takes 1/rate); synchronous "
-        "rounds are converted with the fixed round length given in their settings.\n";
-  // Ordering: the reference run ahead of every other run at each time, in gap and gradnorm.
-  if (!reference_run.empty()) {
+     << (o.executor == "sim" ? "Time of asynchronous runs is the sim executor's virtual time (compute is free; every update "
+                               "takes 1/rate)"
+                             : "Time of asynchronous runs is wall-clock time on the threads executor (one thread per robot; "
+                               "updates and RTR solves cost their real time)")
+     << "; synchronous rounds are converted with the fixed round length given in their settings. Asynchronous "
+        "series: median over seeds 1.."
+     << o.seeds << " at each sample time.\n";
+  // Ordering: each reference (ASAPP) run against every baseline at each time, in gap and gradnorm.
+  for (const std::string& reference_run : reference_runs) {
     const BenchOutcome* ref = nullptr;
     for (const BenchOutcome& b : runs)
       if (b.run.name == reference_run) ref = &b;
+    if (ref == nullptr) continue;
     for (double t : times) {
       const TraceSample* r = SampleAt(ref->result, t);
       std::vector<std::string> behind;
@@ -160,9 +197,13 @@ int RunFig2(ScenarioOptions& o) {
   std::vector<BenchRun> plan;
   const SolveOptions asapp = PaperAsapp(o, sc.f_star, 0.5);
   plan.push_back({"asapp", BenchKind::kAsync, asapp, {}});
-  SolveOptions precond = asapp;  // our setting: the preconditioned step, same schedule
+  // Our setting on the same schedule: the preconditioned step. 0.02 came from a sweep on this
+  // scenario (sim, seed 1, gap/gradnorm at 10 s: 0.01 700/299, 0.015 547/277, 0.02 547/273,
+  // 0.03 1785/432, 0.05 3278/509, 0.1 3993/252 but 337 at 60 s); staleness of up to 2500 team
+  // updates (comm-period 0.5 s at 1000 Hz) punishes larger steps.
+  SolveOptions precond = asapp;
   precond.precondition = true;
-  precond.step = 0.1;
+  precond.step = 0.02;
   plan.push_back({"asapp-precond", BenchKind::kAsync, precond, {}});
   for (double rate : {1.0, 10.0, 100.0}) {
     SolveOptions rtr = asapp;
@@ -177,11 +218,10 @@ int RunFig2(ScenarioOptions& o) {
   SolveOptions rbcd = plan[2].options;  // RTR on the active block (dpgo's local solver)
   rbcd.rate_hz = o.rate_hz;
   plan.push_back({"rbcd", BenchKind::kRbcd, rbcd, SyncOptions{SyncScheme::kRbcd, 0.0, 1}});
-  std::vector<BenchOutcome> runs;
-  for (const BenchRun& r : plan) runs.push_back(RunBench(sc.sim.graph, r));
+  const std::vector<BenchOutcome> runs = RunSeeded(sc, o, plan);
   std::vector<double> times = {10.0, 30.0, 60.0};
   if (o.common.quick) times = {1.0, 2.0, 3.0};
-  return Report("fig2", o, sc, runs, times, "asapp");
+  return Report("fig2", o, sc, runs, times, {"asapp", "asapp-precond"});
 }
 
 int RunFig3(ScenarioOptions& o) {
@@ -191,23 +231,22 @@ int RunFig3(ScenarioOptions& o) {
     o.comm_periods = {0.1, 1.0};
   }
   const Scenario sc = MakeScenario(o);
-  std::vector<BenchOutcome> runs;
-  for (double p : o.comm_periods) {
-    const SolveOptions s = PaperAsapp(o, sc.f_star, p);
-    runs.push_back(RunBench(sc.sim.graph, {"asapp-comm-" + Fmt(p, "%g") + "s", BenchKind::kAsync, s, {}}));
-  }
+  std::vector<BenchRun> plan;
+  for (double p : o.comm_periods)
+    plan.push_back({"asapp-comm-" + Fmt(p, "%g") + "s", BenchKind::kAsync, PaperAsapp(o, sc.f_star, p), {}});
   // Synchronous baselines at the Fig. 2 comm-period, with ASAPP's update rule / dpgo's RTR.
   const SolveOptions mid = PaperAsapp(o, sc.f_star, 0.5);
-  runs.push_back(RunBench(sc.sim.graph, {"jacobi-comm-0.5s", BenchKind::kJacobi, mid, {}}));
+  plan.push_back({"jacobi-comm-0.5s", BenchKind::kJacobi, mid, {}});
   SolveOptions rbcd = mid;
   rbcd.local_solver = LocalSolver::kTrustRegion;
   rbcd.rtr_iterations = o.rtr_iterations;
   rbcd.step.reset();
   rbcd.precondition = true;
-  runs.push_back(RunBench(sc.sim.graph, {"rbcd-comm-0.5s", BenchKind::kRbcd, rbcd, SyncOptions{SyncScheme::kRbcd, 0.0, 1}}));
+  plan.push_back({"rbcd-comm-0.5s", BenchKind::kRbcd, rbcd, SyncOptions{SyncScheme::kRbcd, 0.0, 1}});
+  const std::vector<BenchOutcome> runs = RunSeeded(sc, o, plan);
   std::vector<double> times = {10.0, 30.0, 60.0};
   if (o.common.quick) times = {1.0, 2.0, 3.0};
-  return Report("fig3", o, sc, runs, times, "");
+  return Report("fig3", o, sc, runs, times, {});
 }
 
 void AddScenarioFlags(CLI::App* cmd, ScenarioOptions& o) {
@@ -217,6 +256,15 @@ void AddScenarioFlags(CLI::App* cmd, ScenarioOptions& o) {
   cmd->add_option("--time-limit", o.time_limit, "Virtual seconds per run")->capture_default_str();
   cmd->add_option("--rate", o.rate_hz, "ASAPP's Poisson clock rate, Hz")->capture_default_str();
   cmd->add_option("--rtr-iterations", o.rtr_iterations, "Baseline: RTR outer iterations per update")->capture_default_str();
+  cmd->add_option("--executor", o.executor, "Asynchronous runs on sim (virtual time) or threads (wall-clock time)")
+      ->check(CLI::IsMember({"threads", "sim"}))
+      ->capture_default_str();
+  cmd->add_option("--seeds", o.seeds, "Asynchronous runs: each series is the median over seeds 1..N")
+      ->check(CLI::Range(1, 99))
+      ->capture_default_str();
+  cmd->add_option("--jobs", o.jobs, "Sim runs in parallel (threads runs go one at a time)")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
 }
 
 }  // namespace
@@ -226,9 +274,11 @@ void RegisterBenchFigureCommands(CLI::App& bench, CommandBody& body) {
   CLI::App* fig2 = bench.add_subcommand("fig2", "Paper's Fig. 2: ASAPP vs per-robot RTR at 1/10/100 Hz and synchronous baselines");
   fig2->footer(
       "The `asapp simulate` default scenario (5 robots x 100 poses), comm-period 0.5 s, odometry init.\n"
-      "Runs: asapp (gamma 5e-4, no preconditioner, 1000 Hz: the paper's), asapp-precond (step 0.1),\n"
+      "Runs: asapp (gamma 5e-4, no preconditioner, 1000 Hz: the paper's), asapp-precond (step 0.02),\n"
       "rtr-1Hz/10Hz/100Hz (each robot runs RTR on its local problem at that rate), jacobi and rbcd\n"
-      "(synchronous rounds). Writes DIR/{graph.g2o,traces.csv,summary.csv,fig2.md,fig2.png,fig2_map.png}.\n\n"
+      "(synchronous rounds). Asynchronous series are medians over --seeds seeds, on the sim executor\n"
+      "(virtual time, compute free) or --executor threads (wall-clock time, one run at a time).\n"
+      "Writes DIR/{graph.g2o,traces.csv,summary.csv,fig2.md,fig2.png,fig2_map.png}.\n\n"
       "Examples:\n"
       "  asapp bench fig2 --out results/fig2\n"
       "  asapp bench fig2 --quick --out /tmp/fig2");

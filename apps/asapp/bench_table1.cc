@@ -2,10 +2,7 @@
 // Sphere; 5 robots in contiguous blocks), the paper's setting and ours side by side, with the
 // synchronous baselines and the centralized certifying solver.
 #include <algorithm>
-#include <atomic>
 #include <filesystem>
-#include <mutex>
-#include <thread>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -54,6 +51,7 @@ struct TableOptions {
   double time_limit = 60.0;
   int rtr_iterations = 10;
   int jobs = 2;
+  double stop_gradnorm = 1e-6;  // a run ends early once every robot's local gradnorm is below this
 };
 
 /// The paper's setting (section VI-B): 5 robots, r = 5, preconditioned, 1000 Hz, comm-period
@@ -70,7 +68,7 @@ SolveOptions PaperSetting(const TableOptions& o, const TableDataset& d, double f
   s.comm_period = 0.1;
   s.latency = 0.0;
   s.time_limit = o.time_limit;
-  s.grad_tol = 0.0;
+  s.grad_tol = o.stop_gradnorm;  // converged runs end early: nothing left to gain in the table's digits
   s.f_star = f_star;
   s.trace_period = o.time_limit / 300.0;
   return s;
@@ -91,7 +89,7 @@ struct DatasetFacts {
 std::string CsvHeader() {
   return "dataset,setting,executor,poses,edges,step,precondition,local_solver,rate_hz,comm_period,round_s,init,"
          "initial_gap,final_gap,final_gap_paper_scaling,lifted_gap,gradnorm,rotation_rmse_deg,translation_rmse_m,"
-         "rounding,init_messages,init_rounds,updates,termination,run_wall_s,paper_initial_gap,paper_final_gap,"
+         "rounding,init_messages,init_rounds,updates,termination,end_s,run_wall_s,paper_initial_gap,paper_final_gap,"
          "paper_gradnorm,paper_rotation_deg,paper_translation_m\n";
 }
 
@@ -109,7 +107,8 @@ std::string CsvRow(const Row& r, const DatasetFacts& f) {
     << Fmt(0.5 * gap, "%.8g") << ',' << Fmt(x.lifted_cost - f.f_star, "%.8g") << ',' << Fmt(x.gradnorm, "%.8g") << ','
     << Fmt(r.errors.rotation_rmse_deg, "%.6g") << ',' << Fmt(r.errors.translation_rmse_m, "%.6g") << ','
     << RoundingName(x.rounding) << ',' << x.init_messages << ',' << x.init_rounds << ',' << x.total_updates << ','
-    << TerminationName(x.termination) << ',' << Fmt(r.outcome.wall_s, "%.2f") << ',' << d.paper_initial_gap << ','
+    << TerminationName(x.termination) << ',' << Fmt(x.seconds_optimize, "%.3f") << ',' << Fmt(r.outcome.wall_s, "%.2f")
+    << ',' << d.paper_initial_gap << ','
     << d.paper_final_gap << ',' << d.paper_gradnorm << ',' << d.paper_rot_deg << ',' << d.paper_trans_m << '\n';
   return s.str();
 }
@@ -125,7 +124,8 @@ std::string MdRow(const Row& r, const DatasetFacts& f) {
     << " | " << Fmt(x.initial_lifted_cost - f.f_star, "%.1f") << " | " << Fmt(gap, "%.3g") << " (" << Fmt(0.5 * gap, "%.3g")
     << ") | " << Fmt(x.gradnorm, "%.3g") << " | " << Fmt(r.errors.rotation_rmse_deg, "%.3g") << " | "
     << Fmt(r.errors.translation_rmse_m, "%.3g") << " | " << Fmt(op.rate_hz, "%g") << " | " << x.init << " | "
-    << RoundingName(x.rounding) << " | " << x.init_messages << " |\n";
+    << RoundingName(x.rounding) << " | " << x.init_messages << " | "
+    << (x.termination == TerminationReason::kConverged ? Fmt(x.seconds_optimize, "%.1f") : "-") << " |\n";
   return s.str();
 }
 
@@ -153,7 +153,8 @@ int RunTable1(TableOptions& o) {
   std::ostringstream csv, md, paper;
   csv << CsvHeader();
   md << "| dataset | setting | executor | poses | edges | step | initial gap | final gap (x0.5) | gradnorm | rot RMSE deg | "
-        "trans RMSE m | rate Hz | init | rounding | init msgs |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+        "trans RMSE m | rate Hz | init | rounding | init msgs | converged at s |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   paper << "\nThe paper's Table I (its scaling, 0.5x ours; x2 in brackets):\n\n"
            "| dataset | poses | edges | step | initial gap | final gap | gradnorm | rot RMSE deg | trans RMSE m |\n"
            "|---|---|---|---|---|---|---|---|---|\n";
@@ -190,29 +191,19 @@ int RunTable1(TableOptions& o) {
     prepared.push_back(std::move(p));
   }
   {
-    std::vector<std::pair<std::size_t, std::size_t>> tasks;
+    // One plan over every dataset, so --jobs workers stay busy across datasets.
+    std::vector<BenchRun> all;
+    std::vector<std::pair<std::size_t, std::size_t>> where;
     for (std::size_t i = 0; i < prepared.size(); ++i)
       for (std::size_t k = 0; k < prepared[i]->plan.size(); ++k)
-        if (k != 1 || BestDiffers(*prepared[i]->d)) tasks.emplace_back(i, k);
-    std::atomic<std::size_t> next{0};
-    std::mutex error_mutex;
-    std::string first_error;
-    auto worker = [&] {
-      for (std::size_t t; (t = next.fetch_add(1)) < tasks.size();) {
-        Prepared& p = *prepared[tasks[t].first];
-        try {
-          p.outcomes[tasks[t].second] = RunBench(p.graph, p.plan[tasks[t].second]);
-        } catch (const std::exception& e) {
-          std::lock_guard<std::mutex> lock(error_mutex);
-          if (first_error.empty()) first_error = e.what();
+        if (k != 1 || BestDiffers(*prepared[i]->d)) {
+          all.push_back(prepared[i]->plan[k]);
+          where.emplace_back(i, k);
         }
-      }
-    };
-    std::vector<std::thread> threads;
-    for (int j = 1; j < std::max(1, o.jobs); ++j) threads.emplace_back(worker);
-    worker();
-    for (std::thread& t : threads) t.join();
-    if (!first_error.empty()) throw std::runtime_error(first_error);
+    std::vector<const PoseGraph*> graphs;
+    for (const auto& [i, k] : where) graphs.push_back(&prepared[i]->graph);
+    const std::vector<BenchOutcome> got = RunBenchPlan(graphs, all, o.jobs);
+    for (std::size_t t = 0; t < got.size(); ++t) prepared[where[t].first]->outcomes[where[t].second] = got[t];
   }
   const std::vector<std::string> settings = {"paper", "best", "jacobi (paper's update)", "rbcd (RTR)"};
   for (auto& pp : prepared) {
@@ -239,9 +230,9 @@ int RunTable1(TableOptions& o) {
     for (std::size_t k = 0; k < p.outcomes.size(); ++k)
       if (k != 1 || BestDiffers(*d)) traces.push_back(p.outcomes[k]);
     md << "| " << d->title << " | centralized certify (" << Fmt(c.seconds, "%.2f") << " s) | - | " << f.poses << " | "
-       << f.edges << " | - | - | 0 | " << Fmt(c.gradient_norm, "%.3g") << " | 0 | 0 | - | chordal | top-d | - |\n";
+       << f.edges << " | - | - | 0 | " << Fmt(c.gradient_norm, "%.3g") << " | 0 | 0 | - | chordal | top-d | - | - |\n";
     csv << d->key << ",certify,centralized," << f.poses << ',' << f.edges << ",,,,,,,chordal,,0,0,0,"
-        << Fmt(c.gradient_norm, "%.8g") << ",0,0,top-d,,,,certified," << Fmt(c.seconds, "%.3f") << ",,,,,\n";
+        << Fmt(c.gradient_norm, "%.8g") << ",0,0,top-d,,,,certified,," << Fmt(c.seconds, "%.3f") << ",,,,,\n";
     paper << "| " << d->title << " | " << f.poses << " | " << f.edges << " | " << d->paper_step << " | " << d->paper_initial_gap
           << " (" << Fmt(2 * d->paper_initial_gap, "%g") << ") | " << d->paper_final_gap << " (" << Fmt(2 * d->paper_final_gap, "%g")
           << ") | " << d->paper_gradnorm << " | " << d->paper_rot_deg << " | " << d->paper_trans_m << " |\n";
@@ -264,7 +255,9 @@ int RunTable1(TableOptions& o) {
      << Fmt(o.time_limit, "%g")
      << " virtual seconds. jacobi / rbcd: synchronous rounds of max(1/rate, comm-period) = 0.1 s; jacobi does 100 "
         "updates per robot per round, rbcd one RTR update of one robot per round. Paper rows: spanning-tree "
-        "initialisation, distributed chordal for Sphere (as the paper); best rows: distributed chordal for all.\n";
+        "initialisation, distributed chordal for Sphere (as the paper); best rows: distributed chordal for all. "
+        "A run ends before the time limit once every robot's local gradnorm is below "
+     << Fmt(o.stop_gradnorm, "%g") << " (column 'converged at s'; - = ran the whole time limit).\n";
   WriteBenchFile(o.common.out, "table1.csv", csv.str());
   WriteBenchFile(o.common.out, "table1.md", md.str() + paper.str());
   std::cout << md.str() << paper.str();
@@ -289,6 +282,10 @@ void RegisterBenchTableCommand(CLI::App& bench, CommandBody& body) {
   cmd->add_option("--time-limit", o->time_limit, "Virtual seconds per run")->capture_default_str();
   cmd->add_option("--rtr-iterations", o->rtr_iterations, "RBCD: RTR outer iterations per update")->capture_default_str();
   cmd->add_option("--jobs", o->jobs, "Runs in parallel (each is single-threaded)")->capture_default_str();
+  cmd->add_option("--stop-gradnorm", o->stop_gradnorm,
+                  "End a run early once every robot's local gradnorm is below this (0 = always run the time limit)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->add_flag("--quick", o->common.quick, "Reduced size for tests: CSAIL only, 2 s");
   cmd->add_flag("--no-plots", o->common.no_plots, "Write CSVs only");
   cmd->callback([o, &body] { body = [o] { return RunTable1(*o); }; });
