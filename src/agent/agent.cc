@@ -307,6 +307,8 @@ bool Agent::TryAlign() {
   const Index b = d + 1;
   const std::vector<std::size_t>& nbr = cache_.poses();
   Poses implied, local;  // per usable closure: own pose implied by the closure, and in the local frame
+  std::vector<Matrix> implied_lifted;  // the same in the lifted space: r x (d+1)
+  bool neighbours_moved = false;       // some neighbour value left the lift's column space
   for (const RelativeMeasurement& m : view_.shared_edges) {
     const bool own_is_i = std::binary_search(view_.own_poses.begin(), view_.own_poses.end(), m.i);
     const std::size_t own = own_is_i ? m.i : m.j, other = own_is_i ? m.j : m.i;
@@ -319,16 +321,32 @@ bool Agent::TryAlign() {
                           lift_.transpose() * values.col(slot * b + d)};
     const Pose meas{m.R, m.t};
     implied.push_back(own_is_i ? team_other * meas.Inverse() : team_other * meas);
+    const Matrix Y = values.middleCols(slot * b, d);
+    const Vector p = values.col(slot * b + d);
+    const Pose step = own_is_i ? meas.Inverse() : meas;  // own = other * step
+    Matrix X(Y.rows(), b);
+    X.leftCols(d) = Y * step.R;
+    X.col(d) = Y * step.t + p;
+    implied_lifted.push_back(std::move(X));
+    if ((Y - lift_ * (lift_.transpose() * Y)).norm() > 1e-9 * (1.0 + Y.norm())) neighbours_moved = true;
     const Index k = static_cast<Index>(
         std::lower_bound(view_.own_poses.begin(), view_.own_poses.end(), own) - view_.own_poses.begin());
     local.push_back(local_estimate_[static_cast<std::size_t>(k)]);
   }
   if (implied.empty()) return false;
+  std::vector<std::size_t> inliers;
   const Pose T_team_local = AlignByAgreement(implied, local, options_.alignment_max_angle_deg * kDegToRad,
-                                             options_.alignment_max_steps * TypicalStepLength(view_));
+                                             options_.alignment_max_steps * TypicalStepLength(view_), &inliers);
   Poses team;
   team.reserve(local_estimate_.size());
   for (const Pose& p : local_estimate_) team.push_back(T_team_local * p);
+  if (neighbours_moved && !chordal_) {
+    // The neighbours optimise already (a late or restarted robot): join their lifted frame, not
+    // the lift's, fitted to the same closures the agreement chose.
+    const LiftedFrame f = FitLiftedFrame(implied_lifted, local, inliers);
+    JoinedLifted(f.F, f.c);
+    return true;
+  }
   Joined(team);
   return true;
 }
@@ -342,6 +360,22 @@ void Agent::Joined(const Poses& team_poses) {
   } else {
     aligned_ = true;
   }
+}
+
+void Agent::JoinedLifted(const Matrix& F, const Vector& c) {
+  const int d = view_.dim;
+  const Index b = d + 1;
+  {
+    std::lock_guard<std::mutex> lock(state_mutex_);
+    for (std::size_t k = 0; k < local_estimate_.size(); ++k) {
+      const Pose& p = local_estimate_[k];
+      X_a_.middleCols(static_cast<Index>(k) * b, d) = F * p.R;
+      X_a_.col(static_cast<Index>(k) * b + d) = F * p.t + c;
+    }
+    stepper_.InvalidateCache();
+  }
+  work_ = X_a_;
+  aligned_ = true;
 }
 
 bool Agent::ready() const { return aligned_ && cache_.Complete(); }

@@ -8,6 +8,7 @@
 #include "asapp/common/check.h"
 #include "asapp/geometry/alignment.h"
 #include "asapp/geometry/rotation.h"
+#include "asapp/geometry/stiefel.h"
 #include "asapp/solver/chordal_initialization.h"
 
 namespace asapp {
@@ -113,7 +114,8 @@ std::size_t ChooseByAgreement(const Poses& candidates, double max_angle_rad, dou
   return best;
 }
 
-Pose AlignByAgreement(const Poses& implied, const Poses& local, double max_angle_rad, double max_distance) {
+Pose AlignByAgreement(const Poses& implied, const Poses& local, double max_angle_rad, double max_distance,
+                      std::vector<std::size_t>* inliers_out) {
   ASAPP_CHECK(!implied.empty() && implied.size() == local.size()) << "alignment needs matching closures";
   auto explains = [&](const Pose& T, std::size_t e) {
     const Pose predicted = T * local[e];
@@ -130,14 +132,29 @@ Pose AlignByAgreement(const Poses& implied, const Poses& local, double max_angle
   }
   if (best_inliers.size() < 2) {
     const std::size_t e = best_inliers.empty() ? 0 : best_inliers.front();
+    if (inliers_out) *inliers_out = {e};
     return implied[e] * local[e].Inverse();
   }
+  if (inliers_out) *inliers_out = best_inliers;
   Poses from, to;
   for (std::size_t e : best_inliers) {
     from.push_back(local[e]);
     to.push_back(implied[e]);
   }
   return AlignTrajectories(from, to);
+}
+
+LiftedFrame FitLiftedFrame(const std::vector<Matrix>& implied, const Poses& local, const std::vector<std::size_t>& use) {
+  ASAPP_CHECK(!use.empty() && implied.size() == local.size()) << "lifted frame needs closures";
+  const Index r = implied[use.front()].rows(), d = local[use.front()].R.rows();
+  Matrix M = Matrix::Zero(r, d);
+  for (std::size_t e : use) M += implied[e].leftCols(d) * local[e].R.transpose();
+  LiftedFrame f;
+  f.F = ProjectToStiefel(M);
+  f.c = Vector::Zero(r);
+  for (std::size_t e : use) f.c += implied[e].col(d) - f.F * local[e].t;
+  f.c /= static_cast<double>(use.size());
+  return f;
 }
 
 double TypicalStepLength(const RobotView& view) {

@@ -267,6 +267,46 @@ AgentOptions TerminationOptions() {
   return o;
 }
 
+TEST(AgentAlignment, LateRobotJoinsTheNeighboursLiftedFrameOnceTheyMoved) {
+  // Robot 1 joins by the spanning tree; then the team's lifted frame turns (an orthogonal Q of
+  // R^r acting on robot 0, which leaves the cost of a consistent team unchanged: optimising
+  // robots drift like this out of the lift's column space). A robot 1 that joins now must land in
+  // the turned frame (Q times where it joined before), not in the lift's.
+  PairFixture f(TerminationOptions());
+  HandTeam& team = f.team;
+  team.InitializeAll();
+  team.AlignByRounds();
+  ASSERT_TRUE(team.agent(1).ready());
+  Matrix X0, X1;
+  team.agent(0).CopyState(&X0);
+  team.agent(1).CopyState(&X1);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> normal;
+  Matrix G(kRank, kRank);
+  for (Index i = 0; i < G.size(); ++i) G.data()[i] = normal(rng);
+  const Matrix Q = Eigen::HouseholderQR<Matrix>(G).householderQ();
+  team.agent(0).SetState(Q * X0);
+  Agent late(team.views[1], 2, TerminationOptions(), team.lift);
+  std::string error;
+  ASSERT_TRUE(late.Initialize(nullptr, &error)) << error;
+  team.agent(0).PublishSeparators(team.wire(0), 0.0, 0);
+  for (const SeparatorMessage& m : team.wire(0).separators) late.OnSeparators(m);
+  team.wire(0).separators.clear();
+  ASSERT_TRUE(late.TryAlign());
+  Matrix X1_late;
+  late.CopyState(&X1_late);
+  const double moved = (Q * X1 - X1).norm();
+  ASSERT_GT(moved, 1.0) << "Q must move the frame, or the test shows nothing";
+  // Up to the noise of the closures (a rotation fit instead of the trajectory fit of the first join).
+  EXPECT_LT((X1_late - Q * X1).norm(), 2e-2 * moved) << "joined another lifted frame than its neighbour's";
+  // Every pose block of the late robot is still a lifted pose: Y^T Y = I.
+  const Index b = f.graph.dim() + 1;
+  for (Index k = 0; k < X1_late.cols() / b; ++k) {
+    const Matrix Y = X1_late.middleCols(k * b, f.graph.dim());
+    EXPECT_LT((Y.transpose() * Y - Matrix::Identity(f.graph.dim(), f.graph.dim())).norm(), 1e-9);
+  }
+}
+
 TEST(AgentTermination, SilentPeerIsLeftOutAfterItsTimeout) {
   constexpr double kDt = 1e-3;           // one update per virtual millisecond
   constexpr int kStatusEvery = 20;       // a termination check every 20 ms

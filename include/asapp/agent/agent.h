@@ -153,6 +153,8 @@ class Agent : public MessageHandler {
   void SetOwnPoses(const Poses& team_poses);
   /// The spanning tree placed the robot in the team frame at `team_poses`.
   void Joined(const Poses& team_poses);
+  /// Joined the neighbours' lifted frame: own pose k is [F R_k, F t_k + c] (see FitLiftedFrame).
+  void JoinedLifted(const Matrix& F, const Vector& c);
 
   RobotView view_;
   int num_robots_;

@@ -41,7 +41,22 @@ std::size_t ChooseByAgreement(const Poses& candidates, double max_angle_rad, dou
 /// which removes the lever arm of comparing transforms at the origin. The proposal with most
 /// inliers wins (ties: lowest index), then T is refitted to all its inliers (rigid alignment of
 /// the local poses onto the implied ones), so one bad closure cannot break it.
-Pose AlignByAgreement(const Poses& implied, const Poses& local, double max_angle_rad, double max_distance);
+/// When `inliers` is not null it receives the closures the result was fitted to.
+Pose AlignByAgreement(const Poses& implied, const Poses& local, double max_angle_rad, double max_distance,
+                      std::vector<std::size_t>* inliers = nullptr);
+
+/// A joining robot's frame in the lifted space: own pose k becomes [F R_k, F t_k + c] with F
+/// r x d (orthonormal columns) and c in R^r. Fitted to closures that give own poses in the lifted
+/// space (`implied[e]`, r x (d+1): a neighbour's lifted value times the measurement): F is the
+/// Stiefel projection of sum_e Y_e R_e^T, c the mean of p_e - F t_e over `use`. Needed once the
+/// neighbours optimise: their lifted values leave the lift's column space, and joining through
+/// the lift would put the robot in another lifted frame than theirs, an error ASAPP removes only
+/// slowly.
+struct LiftedFrame {
+  Matrix F;  ///< r x d
+  Vector c;  ///< r
+};
+LiftedFrame FitLiftedFrame(const std::vector<Matrix>& implied, const Poses& local, const std::vector<std::size_t>& use);
 
 /// Median length of the robot's odometry translations (a length scale for agreement), > 0.
 double TypicalStepLength(const RobotView& view);
