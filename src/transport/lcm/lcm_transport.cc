@@ -109,11 +109,16 @@ class LcmTransport::Impl {
     SendSeparators(m, now);
   }
   void FlushSeparators() {
-    if (held_separators_) SendSeparators(*held_separators_, Now());
+    if (held_separators_) SendHeld(Now());
+  }
+  void SendHeld(double now) {
+    const SeparatorMessage m = std::move(*held_separators_);  // out of the slot before it is emptied
+    held_separators_.reset();
+    SendSeparators(m, now);
   }
   void SendSeparators(const SeparatorMessage& m, double now) {
     last_separator_send_ = now;
-    held_separators_.reset();
+    held_separators_.reset();  // a newer set supersedes the held one
     for (const auto& chunk : lcm_wire::EncodeSeparators(m, o_.num_robots, boot_, max_poses_))
       Publish(LcmSeparatorChannel(o_.team, o_.robot), chunk);
   }
@@ -127,7 +132,7 @@ class LcmTransport::Impl {
   void Poll(MessageHandler& handler) {
     if (held_separators_) {
       const double now = Now();
-      if (now - last_separator_send_ >= o_.min_publish_interval) SendSeparators(*held_separators_, now);
+      if (now - last_separator_send_ >= o_.min_publish_interval) SendHeld(now);
     }
     if (!o_.receive_thread) Drain(0);
     {
