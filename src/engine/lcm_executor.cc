@@ -129,6 +129,10 @@ class TeamAssembly {
   std::vector<std::optional<LcmPoseSet>> sets_;
 };
 
+double SystemNow() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
 LcmPoseSet OwnPoseSet(const PoseGraph& graph, const RobotView& view, const Matrix& X_a, bool final, std::uint64_t seq) {
   LcmPoseSet s;
   s.robot = view.robot;
@@ -274,8 +278,9 @@ LcmRobotOutcome RunLcmRobot(const PoseGraph& graph, const SolveOptions& options,
   if (lo.trace_snapshots && K == 0) snapshots.emplace(graph, N, r);
   std::uint64_t snapshot_seq = 0;
   std::vector<LcmPoseSet> early_finals;  // robots that finished while robot 0 still traced
-  double next_team = 0.0, next_trace = 0.0, next_progress = 0.0;
-  const double t_loop = lcm->Now();
+  double next_team = 0.0, next_progress = 0.0;
+  std::uint64_t evaluated_grid = 0;
+  const double t_loop = lcm->Now(), sys_loop_start = SystemNow();
 
   AgentLoopHooks hooks;
   hooks.stop = interrupt;
@@ -286,23 +291,40 @@ LcmRobotOutcome RunLcmRobot(const PoseGraph& graph, const SolveOptions& options,
       lcm->PublishTeam(record);
       next_team = now + lo.team_period;
     }
-    if (trace_snapshots && agent.aligned() && now >= next_trace) {
-      agent.CopyState(&X_a);
-      LcmPoseSet own = OwnPoseSet(graph, view, X_a, false, ++snapshot_seq);
-      if (K == 0) {
-        snapshots->Add(own);
-        for (LcmPoseSet& s : lcm->TakePoseSets()) {
-          if (s.final) {
-            early_finals.push_back(std::move(s));
-          } else {
-            snapshots->Add(s);
-          }
+    // Snapshots at the instants of a grid on the system clock (shared by the processes of one
+    // host, NTP-close across hosts), tagged with the grid index: robot 0 evaluates an index once
+    // every robot's snapshot of it arrived, so the team state it scores is one instant's, not a mix
+    // of robot states up to a trace period apart (which inflates the gradnorm of a moving team).
+    if (trace_snapshots && agent.aligned()) {
+      const double sys = SystemNow();
+      const auto grid = static_cast<std::uint64_t>(std::floor(sys / options.trace_period));
+      if (grid > snapshot_seq) {
+        snapshot_seq = grid;
+        agent.CopyState(&X_a);
+        LcmPoseSet own = OwnPoseSet(graph, view, X_a, false, grid);
+        if (K == 0) {
+          snapshots->Add(own);
+        } else {
+          lcm->PublishPoseSet(own);
         }
-        if (snapshots->Complete()) result.trace.push_back(EvaluateLifted(*problem, snapshots->X(), now - t_loop, 0));
-      } else {
-        lcm->PublishPoseSet(own);
       }
-      next_trace = now + options.trace_period;
+    }
+    if (K == 0 && snapshots) {
+      for (LcmPoseSet& s : lcm->TakePoseSets()) {
+        if (s.final) {
+          early_finals.push_back(std::move(s));
+        } else {
+          snapshots->Add(s);
+        }
+      }
+      bool same = snapshots->Complete();
+      const std::uint64_t g = snapshots->Has(0) ? snapshots->set(0)->sequence : 0;
+      for (int a = 0; a < N && same; ++a) same = snapshots->Has(a) && snapshots->set(a)->sequence == g;
+      if (same && g > evaluated_grid) {
+        evaluated_grid = g;
+        result.trace.push_back(
+            EvaluateLifted(*problem, snapshots->X(), static_cast<double>(g) * options.trace_period - sys_loop_start, 0));
+      }
     }
     if (options.progress_period > 0.0 && now >= next_progress) {
       std::ostringstream line;
