@@ -71,7 +71,10 @@ for rep in range(1, repeat + 1):
     print(f"run {rep}: time to gradnorm<{tol:g}: lcm {lcm_t:.3f} s, threads {thr_t:.3f} s; "
           f"latency median {rows[-1][2]*1e6:.0f} us, p99 {rows[-1][3]*1e6:.0f} us; "
           f"sent {rows[-1][4]/1e6:.2f} MB/s per robot (median)")
-med = lambda i: statistics.median([r[i] for r in rows])
-print(f"median of {repeat}: lcm {med(0):.3f} s, threads {med(1):.3f} s, ratio {med(0)/med(1):.2f}; "
+# A run that never reached TOL counts as slower than any that did (inf), so the median stays defined.
+inf_if_nan = lambda v: float("inf") if v != v else v
+med = lambda i: statistics.median([inf_if_nan(r[i]) if i < 2 else r[i] for r in rows])
+print(f"median of {repeat}: lcm {med(0):.3f} s, threads {med(1):.3f} s, ratio {med(0)/med(1):.2f} "
+      f"(inf: not reached within the time limit); "
       f"latency {med(2)*1e6:.0f} us (p99 {med(3)*1e6:.0f} us); {med(4)/1e6:.2f} MB/s per robot")
 EOF

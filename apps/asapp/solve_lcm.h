@@ -15,7 +15,7 @@ struct LcmCliFlags {
   std::string url = "udpm://239.255.76.67:7667?ttl=0";  ///< --lcm-url
   std::string team = "asapp";                           ///< --team
   double drop_rate = 0.0;                               ///< --drop-rate
-  double min_interval = 0.002;                          ///< --lcm-min-interval
+  double min_interval = 0.0005;                         ///< --lcm-min-interval
   bool gather = false;                                  ///< --gather
   bool trace_snapshots = false;                         ///< --trace-snapshots
 };

@@ -36,7 +36,7 @@ struct LcmRunOptions {
   std::string url = "udpm://239.255.76.67:7667?ttl=0";  ///< --lcm-url
   std::string team = "asapp";        ///< --team: channel prefix
   double drop_rate = 0.0;            ///< --drop-rate: injected loss of received messages
-  double min_publish_interval = 0.002;  ///< --lcm-min-interval: separator sets at most this often (s)
+  double min_publish_interval = 0.0005;  ///< --lcm-min-interval: separator sets at most this often (s)
   bool gather = false;               ///< --gather: robot 0 collects the team's final poses
   bool trace_snapshots = false;      ///< --trace-snapshots: global trace from shared snapshots (evaluation)
   double hello_period = 0.5;         ///< Seconds between hellos.

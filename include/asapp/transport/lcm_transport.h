@@ -59,7 +59,7 @@ struct LcmTransportOptions {
   /// Separator sets go out at most once per this many seconds; a newer set published sooner
   /// replaces the pending one and leaves with the next Poll after the interval (newest wins, as
   /// on the wire). Bounds packets per robot when the agent publishes after every update. 0 = off.
-  double min_publish_interval = 0.002;
+  double min_publish_interval = 0.0005;
 
   bool IsValid(std::string* error) const;
 };
