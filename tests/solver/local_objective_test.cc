@@ -19,7 +19,10 @@ namespace {
 
 constexpr int kRank = 5;
 constexpr double kAlgebraTolerance = 1e-10;      // relative, the same quantity computed two ways
-constexpr double kLocalGradnormTolerance = 1e-6;  // ||grad g_a|| after the RTR solve
+// ||grad g_a|| after the RTR solve. RTR stops once <g, P g>/2 <= 1e-14 |f| (relative suboptimality),
+// which on tiny_2d (|f| 0.48, P^-1 up to ~420) allows ||g|| ~ sqrt(2 * 420 * 1e-14 * 0.48) ~ 2e-6:
+// the bound must hold for every iterate the rule may stop at, not for the one rounding happened to give.
+constexpr double kLocalGradnormTolerance = 5e-6;
 constexpr double kOptimumRelTolerance = 1e-8;     // |lifted cost - f*| / f*
 constexpr int kSolveIterations = 100;            // RTR outer iterations for the single-robot solve
 
