@@ -3,6 +3,7 @@ add_library(asapp
   common/errors.cc
   common/file_util.cc
   common/logging.cc
+  common/statistics.cc
   geometry/alignment.cc
   geometry/lifted.cc
   geometry/rotation.cc

@@ -21,6 +21,7 @@
 #include "asapp/common/errors.h"
 #include "asapp/common/file_util.h"
 #include "asapp/common/logging.h"
+#include "asapp/common/statistics.h"
 #include "asapp/engine/executors.h"
 
 #ifndef ASAPP_SOURCE_DIR_FOR_PLOTS
@@ -150,14 +151,6 @@ std::vector<BenchOutcome> RunBenchPlan(const std::vector<const PoseGraph*>& grap
   if (!first_error.empty()) throw std::runtime_error(first_error);
   return outcomes;
 }
-
-namespace {
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-}  // namespace
 
 BenchOutcome MedianOverSeeds(const std::vector<BenchOutcome>& runs) {
   if (runs.empty()) throw std::invalid_argument("MedianOverSeeds: no runs");

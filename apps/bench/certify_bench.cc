@@ -27,12 +27,14 @@
 #include <string>
 #include <vector>
 
+#include "asapp/common/statistics.h"
 #include "asapp/graph/g2o_io.h"
 #include "asapp/solver/certifying_solver.h"
 
 namespace {
 
 namespace fs = std::filesystem;
+using asapp::Median;
 
 const char* const kStages[] = {"parse", "build", "init", "optimise", "verify", "round"};
 
@@ -68,11 +70,6 @@ std::vector<std::pair<std::string, double>> ReadmeFStar(const std::string& dir) 
   return rows;
 }
 
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const std::size_t m = v.size() / 2;
-  return v.size() % 2 == 1 ? v[m] : 0.5 * (v[m - 1] + v[m]);
-}
 
 struct GraphResult {
   std::map<std::string, double> stage;  // medians

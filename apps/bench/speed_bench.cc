@@ -23,18 +23,15 @@
 #include <vector>
 
 #include "asapp/engine/executors.h"
+#include "asapp/common/statistics.h"
 #include "asapp/graph/g2o_io.h"
 
 namespace {
 
+using asapp::Median;
+
 constexpr double kThresholds[] = {1e-1, 1e-2, 1e-3};
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 std::string LoadAverage() {
   std::ifstream in("/proc/loadavg");

@@ -337,9 +337,6 @@ bool Agent::TryAlign() {
   std::vector<std::size_t> inliers;
   const Pose T_team_local = AlignByAgreement(implied, local, options_.alignment_max_angle_deg * kDegToRad,
                                              options_.alignment_max_steps * TypicalStepLength(view_), &inliers);
-  Poses team;
-  team.reserve(local_estimate_.size());
-  for (const Pose& p : local_estimate_) team.push_back(T_team_local * p);
   if (neighbours_moved && !chordal_) {
     // The neighbours optimise already (a late or restarted robot): join their lifted frame, not
     // the lift's, fitted to the same closures the agreement chose.
@@ -347,6 +344,9 @@ bool Agent::TryAlign() {
     JoinedLifted(f.F, f.c);
     return true;
   }
+  Poses team;
+  team.reserve(local_estimate_.size());
+  for (const Pose& p : local_estimate_) team.push_back(T_team_local * p);
   Joined(team);
   return true;
 }
