@@ -46,17 +46,27 @@ namespace {
 
 constexpr int kMaxStackRank = 16;  // ranks up to this use a stack buffer in the retraction
 
-template <int D>
+/// Pose k's D rotation columns of an R x (D+1)n lifted matrix (R = Eigen::Dynamic: any rank).
+template <int D, int R>
+using RotationBlock = Eigen::Map<Eigen::Matrix<double, R, D>>;
+template <int D, int R>
+using ConstRotationBlock = Eigen::Map<const Eigen::Matrix<double, R, D>>;
+/// A temporary of a block's shape; on the stack for ranks up to kMaxStackRank.
+template <int D, int R>
+using BlockTemp = Eigen::Matrix<double, R, D, 0, R == Eigen::Dynamic ? kMaxStackRank : R, D>;
+
+template <int D, int R>
 void ProjectInPlaceFixed(const Matrix& X, Matrix* V) {
   using Small = Eigen::Matrix<double, D, D>;
+  const Index rows = X.rows();
   const Index n = X.cols() / (D + 1);
   for (Index k = 0; k < n; ++k) {
-    const Index c = k * (D + 1);
-    auto Y = X.middleCols<D>(c);
-    auto W = V->middleCols<D>(c);
+    const Index offset = k * (D + 1) * rows;
+    const ConstRotationBlock<D, R> Y(X.data() + offset, rows, D);
+    RotationBlock<D, R> W(V->data() + offset, rows, D);
     const Small S = Y.transpose().lazyProduct(W);
     const Small sym = 0.5 * (S + S.transpose());
-    W -= Y.lazyProduct(sym);
+    W.noalias() -= Y.lazyProduct(sym);
   }
 }
 
@@ -85,17 +95,17 @@ Eigen::Matrix<double, D, D> InverseSqrt(const Eigen::Matrix<double, D, D>& S) {
 /// factor by Newton-Schulz steps M <- M (3 I - M^T M) / 2: each maps the error E of M^T M = I + E
 /// to about 3/4 E^2, so at most four steps reach rounding, several times cheaper than a 3 x 3
 /// eigensolver. False (M untouched) when M is too far for it.
-template <int D, typename Block>
+template <int D, int R, typename Block>
 bool NewtonSchulzPolar(Block* M, const Eigen::Matrix<double, D, D>& S0) {
   using Small = Eigen::Matrix<double, D, D>;
   const Small I = Small::Identity();
   double err = (S0 - I).cwiseAbs().maxCoeff();
   if (!(err < 0.1)) return false;
-  Eigen::Matrix<double, Eigen::Dynamic, D, 0, kMaxStackRank, D> Y = *M;
+  BlockTemp<D, R> Y = *M;
   Small S = S0;
   for (int k = 0; k < 6 && err > 1e-15; ++k) {
     const Small P = 0.5 * (3.0 * I - S);
-    Eigen::Matrix<double, Eigen::Dynamic, D, 0, kMaxStackRank, D> next = Y.lazyProduct(P);
+    BlockTemp<D, R> next = Y.lazyProduct(P);
     Y = next;
     S = Y.transpose().lazyProduct(Y);
     err = (S - I).cwiseAbs().maxCoeff();
@@ -104,25 +114,28 @@ bool NewtonSchulzPolar(Block* M, const Eigen::Matrix<double, D, D>& S0) {
   return true;
 }
 
-template <int D>
+template <int D, int R>
 void RetractInPlaceFixed(Matrix* X, const Matrix& V, double scale) {
   using Small = Eigen::Matrix<double, D, D>;
+  const Index rows = X->rows();
+  const bool on_stack = R != Eigen::Dynamic || rows <= kMaxStackRank;
   const Index n = X->cols() / (D + 1);
   for (Index k = 0; k < n; ++k) {
-    const Index c = k * (D + 1);
-    auto M = X->middleCols<D>(c);
-    M += scale * V.middleCols<D>(c);
-    X->col(c + D) += scale * V.col(c + D);
+    const Index offset = k * (D + 1) * rows;
+    RotationBlock<D, R> M(X->data() + offset, rows, D);
+    Eigen::Map<Eigen::Matrix<double, R, 1>> t(X->data() + offset + D * rows, rows);
+    M += scale * ConstRotationBlock<D, R>(V.data() + offset, rows, D);
+    t += scale * Eigen::Map<const Eigen::Matrix<double, R, 1>>(V.data() + offset + D * rows, rows);
     const Small S = M.transpose().lazyProduct(M);
     if constexpr (D == 3) {
-      if (M.rows() <= kMaxStackRank && NewtonSchulzPolar<D>(&M, S)) continue;
+      if (on_stack && NewtonSchulzPolar<D, R>(&M, S)) continue;
     }
     const Small inv_sqrt = InverseSqrt(S);
-    if (M.rows() <= kMaxStackRank) {
-      Eigen::Matrix<double, Eigen::Dynamic, D, 0, kMaxStackRank, D> tmp = M.lazyProduct(inv_sqrt);
+    if (on_stack) {
+      BlockTemp<D, R> tmp = M.lazyProduct(inv_sqrt);
       M = tmp;
     } else {
-      for (Index i = 0; i < M.rows(); ++i) {
+      for (Index i = 0; i < rows; ++i) {
         const Eigen::Matrix<double, 1, D> row = M.row(i);
         M.row(i) = row * inv_sqrt;
       }
@@ -130,25 +143,56 @@ void RetractInPlaceFixed(Matrix* X, const Matrix& V, double scale) {
   }
 }
 
+/// Runs the kernel with the rank fixed at compile time for ranks 2..8 (whole blocks in registers).
+template <int D>
+void ProjectPoses(const Matrix& X, Matrix* V) {
+  switch (X.rows()) {
+    case 2: if constexpr (D == 2) return ProjectInPlaceFixed<D, 2>(X, V); break;
+    case 3: return ProjectInPlaceFixed<D, 3>(X, V);
+    case 4: return ProjectInPlaceFixed<D, 4>(X, V);
+    case 5: return ProjectInPlaceFixed<D, 5>(X, V);
+    case 6: return ProjectInPlaceFixed<D, 6>(X, V);
+    case 7: return ProjectInPlaceFixed<D, 7>(X, V);
+    case 8: return ProjectInPlaceFixed<D, 8>(X, V);
+    default: break;
+  }
+  ProjectInPlaceFixed<D, Eigen::Dynamic>(X, V);
+}
+
+template <int D>
+void RetractPoses(Matrix* X, const Matrix& V, double scale) {
+  switch (X->rows()) {
+    case 2: if constexpr (D == 2) return RetractInPlaceFixed<D, 2>(X, V, scale); break;
+    case 3: return RetractInPlaceFixed<D, 3>(X, V, scale);
+    case 4: return RetractInPlaceFixed<D, 4>(X, V, scale);
+    case 5: return RetractInPlaceFixed<D, 5>(X, V, scale);
+    case 6: return RetractInPlaceFixed<D, 6>(X, V, scale);
+    case 7: return RetractInPlaceFixed<D, 7>(X, V, scale);
+    case 8: return RetractInPlaceFixed<D, 8>(X, V, scale);
+    default: break;
+  }
+  RetractInPlaceFixed<D, Eigen::Dynamic>(X, V, scale);
+}
+
 }  // namespace
 
 void LiftedTangentProjectionInPlace(const Matrix& X, Matrix* V, int d) {
   ASAPP_DCHECK(X.rows() == V->rows() && X.cols() == V->cols()) << "tangent shape mismatch";
   if (d == 2) {
-    ProjectInPlaceFixed<2>(X, V);
+    ProjectPoses<2>(X, V);
   } else {
     ASAPP_DCHECK(d == 3) << "dimension must be 2 or 3";
-    ProjectInPlaceFixed<3>(X, V);
+    ProjectPoses<3>(X, V);
   }
 }
 
 void LiftedRetractionInPlace(Matrix* X, const Matrix& V, double scale, int d) {
   ASAPP_DCHECK(X->rows() == V.rows() && X->cols() == V.cols()) << "tangent shape mismatch";
   if (d == 2) {
-    RetractInPlaceFixed<2>(X, V, scale);
+    RetractPoses<2>(X, V, scale);
   } else {
     ASAPP_DCHECK(d == 3) << "dimension must be 2 or 3";
-    RetractInPlaceFixed<3>(X, V, scale);
+    RetractPoses<3>(X, V, scale);
   }
 }
 
