@@ -402,6 +402,9 @@ LocalStepResult Agent::Update(double now, std::uint64_t global_updates) {
   if (cache_changed_) {
     fresh_gradnorm_ = result.gradnorm;
     cache_changed_ = false;
+    updates_on_same_values_ = 0;
+  } else {
+    ++updates_on_same_values_;
   }
   return result;
 }

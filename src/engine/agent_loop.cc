@@ -39,8 +39,6 @@ AgentLoopResult RunAgentLoop(Agent& agent, Transport& transport, const AgentLoop
   result.start_time = start;
   double next_publish = start, next_status = start, next_tick = start;
   double done_since = std::numeric_limits<double>::quiet_NaN();
-  std::uint64_t last_received = 0;
-  int stale_updates = 0;
   auto team_count = [&] { return hooks.team_updates ? hooks.team_updates->load(std::memory_order_relaxed) : 0; };
 
   for (;;) {
@@ -108,14 +106,8 @@ AgentLoopResult RunAgentLoop(Agent& agent, Transport& transport, const AgentLoop
     if (rate > 0.0) {
       next_tick = std::max(next_tick, now - 1.0 / rate) + interval(rng);
       SleepFor(next_tick - transport.Now());
-    } else if (o.yield_after_stale > 0) {
-      const std::uint64_t received = agent.telemetry().messages_received;
-      stale_updates = received == last_received ? stale_updates + 1 : 0;
-      last_received = received;
-      if (stale_updates >= o.yield_after_stale) {
-        std::this_thread::yield();
-        stale_updates = 0;
-      }
+    } else if (o.idle_after_same_values > 0 && agent.updates_on_same_values() >= o.idle_after_same_values) {
+      SleepFor(o.idle_sleep);
     }
   }
   result.end_time = transport.Now();

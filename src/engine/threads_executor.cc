@@ -13,6 +13,7 @@ void RunThreads(Team& team, const SolveOptions& options, const ProgressCallback&
   const int n = team.size();
   InProcessNetworkOptions net_options;
   net_options.latency = options.latency;
+  net_options.coalesce = true;  // robots read only the newest separators of each neighbour
   InProcessNetwork network(team.NeighbourLists(), net_options);
   std::vector<std::unique_ptr<Transport>> endpoints;
   for (int a = 0; a < n; ++a) endpoints.push_back(network.Endpoint(a));

@@ -419,6 +419,27 @@ TEST(AgentTermination, ManyUpdatesOnStaleSeparatorsDoNotPassTheTest) {
   EXPECT_TRUE(last_fell_below) << "the local problem should be solved within a round, or the test shows nothing";
 }
 
+TEST(AgentIdle, CountsUpdatesThatFoundNoNewNeighbourValues) {
+  // The rate-0 loop idles on this count; it must reset when a neighbour's values change.
+  PairFixture f(TerminationOptions());
+  HandTeam& team = f.team;
+  team.InitializeAll();
+  team.AlignByRounds();
+  ASSERT_TRUE(team.agent(0).ready());
+  team.agent(0).Update(1.0, 0);
+  EXPECT_EQ(team.agent(0).updates_on_same_values(), 0) << "first update: values just arrived";
+  team.agent(0).Update(1.1, 0);
+  team.agent(0).Update(1.2, 0);
+  EXPECT_EQ(team.agent(0).updates_on_same_values(), 2);
+  team.agent(1).Update(1.3, 0);
+  team.agent(1).PublishSeparators(team.wire(1), 1.3, 0);
+  team.Deliver(1);
+  team.agent(0).Update(1.4, 0);
+  EXPECT_EQ(team.agent(0).updates_on_same_values(), 0) << "robot 1 moved and published";
+  team.agent(0).Update(1.5, 0);
+  EXPECT_EQ(team.agent(0).updates_on_same_values(), 1);
+}
+
 TEST(AgentTermination, PeerAnnouncingDoneEndsTheRun) {
   PairFixture f(TerminationOptions());
   HandTeam& team = f.team;

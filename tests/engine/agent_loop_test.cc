@@ -43,7 +43,7 @@ struct TeamRun {
 };
 
 /// Runs the team of `graph` with robot `late` (or -1) starting `late_s` later.
-TeamRun RunTeam(const PoseGraph& graph, SolveOptions options, int late, double late_s, bool yield = true) {
+TeamRun RunTeam(const PoseGraph& graph, SolveOptions options, int late, double late_s, bool idle = true) {
   const Partition partition = PartitionGraph(graph, 0);
   const int n = partition.num_robots;
   options.robots = n;
@@ -73,7 +73,7 @@ TeamRun RunTeam(const PoseGraph& graph, SolveOptions options, int late, double l
     r.endpoint = network.Endpoint(a);
     r.wire = std::make_unique<IdTranslatingTransport>(*r.endpoint, r.graph);
     AgentLoopOptions loop = LoopOptionsFrom(options, a, /*own_stop=*/true);
-    if (!yield) loop.yield_after_stale = 0;
+    if (!idle) loop.idle_after_same_values = 0;
     const double delay = a == late ? late_s : 0.0;
     threads.emplace_back([&r, loop, delay] {
       std::this_thread::sleep_for(std::chrono::duration<double>(delay));
@@ -161,7 +161,7 @@ TEST_F(AgentLoopTest, AStragglerDoesNotHoldTheOthersBack) {
     o.straggle_factor = kFactor;
     // Without yielding: on a machine loaded by other processes a yielding robot hands its core
     // to them, which measures the machine, not the straggle.
-    const TeamRun run = RunTeam(*graph_, o, -1, 0.0, /*yield=*/false);
+    const TeamRun run = RunTeam(*graph_, o, -1, 0.0, /*idle=*/false);
     const double slow = static_cast<double>(run.robots[1].agent->updates());
     EXPECT_GT(slow, 0.0) << "rate " << rate;
     for (const Robot& r : run.robots) {

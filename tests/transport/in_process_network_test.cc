@@ -224,5 +224,40 @@ INSTANTIATE_TEST_SUITE_P(
                               }}),
     [](const ::testing::TestParamInfo<Backend>& info) { return info.param.name; });
 
+TEST(InProcessCoalescing, HandsOnOnlyTheNewestSeparatorsOfEachSenderAndEveryStatus) {
+  InProcessNetworkOptions options;
+  options.coalesce = true;
+  InProcessNetwork network(kLine, options);
+  auto left = network.Endpoint(0), middle = network.Endpoint(1), right = network.Endpoint(2);
+  for (std::uint64_t k = 1; k <= 5; ++k) {
+    left->PublishSeparators(Separators(0, k));
+    right->PublishSeparators(Separators(2, 10 + k));
+    left->PublishStatus(Status(0, k));
+  }
+  Inbox inbox;
+  middle->Poll(inbox);
+  ASSERT_EQ(inbox.separators.size(), 2u) << "one per sender";
+  EXPECT_EQ(inbox.separators[0].robot, 0);
+  EXPECT_EQ(inbox.separators[0].sequence, 5u);
+  EXPECT_EQ(inbox.separators[1].robot, 2);
+  EXPECT_EQ(inbox.separators[1].sequence, 15u);
+  EXPECT_EQ(inbox.statuses.size(), 5u) << "statuses are never dropped";
+  // Later polls still see later messages.
+  left->PublishSeparators(Separators(0, 6));
+  Inbox next;
+  middle->Poll(next);
+  ASSERT_EQ(next.separators.size(), 1u);
+  EXPECT_EQ(next.separators[0].sequence, 6u);
+}
+
+TEST(InProcessCoalescing, OffByDefaultEveryMessageArrives) {
+  InProcessNetwork network(kLine, InProcessNetworkOptions{});
+  auto left = network.Endpoint(0), middle = network.Endpoint(1);
+  for (std::uint64_t k = 1; k <= 5; ++k) left->PublishSeparators(Separators(0, k));
+  Inbox inbox;
+  middle->Poll(inbox);
+  EXPECT_EQ(inbox.separators.size(), 5u);
+}
+
 }  // namespace
 }  // namespace asapp

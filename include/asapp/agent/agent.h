@@ -139,6 +139,9 @@ class Agent : public MessageHandler {
   /// only solve the local problem, so with a comm-period of many updates the last gradnorm alone
   /// falls far below the team's while the team is still far from converged.
   double fresh_gradnorm() const { return std::max(last_gradnorm_, fresh_gradnorm_); }
+  /// Updates in a row, up to the last one, that found no new neighbour values (0 when the last
+  /// update used values that had just changed). Agent thread only.
+  int updates_on_same_values() const { return updates_on_same_values_; }
 
   // --- evaluation (in-process executors, final gather) ---------------------------------------
   /// Thread-safe copy of X_a.
@@ -177,6 +180,7 @@ class Agent : public MessageHandler {
   double last_gradnorm_ = std::numeric_limits<double>::infinity();
   double fresh_gradnorm_ = std::numeric_limits<double>::infinity();  // see fresh_gradnorm()
   bool cache_changed_ = true;  // neighbour values applied since the last update (agent thread)
+  int updates_on_same_values_ = 0;
   double clock_ = 0.0;      // latest time the executor gave us
   double start_time_ = std::numeric_limits<double>::quiet_NaN();
   double first_update_time_ = std::numeric_limits<double>::quiet_NaN();

@@ -45,11 +45,13 @@ struct AgentLoopOptions {
   double straggle = 1.0;              ///< >= 1: slow-down factor of this robot (see file comment).
   bool own_stop = true;               ///< Process mode (see file comment).
   double linger = 0.25;               ///< Process mode: seconds of status after done.
-  /// Rate 0: give the core away after this many updates in a row with nothing new from the
-  /// peers (0 = never). With more robots than cores a robot would otherwise spend its whole time
-  /// slice (milliseconds, ~100 updates) against the same stale neighbour values, converging only
-  /// its own subproblem; yielding lets the descheduled neighbours move, at a context switch.
-  int yield_after_stale = 2;
+  /// Rate 0: after this many updates in a row that found no new neighbour values (0 = never),
+  /// sleep idle_sleep before the next pass. With more robots than cores a robot would otherwise
+  /// spend its whole time slice (milliseconds, ~100 updates) solving its own subproblem against
+  /// the same stale neighbour values while the descheduled neighbours cannot move; sleeping hands
+  /// the core to them. The robot waits for nobody: it sleeps a fixed time, news or not.
+  int idle_after_same_values = 1;
+  double idle_sleep = 100e-6;  ///< Seconds (see idle_after_same_values).
 };
 /// Robot `robot`'s loop options (its --straggle factor included).
 AgentLoopOptions LoopOptionsFrom(const SolveOptions& options, int robot, bool own_stop);

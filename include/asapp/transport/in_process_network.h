@@ -19,6 +19,9 @@ namespace asapp {
 /// Options of the in-process network.
 struct InProcessNetworkOptions {
   double latency = 0.0;  ///< Added in-flight latency of every message, seconds.
+  /// A Poll hands on only the newest of the due separator messages of each sender (receivers
+  /// keep the newest anyway); older ones are dropped unread. Off: every message, in order.
+  bool coalesce = false;
 };
 
 /// The shared medium; create endpoints with Endpoint(robot).
@@ -36,7 +39,7 @@ class InProcessNetwork {
  private:
   class EndpointImpl;
   struct Mailbox;
-  void Deliver(int to, const SeparatorMessage* sep, const StatusMessage* status, double at);
+  void Deliver(int to, std::shared_ptr<const SeparatorMessage> sep, const StatusMessage* status, double at);
   void Drain(int robot, MessageHandler& handler);
 
   std::vector<std::vector<int>> neighbours_;
