@@ -39,6 +39,7 @@ AgentLoopResult RunAgentLoop(Agent& agent, Transport& transport, const AgentLoop
   result.start_time = start;
   double next_publish = start, next_status = start, next_tick = start;
   double done_since = std::numeric_limits<double>::quiet_NaN();
+  bool slept = false;
   auto team_count = [&] { return hooks.team_updates ? hooks.team_updates->load(std::memory_order_relaxed) : 0; };
 
   for (;;) {
@@ -97,6 +98,13 @@ AgentLoopResult RunAgentLoop(Agent& agent, Transport& transport, const AgentLoop
       SleepFor(0.001);
       continue;
     }
+    if (o.rate_hz == 0.0 && o.idle_after_same_values > 0 && !slept &&
+        agent.updates_on_current_values() >= o.idle_after_same_values) {
+      SleepFor(o.idle_sleep);
+      slept = true;
+      continue;
+    }
+    slept = false;
     if (std::isnan(result.first_update_time)) result.first_update_time = now;
     const std::uint64_t stamp = hooks.team_updates ? hooks.team_updates->fetch_add(1, std::memory_order_relaxed) + 1 : 0;
     agent.Update(now, stamp);
@@ -106,8 +114,6 @@ AgentLoopResult RunAgentLoop(Agent& agent, Transport& transport, const AgentLoop
     if (rate > 0.0) {
       next_tick = std::max(next_tick, now - 1.0 / rate) + interval(rng);
       SleepFor(next_tick - transport.Now());
-    } else if (o.idle_after_same_values > 0 && agent.updates_on_same_values() >= o.idle_after_same_values) {
-      SleepFor(o.idle_sleep);
     }
   }
   result.end_time = transport.Now();

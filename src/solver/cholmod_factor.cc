@@ -57,9 +57,18 @@ void SolveRightSimplicial(const cholmod_factor& L, const Matrix& G, Matrix* Y, M
   }
   for (Index j = n - 1; j >= 0; --j) {  // L^T z = y
     const int start = p[j], end = p[j] + nz[j];
-    Vec acc = at(j);
-    for (int q = start + 1; q < end; ++q) acc -= x[q] * at(row[q]);
-    at(j) = acc / x[start];
+    // Four independent partial sums: one running sum would make every nonzero wait for the
+    // previous one's add (its latency, not the memory reads, bounded this pass).
+    Vec acc0 = at(j), acc1 = Vec::Zero(k), acc2 = Vec::Zero(k), acc3 = Vec::Zero(k);
+    int q = start + 1;
+    for (; q + 3 < end; q += 4) {
+      acc0 -= x[q] * at(row[q]);
+      acc1 -= x[q + 1] * at(row[q + 1]);
+      acc2 -= x[q + 2] * at(row[q + 2]);
+      acc3 -= x[q + 3] * at(row[q + 3]);
+    }
+    for (; q < end; ++q) acc0 -= x[q] * at(row[q]);
+    at(j) = ((acc0 + acc1) + (acc2 + acc3)) / x[start];
   }
   if (Y->rows() != k || Y->cols() != n) Y->resize(k, n);
   for (Index j = 0; j < n; ++j) Eigen::Map<Vec>(Y->data() + static_cast<Index>(perm[j]) * k, k) = at(j);

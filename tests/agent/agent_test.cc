@@ -431,9 +431,11 @@ TEST(AgentIdle, CountsUpdatesThatFoundNoNewNeighbourValues) {
   team.agent(0).Update(1.1, 0);
   team.agent(0).Update(1.2, 0);
   EXPECT_EQ(team.agent(0).updates_on_same_values(), 2);
+  EXPECT_EQ(team.agent(0).updates_on_current_values(), 3) << "nothing new: the next update reads the same values";
   team.agent(1).Update(1.3, 0);
   team.agent(1).PublishSeparators(team.wire(1), 1.3, 0);
   team.Deliver(1);
+  EXPECT_EQ(team.agent(0).updates_on_current_values(), 0) << "new values wait for the next update";
   team.agent(0).Update(1.4, 0);
   EXPECT_EQ(team.agent(0).updates_on_same_values(), 0) << "robot 1 moved and published";
   team.agent(0).Update(1.5, 0);

@@ -142,6 +142,9 @@ class Agent : public MessageHandler {
   /// Updates in a row, up to the last one, that found no new neighbour values (0 when the last
   /// update used values that had just changed). Agent thread only.
   int updates_on_same_values() const { return updates_on_same_values_; }
+  /// Updates made so far on the neighbour values the next update would read (0 when new ones
+  /// arrived since the last update). Agent thread only.
+  int updates_on_current_values() const { return cache_changed_ ? 0 : updates_on_same_values_ + 1; }
 
   // --- evaluation (in-process executors, final gather) ---------------------------------------
   /// Thread-safe copy of X_a.

@@ -9,7 +9,8 @@
 ///     publish separators when due: every comm_period (0 = after every update); while the robot
 ///       is aligned but not ready, every init_publish_period so late or lossy peers still get them
 ///     publish status when due (runs the distributed termination test)
-///     ready and not finished: Update on the Poisson clock (rate 0 = as fast as possible);
+///     ready and not finished: Update on the Poisson clock (rate 0 = as fast as possible, but
+///       a robot about to repeat an update on unchanged neighbour values sleeps idle_sleep first);
 ///       --straggle F makes the robot F times slower: its clock runs at rate / F, or, without a
 ///       clock, it idles (F - 1) times the duration of each pass (poll, publish, update) after it
 ///
@@ -45,11 +46,14 @@ struct AgentLoopOptions {
   double straggle = 1.0;              ///< >= 1: slow-down factor of this robot (see file comment).
   bool own_stop = true;               ///< Process mode (see file comment).
   double linger = 0.25;               ///< Process mode: seconds of status after done.
-  /// Rate 0: after this many updates in a row that found no new neighbour values (0 = never),
-  /// sleep idle_sleep before the next pass. With more robots than cores a robot would otherwise
-  /// spend its whole time slice (milliseconds, ~100 updates) solving its own subproblem against
-  /// the same stale neighbour values while the descheduled neighbours cannot move; sleeping hands
-  /// the core to them. The robot waits for nobody: it sleeps a fixed time, news or not.
+  /// Rate 0: before an update that would read neighbour values this robot already made this
+  /// many updates on (0 = never), sleep idle_sleep once, then update anyway, news or not. With
+  /// more robots than cores a robot would otherwise spend its whole time slice (milliseconds,
+  /// ~100 updates) solving its own subproblem against the same stale neighbour values while the
+  /// descheduled neighbours cannot move; sleeping hands the core to them, and a robot whose
+  /// neighbours fell silent still optimises (one update per idle_sleep). Waits for nobody.
+  /// asapp_speed_bench (5 threads, 2 cores, CSAIL to gradnorm 1e-2, median of 5): 1 -> 1.08 s,
+  /// 2 -> 1.76 s, sched_yield instead of a sleep 2.7 s.
   int idle_after_same_values = 1;
   double idle_sleep = 100e-6;  ///< Seconds (see idle_after_same_values).
 };
