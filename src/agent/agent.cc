@@ -1,6 +1,8 @@
 #include "asapp/agent/agent.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "asapp/agent/local_initialization.h"
@@ -67,6 +69,10 @@ bool AgentOptions::IsValid(std::string* error) const {
   }
   if (!(peer_timeout > 0.0)) {
     if (error) *error = "peer_timeout must be > 0";
+    return false;
+  }
+  if (!(alignment_wait >= 0.0)) {
+    if (error) *error = "alignment_wait must be >= 0";
     return false;
   }
   return true;
@@ -213,6 +219,7 @@ void Agent::PublishSeparators(Transport& transport, double now, std::uint64_t gl
     outgoing_.send_time = now;
     outgoing_.iteration = 0;
     outgoing_.global_stamp = global_stamp;
+    outgoing_.tree_depth = tree_depth_;
     transport.PublishSeparators(outgoing_);
     ++telemetry_.messages_sent;
     telemetry_.bytes_sent += outgoing_.ByteSize() * view_.neighbours.size();
@@ -225,6 +232,7 @@ void Agent::PublishSeparators(Transport& transport, double now, std::uint64_t gl
   outgoing_.send_time = now;
   outgoing_.iteration = telemetry_.updates;
   outgoing_.global_stamp = global_stamp;
+  outgoing_.tree_depth = tree_depth_;
   outgoing_.aligned = true;
   outgoing_.values.resize(lift_.rows(), b * static_cast<Index>(view_.separators.size()));
   {
@@ -281,10 +289,10 @@ void Agent::PublishStatus(Transport& transport, double now) {
   if (!ready()) ++telemetry_.init_messages_sent;
 }
 
-bool Agent::InitStep() {
+bool Agent::InitStep(double now) {
   if (aligned_) return false;
-  if (!chordal_) return TryAlign();
-  if (!tree_aligned_) return TryAlign();  // then Jacobi starts from the tree estimate
+  if (!chordal_) return TryAlign(now);
+  if (!tree_aligned_) return TryAlign(now);  // then Jacobi starts from the tree estimate
   const bool changed = chordal_->Step();
   chordal_iterations_ = chordal_->iterations();
   if (chordal_->finished()) {
@@ -297,12 +305,24 @@ bool Agent::InitStep() {
   return changed;
 }
 
-bool Agent::TryAlign() {
+bool Agent::TryAlign(double now) {
   if (aligned_ || (chordal_ && tree_aligned_)) return true;
-  // Candidates T_team_local from every shared edge whose neighbour pose has an aligned value.
+  // Candidates T_team_local from every shared edge whose neighbour pose has an aligned value,
+  // of the neighbours closest to robot 0 in the tree only (see AgentOptions::alignment_wait).
   Matrix values;
   std::vector<NeighbourEntry> entries;
   cache_.Read(&values, &entries);
+  int depth = std::numeric_limits<int>::max();
+  bool heard_all = true;
+  for (const NeighbourEntry& e : entries) {
+    if (e.received) depth = std::min(depth, e.tree_depth);
+    heard_all = heard_all && e.received;
+  }
+  if (depth == std::numeric_limits<int>::max()) return false;
+  if (depth > 0 && !heard_all && std::isfinite(now)) {
+    if (std::isnan(join_possible_since_)) join_possible_since_ = now;
+    if (now - join_possible_since_ < options_.alignment_wait) return false;
+  }
   const int d = view_.dim;
   const Index b = d + 1;
   const std::vector<std::size_t>& nbr = cache_.poses();
@@ -316,7 +336,8 @@ bool Agent::TryAlign() {
     const Index slot = static_cast<Index>(slot_it - nbr.begin());
     const int owner = view_.neighbour_pose_owner[static_cast<std::size_t>(slot)];
     const auto e = std::lower_bound(view_.neighbours.begin(), view_.neighbours.end(), owner) - view_.neighbours.begin();
-    if (!entries[static_cast<std::size_t>(e)].received) continue;
+    const NeighbourEntry& entry = entries[static_cast<std::size_t>(e)];
+    if (!entry.received || entry.tree_depth != depth) continue;
     const Pose team_other{ProjectToSO(lift_.transpose() * values.middleCols(slot * b, d)),
                           lift_.transpose() * values.col(slot * b + d)};
     const Pose meas{m.R, m.t};
@@ -334,6 +355,7 @@ bool Agent::TryAlign() {
     local.push_back(local_estimate_[static_cast<std::size_t>(k)]);
   }
   if (implied.empty()) return false;
+  tree_depth_ = std::min(depth + 1, num_robots_ - 1);
   std::vector<std::size_t> inliers;
   const Pose T_team_local = AlignByAgreement(implied, local, options_.alignment_max_angle_deg * kDegToRad,
                                              options_.alignment_max_steps * TypicalStepLength(view_), &inliers);

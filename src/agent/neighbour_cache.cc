@@ -46,6 +46,7 @@ CacheUpdate NeighbourCache::Apply(const SeparatorMessage& m) {
   entry.send_time = m.send_time;
   entry.iteration = m.iteration;
   entry.global_stamp = m.global_stamp;
+  entry.tree_depth = m.tree_depth;
   return CacheUpdate::kApplied;
 }
 

@@ -60,7 +60,7 @@ AgentLoopResult RunAgentLoop(Agent& agent, Transport& transport, const AgentLoop
     }
     transport.Poll(agent);
     // Initialisation (spanning-tree alignment or a chordal Jacobi step); new values go out at once.
-    if (!agent.aligned() && agent.InitStep()) {
+    if (!agent.aligned() && agent.InitStep(now)) {
       agent.PublishSeparators(transport, now, team_count());
       next_publish = now + std::max(o.comm_period, o.init_publish_period);
     }

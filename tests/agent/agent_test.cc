@@ -174,6 +174,52 @@ TEST(AgentAlignment, SpanningTreePutsEveryRobotIntoRobotZerosFrame) {
   }
 }
 
+TEST(AgentAlignment, JoinsThroughTheShallowestNeighboursAndWaitsBrieflyForThem) {
+  // Process executors deliver in any order: a robot that heard only a deeper neighbour waits
+  // alignment_wait for a shallower one (as breadth-first rounds would use), then joins anyway.
+  const ExactScenario s = MakeExactScenario(3);
+  const Partition partition = PartitionGraph(s.graph, 0);
+  const AgentOptions options;
+  HandTeam ref(s.graph, partition, options, 11);
+  ref.InitializeAll();
+  ref.AlignByRounds();
+  ASSERT_EQ(ref.agent(0).tree_depth(), 0);
+  ASSERT_EQ(ref.agent(1).tree_depth(), 1);
+  ASSERT_EQ(ref.agent(2).tree_depth(), 2);
+  ref.agent(2).PublishSeparators(ref.wire(2), 0.0, 0);
+  const SeparatorMessage from_two = ref.wire(2).separators.back();  // aligned, depth 2
+  const double wait = options.alignment_wait;
+  {
+    SCOPED_TRACE("robot 0 answers within the wait");
+    HandTeam team(s.graph, partition, options, 11);
+    team.InitializeAll();
+    team.agent(1).OnSeparators(from_two);
+    EXPECT_FALSE(team.agent(1).InitStep(0.0));
+    EXPECT_FALSE(team.agent(1).InitStep(0.5 * wait));
+    EXPECT_FALSE(team.agent(1).aligned());
+    team.agent(0).PublishSeparators(team.wire(0), 0.6 * wait, 0);
+    team.Deliver(0);
+    EXPECT_TRUE(team.agent(1).InitStep(0.6 * wait));
+    EXPECT_TRUE(team.agent(1).aligned());
+    EXPECT_EQ(team.agent(1).tree_depth(), 1) << "through robot 0, not robot 2";
+  }
+  {
+    SCOPED_TRACE("nobody shallower answers");
+    HandTeam team(s.graph, partition, options, 11);
+    team.InitializeAll();
+    team.agent(1).OnSeparators(from_two);
+    EXPECT_FALSE(team.agent(1).InitStep(0.0));
+    EXPECT_TRUE(team.agent(1).InitStep(1.1 * wait));
+    EXPECT_TRUE(team.agent(1).aligned());
+    EXPECT_EQ(team.agent(1).tree_depth(), 2);
+    Matrix joined, reference;
+    team.agent(1).CopyState(&joined);
+    ref.agent(1).CopyState(&reference);
+    EXPECT_LE((joined - reference).cwiseAbs().maxCoeff(), 1e-6)
+        << "robot 2's values are exact, so is the join through them";
+  }
+}
+
 TEST(AgentAlignment, OdometryInitKeepsEachRobotInItsOwnFrame) {
   const ExactScenario s = MakeExactScenario(3);
   AgentOptions options;

@@ -71,6 +71,13 @@ struct AgentOptions {
   bool local_chordal = true;                 ///< Spanning tree: own trajectory by a local chordal solve (else odometry).
   double alignment_max_angle_deg = 10.0;     ///< Agreement radius (rotation) of alignment candidates.
   double alignment_max_steps = 3.0;          ///< Agreement radius (translation) in typical odometry steps.
+  /// Spanning tree: a robot joins through the aligned neighbours of least tree depth (hops from
+  /// robot 0) it has heard, as breadth-first rounds would. Unless that is robot 0 itself or every
+  /// neighbour was heard, it first waits this long (s) from the first possible join for others
+  /// of that depth. Joining through whichever neighbour answered first made the team's start
+  /// depend on message timing in process executors: CSAIL over LCM started at a lifted cost of
+  /// 250-2560 and took 38 s to more than 60 s to gradnorm 1e-2 (threads: 33 s).
+  double alignment_wait = 0.1;
   ChordalOptions chordal;                    ///< kChordal: tolerances of the Jacobi stages.
   std::uint64_t seed = 1;                    ///< Telemetry sampling seed.
 
@@ -117,9 +124,13 @@ class Agent : public MessageHandler {
   // --- optimisation loop --------------------------------------------------------------------
   /// One initialisation step until aligned: TryAlign for the spanning tree, a Jacobi step for
   /// chordal. True when the robot has new values worth publishing (or just aligned).
-  bool InitStep();
-  /// Spanning-tree step: aligns to the team frame once an aligned neighbour's separators arrived.
-  bool TryAlign();
+  /// `now`: the executor's clock, for alignment_wait (without it the robot never waits).
+  bool InitStep(double now = std::numeric_limits<double>::infinity());
+  /// Spanning-tree step: aligns to the team frame through the aligned neighbours of least tree
+  /// depth (see AgentOptions::alignment_wait).
+  bool TryAlign(double now = std::numeric_limits<double>::infinity());
+  /// Hops from robot 0 of the robot's spanning-tree join (0 for robot 0 and warm starts).
+  int tree_depth() const { return tree_depth_; }
   /// Jacobi steps of the distributed chordal initialisation so far (0 for other methods).
   int chordal_iterations() const { return chordal_iterations_; }
   bool aligned() const { return aligned_; }
@@ -183,6 +194,8 @@ class Agent : public MessageHandler {
   double last_gradnorm_ = std::numeric_limits<double>::infinity();
   double fresh_gradnorm_ = std::numeric_limits<double>::infinity();  // see fresh_gradnorm()
   bool cache_changed_ = true;  // neighbour values applied since the last update (agent thread)
+  int tree_depth_ = 0;
+  double join_possible_since_ = std::numeric_limits<double>::quiet_NaN();  // TryAlign's wait
   int updates_on_same_values_ = 0;
   double clock_ = 0.0;      // latest time the executor gave us
   double start_time_ = std::numeric_limits<double>::quiet_NaN();

@@ -25,6 +25,7 @@ struct NeighbourEntry {
   double send_time = 0.0;         ///< Its send time.
   std::uint64_t iteration = 0;    ///< Sender's update count.
   std::uint64_t global_stamp = 0; ///< Team update count at send (in-process executors).
+  int tree_depth = 0;             ///< Sender's spanning-tree depth.
 };
 
 /// Result of offering a message to the cache.

@@ -22,6 +22,7 @@ struct SeparatorMessage {
   bool aligned = true;            ///< Values are in the team frame (initialisation finished).
   int phase = 0;                  ///< 0: lifted optimisation values; 1, 2: distributed chordal stages
                                   ///< (agent/distributed_chordal.h: [R t] in the top d rows).
+  int tree_depth = 0;             ///< Spanning tree: hops from robot 0 of the sender's join (0..robots-1).
   int d = 0;                      ///< Pose dimension.
   int r = 0;                      ///< Relaxation rank.
   std::vector<std::uint64_t> poses;  ///< Global pose indices, one per (d+1)-column block.

@@ -96,7 +96,8 @@ bool CheckLayout(WireType type, const void* data, std::size_t size) {
   switch (type) {
     case WireType::kSeparators:
       if (!HashMatches<asapp_lcm::separators_t>(w)) return false;
-      w.Skip(4 + 4 + 8 + 8 + 8 + 8 + 1 + 1 + 2 + 2 + 1 + 2);
+      // robot num_robots boot sequence send_time iteration aligned phase tree_depth chunk chunks d r
+      w.Skip(4 + 4 + 8 + 8 + 8 + 8 + 1 + 1 + 2 + 2 + 2 + 1 + 2);
       w.Array(8);
       w.Array(8);
       break;
@@ -154,6 +155,7 @@ std::vector<asapp_lcm::separators_t> EncodeSeparators(const SeparatorMessage& m,
     w.iteration = static_cast<std::int64_t>(m.iteration);
     w.aligned = m.aligned ? 1 : 0;
     w.phase = static_cast<std::int8_t>(m.phase);
+    w.tree_depth = static_cast<std::int16_t>(m.tree_depth);
     w.chunk = static_cast<std::int16_t>(c);
     w.chunks = static_cast<std::int16_t>(chunks);
     w.d = static_cast<std::int8_t>(m.d);
@@ -173,6 +175,7 @@ bool ValidateSeparators(const asapp_lcm::separators_t& w, const Expect& e, Separ
   if (w.chunks < 1 || w.chunk < 0 || w.chunk >= w.chunks) return Fail(why, "chunk " + std::to_string(w.chunk) + " of " + std::to_string(w.chunks));
   if (w.boot <= 0 || w.sequence < 0 || w.iteration < 0) return Fail(why, "negative counters");
   if (w.phase < 0 || w.phase > 2) return Fail(why, "phase " + std::to_string(w.phase));
+  if (w.tree_depth < 0 || w.tree_depth >= w.num_robots) return Fail(why, "tree depth " + std::to_string(w.tree_depth));
   const std::int64_t b = w.d + 1;
   if (w.num_poses < 1 || static_cast<std::size_t>(w.num_poses) != w.pose_ids.size() ||
       static_cast<std::int64_t>(w.num_values) != static_cast<std::int64_t>(w.r) * b * w.num_poses ||
@@ -186,6 +189,7 @@ bool ValidateSeparators(const asapp_lcm::separators_t& w, const Expect& e, Separ
   out->global_stamp = 0;
   out->aligned = w.aligned != 0;
   out->phase = w.phase;
+  out->tree_depth = w.tree_depth;
   out->d = w.d;
   out->r = w.r;
   out->poses.assign(w.pose_ids.begin(), w.pose_ids.end());

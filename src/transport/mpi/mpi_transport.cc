@@ -60,11 +60,14 @@ bool DecodeSeparators(const std::vector<unsigned char>& in, int size, SeparatorM
   m->send_time = r.D();
   m->iteration = r.U();
   m->global_stamp = r.U();
-  // Flags word: bit 0 aligned, bits 1-2 the distributed chordal phase (0 optimisation, 1, 2).
+  // Flags word: bit 0 aligned, bits 1-2 the distributed chordal phase (0 optimisation, 1, 2),
+  // bits 8-31 the spanning-tree depth.
   const std::uint64_t flags = r.U();
   m->aligned = (flags & 1) != 0;
-  m->phase = static_cast<int>(flags >> 1);
-  if (m->phase > 2) return false;
+  m->phase = static_cast<int>((flags >> 1) & 0x7f);
+  const std::uint64_t depth = flags >> 8;
+  if (m->phase > 2 || depth >= static_cast<std::uint64_t>(size)) return false;
+  m->tree_depth = static_cast<int>(depth);
   const std::uint64_t d = r.U(), rank = r.U(), k = r.U(), cols = r.U();
   if (robot >= static_cast<std::uint64_t>(size) || d < 1 || d > 3 || rank < d || rank > 1000 || cols != k * (d + 1) ||
       !r.Has(k + rank * cols))
@@ -140,7 +143,8 @@ void MpiTransport::PublishSeparators(const SeparatorMessage& m) {
   w.D(m.send_time);
   w.U(m.iteration);
   w.U(m.global_stamp);
-  w.U((m.aligned ? 1u : 0u) | (static_cast<std::uint64_t>(m.phase) << 1));
+  w.U((m.aligned ? 1u : 0u) | (static_cast<std::uint64_t>(m.phase) << 1) |
+      (static_cast<std::uint64_t>(m.tree_depth) << 8));
   w.U(static_cast<std::uint64_t>(m.d));
   w.U(static_cast<std::uint64_t>(m.r));
   w.U(m.poses.size());
