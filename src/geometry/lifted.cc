@@ -107,6 +107,7 @@ bool NewtonSchulzPolar(Block* M, const Eigen::Matrix<double, D, D>& S0) {
     const Small P = 0.5 * (3.0 * I - S);
     BlockTemp<D, R> next = Y.lazyProduct(P);
     Y = next;
+    if (0.75 * err * err < 1e-16) break;  // the step's error 3/4 err^2 is below rounding: done
     S = Y.transpose().lazyProduct(Y);
     err = (S - I).cwiseAbs().maxCoeff();
   }

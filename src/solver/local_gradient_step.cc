@@ -42,7 +42,6 @@ bool LocalGradientStepper::Initialize(const LocalProblem& problem, const LocalSt
 
 void LocalGradientStepper::EuclideanGradient(const Matrix& X_a, const Matrix& Xhat_s) {
   ASAPP_DCHECK(problem_ != nullptr) << "Step before Initialize";
-  if (G_.rows() != X_a.rows() || G_.cols() != X_a.cols()) G_.resize(X_a.rows(), X_a.cols());
   if (!product_valid_) internal::MultiplyRight(X_a, problem_->Q_aa(), &AX_);
   ASAPP_DCHECK((AX_ - X_a * problem_->Q_aa()).norm() <= 1e-9 * (1.0 + AX_.norm()))
       << "stale X Q_aa: InvalidateCache() missing after an outside change of X_a";
@@ -52,9 +51,7 @@ void LocalGradientStepper::EuclideanGradient(const Matrix& X_a, const Matrix& Xh
   } else {
     BX_.setZero(X_a.rows(), X_a.cols());
   }
-  G_ = AX_;
-  G_ += BX_;
-  G_ *= 2.0;
+  rgrad_.noalias() = 2.0 * (AX_ + BX_);  // sizes rgrad_ too
 }
 
 double LocalGradientStepper::LocalCostChange(const Matrix& X, const Matrix& X_new, const Matrix& X_new_Q) const {
@@ -75,7 +72,6 @@ double LocalGradientStepper::GradientNorm(const Matrix& X_a, const Matrix& Xhat_
 
 double LocalGradientStepper::ProjectedGradientNorm(const Matrix& X_a, const Matrix& Xhat_s) {
   EuclideanGradient(X_a, Xhat_s);
-  rgrad_ = G_;
   LiftedTangentProjectionInPlace(X_a, &rgrad_, problem_->dim());
   return rgrad_.norm();
 }

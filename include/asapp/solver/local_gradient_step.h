@@ -78,7 +78,7 @@ class LocalGradientStepper {
   std::size_t FactorNonZeros() const { return factor_.FactorNonZeros(); }
 
  private:
-  /// G = 2 (X_a Q_aa + Xhat_s Q_sa) into G_ (keeping both products).
+  /// G = 2 (X_a Q_aa + Xhat_s Q_sa) into rgrad_ (keeping both products; projected later).
   void EuclideanGradient(const Matrix& X_a, const Matrix& Xhat_s);
   /// grad = Proj(G) into rgrad_ and its norm (uses the cached X_a Q_aa when valid).
   double ProjectedGradientNorm(const Matrix& X_a, const Matrix& Xhat_s);
@@ -90,7 +90,7 @@ class LocalGradientStepper {
   LocalStepOptions options_;
   SparseCholesky factor_;
   SparseMatrix Q_sa_;
-  Matrix G_, AX_, BX_, rgrad_, direction_, trial_, trial_Q_;
+  Matrix AX_, BX_, rgrad_, direction_, trial_, trial_Q_;
   bool product_valid_ = false;  // AX_ == X_a Q_aa for the X_a that the last Step returned
 };
 
