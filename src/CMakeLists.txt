@@ -19,6 +19,7 @@ add_library(asapp
   problem/evaluation.cc
   problem/lifted_problem.cc
   problem/local_problem.cc
+  problem/sparse_product.cc
 )
 add_library(asapp::asapp ALIAS asapp)
 

@@ -3,6 +3,7 @@
 #include "asapp/common/check.h"
 #include "asapp/geometry/lifted.h"
 #include "asapp/problem/connection_laplacian.h"
+#include "asapp/problem/sparse_product.h"
 
 namespace asapp {
 
@@ -14,12 +15,17 @@ LiftedProblem::LiftedProblem(int d, std::size_t n, const Measurements& ms)
 
 double LiftedProblem::Cost(const Matrix& X) const {
   ASAPP_CHECK(X.cols() == Q_.rows()) << "X has " << X.cols() << " columns, Q is " << Q_.rows();
-  return (X * Q_).cwiseProduct(X).sum();
+  Matrix XQ;
+  MultiplyRight(X, Q_, &XQ);
+  return XQ.cwiseProduct(X).sum();
 }
 
 Matrix LiftedProblem::EuclideanGradient(const Matrix& X) const {
   ASAPP_CHECK(X.cols() == Q_.rows()) << "X has " << X.cols() << " columns, Q is " << Q_.rows();
-  return 2.0 * (X * Q_);
+  Matrix G;
+  MultiplyRight(X, Q_, &G);
+  G *= 2.0;
+  return G;
 }
 
 Matrix LiftedProblem::RiemannianGradient(const Matrix& X) const {
@@ -27,7 +33,10 @@ Matrix LiftedProblem::RiemannianGradient(const Matrix& X) const {
 }
 
 Matrix LiftedProblem::RiemannianGradient(const Matrix& X, const Matrix& G) const {
-  return LiftedTangentProjection(X, G, d_);
+  ASAPP_CHECK(X.rows() == G.rows() && X.cols() == G.cols()) << "gradient shape mismatch";
+  Matrix P = G;
+  LiftedTangentProjectionInPlace(X, &P, d_);
+  return P;
 }
 
 Matrix LiftedProblem::HessianVectorProduct(const Matrix& X, const Matrix& V) const {

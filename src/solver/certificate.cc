@@ -50,7 +50,7 @@ double CertificateScale(const SparseMatrix& Q) {
 Matrix ComputeLambdaBlocks(const SparseMatrix& Q, const Matrix& X, int d) {
   CheckQ(d, Q);
   Matrix XQ, lambda;
-  internal::MultiplyRight(X, Q, &XQ);
+  MultiplyRight(X, Q, &XQ);
   internal::ComputeLambdaBlocks(X, XQ, d, &lambda);
   return lambda;
 }

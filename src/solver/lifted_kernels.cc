@@ -12,25 +12,6 @@ namespace {
 
 using Eigen::Dynamic;
 
-// Column j of out = sum over the stored entries (i, j) of Q of Q_ij V_i, with the row count R
-// known at compile time (R > 0) or not (R == Dynamic).
-template <int R>
-void MultiplyRightImpl(const Matrix& V, const SparseMatrix& Q, Matrix* out) {
-  const Index r = V.rows();
-  const int* outer = Q.outerIndexPtr();
-  const int* inner = Q.innerIndexPtr();
-  const double* value = Q.valuePtr();
-  const double* v = V.data();
-  double* o = out->data();
-  for (Index j = 0; j < Q.outerSize(); ++j) {
-    Eigen::Matrix<double, R, 1> acc = Eigen::Matrix<double, R, 1>::Zero(r);
-    for (int p = outer[j]; p < outer[j + 1]; ++p) {
-      acc.noalias() += value[p] * Eigen::Map<const Eigen::Matrix<double, R, 1>>(v + static_cast<Index>(inner[p]) * r, r);
-    }
-    Eigen::Map<Eigen::Matrix<double, R, 1>>(o + j * r, r) = acc;
-  }
-}
-
 template <int D>
 using Small = Eigen::Matrix<double, D, D>;
 
@@ -142,20 +123,6 @@ double EdgeCost(const Matrix& X, const std::vector<EdgeTerm>& edges, int d, Matr
   ASAPP_CHECK(d == 2 || d == 3) << "dimension must be 2 or 3, got " << d;
   ASAPP_CHECK(X.cols() % (d + 1) == 0) << "column count " << X.cols() << " is not a multiple of " << d + 1;
   return d == 2 ? EdgeCostImpl<2>(X, edges, XQ) : EdgeCostImpl<3>(X, edges, XQ);
-}
-
-void MultiplyRight(const Matrix& V, const SparseMatrix& Q, Matrix* out) {
-  ASAPP_CHECK(V.cols() == Q.rows()) << "V Q: V has " << V.cols() << " columns, Q is " << Q.rows() << "x" << Q.cols();
-  ASAPP_CHECK(Q.isCompressed()) << "Q must be compressed";
-  if (out->rows() != V.rows() || out->cols() != Q.cols()) out->resize(V.rows(), Q.cols());
-  switch (V.rows()) {
-    case 2: return MultiplyRightImpl<2>(V, Q, out);
-    case 3: return MultiplyRightImpl<3>(V, Q, out);
-    case 4: return MultiplyRightImpl<4>(V, Q, out);
-    case 5: return MultiplyRightImpl<5>(V, Q, out);
-    case 6: return MultiplyRightImpl<6>(V, Q, out);
-    default: return MultiplyRightImpl<Dynamic>(V, Q, out);
-  }
 }
 
 double Inner(const Matrix& A, const Matrix& B) {

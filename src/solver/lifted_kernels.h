@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "asapp/common/types.h"
+#include "asapp/problem/sparse_product.h"  // MultiplyRight, used with these kernels
 #include "asapp/graph/measurement.h"
 
 namespace asapp {
@@ -32,10 +33,6 @@ std::vector<EdgeTerm> MakeEdgeTerms(const Measurements& ms);
 /// against large weights that the product X Q suffers from. When `XQ` is not null it receives
 /// X Q = sum_e (block j: E_e W_e, block i: -E_e W_e T_ij^T), likewise accurate.
 double EdgeCost(const Matrix& X, const std::vector<EdgeTerm>& edges, int d, Matrix* XQ);
-
-/// out = V Q for V dense r x N and Q sparse N x M (column-major, compressed); fixed-size columns
-/// for r = 2..6.
-void MultiplyRight(const Matrix& V, const SparseMatrix& Q, Matrix* out);
 
 /// Frobenius inner product <A, B> = tr(A^T B) of two matrices of the same shape.
 double Inner(const Matrix& A, const Matrix& B);

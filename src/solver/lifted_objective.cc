@@ -129,7 +129,7 @@ void LiftedObjective::RefreshPreconditioner() {
 }
 
 void LiftedObjective::HessianVectorProduct(const Matrix& V, Matrix* HV) {
-  internal::MultiplyRight(V, Q_, HV);
+  MultiplyRight(V, Q_, HV);
   internal::SubtractLambda(V, lambda_, d_, HV);
   *HV *= 2.0;
   internal::ProjectTangentInPlace(X_, d_, HV);

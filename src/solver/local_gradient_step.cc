@@ -42,12 +42,12 @@ bool LocalGradientStepper::Initialize(const LocalProblem& problem, const LocalSt
 
 void LocalGradientStepper::EuclideanGradient(const Matrix& X_a, const Matrix& Xhat_s) {
   ASAPP_DCHECK(problem_ != nullptr) << "Step before Initialize";
-  if (!product_valid_) internal::MultiplyRight(X_a, problem_->Q_aa(), &AX_);
+  if (!product_valid_) MultiplyRight(X_a, problem_->Q_aa(), &AX_);
   ASAPP_DCHECK((AX_ - X_a * problem_->Q_aa()).norm() <= 1e-9 * (1.0 + AX_.norm()))
       << "stale X Q_aa: InvalidateCache() missing after an outside change of X_a";
   product_valid_ = false;
   if (Xhat_s.cols() > 0) {
-    internal::MultiplyRight(Xhat_s, Q_sa_, &BX_);
+    MultiplyRight(Xhat_s, Q_sa_, &BX_);
   } else {
     BX_.setZero(X_a.rows(), X_a.cols());
   }
@@ -99,7 +99,7 @@ LocalStepResult LocalGradientStepper::Step(const Matrix& Xhat_s, Matrix* X_a) {
   for (int k = 0; k <= options_.max_backtracks; ++k, gamma *= 0.5) {
     trial_ = *X_a;
     LiftedRetractionInPlace(&trial_, direction_, -gamma, d);
-    internal::MultiplyRight(trial_, problem_->Q_aa(), &trial_Q_);
+    MultiplyRight(trial_, problem_->Q_aa(), &trial_Q_);
     if (LocalCostChange(*X_a, trial_, trial_Q_) <= -options_.armijo * gamma * slope) {
       X_a->swap(trial_);
       AX_.swap(trial_Q_);  // X_a Q_aa of the new iterate: reused by the next Step

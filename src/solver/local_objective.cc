@@ -42,7 +42,7 @@ double LocalObjective::Cost(const Matrix& X) { return problem_->Cost(X, *Xhat_s_
 double LocalObjective::Linearize(const Matrix& X, Matrix* gradient) {
   X_ = X;
   // M = X Q_aa + Xhat_s Q_sa; grad = 2 (M - X Lambda(M)) on the Y blocks, 2 M on the p columns.
-  internal::MultiplyRight(X_, problem_->Q_aa(), &M_);
+  MultiplyRight(X_, problem_->Q_aa(), &M_);
   if (Xhat_s_->cols() > 0) M_.noalias() += *Xhat_s_ * Q_sa_;
   internal::ComputeLambdaBlocks(X_, M_, problem_->dim(), &lambda_);
   *gradient = M_;
@@ -52,7 +52,7 @@ double LocalObjective::Linearize(const Matrix& X, Matrix* gradient) {
 }
 
 void LocalObjective::HessianVectorProduct(const Matrix& V, Matrix* HV) {
-  internal::MultiplyRight(V, problem_->Q_aa(), HV);
+  MultiplyRight(V, problem_->Q_aa(), HV);
   internal::SubtractLambda(V, lambda_, problem_->dim(), HV);
   *HV *= 2.0;
   internal::ProjectTangentInPlace(X_, problem_->dim(), HV);
