@@ -144,35 +144,30 @@ void RetractInPlaceFixed(Matrix* X, const Matrix& V, double scale) {
   }
 }
 
-/// Runs the kernel with the rank fixed at compile time for ranks 2..8 (whole blocks in registers).
-template <int D>
-void ProjectPoses(const Matrix& X, Matrix* V) {
-  switch (X.rows()) {
-    case 2: if constexpr (D == 2) return ProjectInPlaceFixed<D, 2>(X, V); break;
-    case 3: return ProjectInPlaceFixed<D, 3>(X, V);
-    case 4: return ProjectInPlaceFixed<D, 4>(X, V);
-    case 5: return ProjectInPlaceFixed<D, 5>(X, V);
-    case 6: return ProjectInPlaceFixed<D, 6>(X, V);
-    case 7: return ProjectInPlaceFixed<D, 7>(X, V);
-    case 8: return ProjectInPlaceFixed<D, 8>(X, V);
-    default: break;
-  }
-  ProjectInPlaceFixed<D, Eigen::Dynamic>(X, V);
-}
+template <int D, int R>
+struct Project {
+  static void Run(const Matrix& X, Matrix* V) { ProjectInPlaceFixed<D, R>(X, V); }
+};
+template <int D, int R>
+struct Retract {
+  static void Run(Matrix* X, const Matrix& V, double scale) { RetractInPlaceFixed<D, R>(X, V, scale); }
+};
 
-template <int D>
-void RetractPoses(Matrix* X, const Matrix& V, double scale) {
-  switch (X->rows()) {
-    case 2: if constexpr (D == 2) return RetractInPlaceFixed<D, 2>(X, V, scale); break;
-    case 3: return RetractInPlaceFixed<D, 3>(X, V, scale);
-    case 4: return RetractInPlaceFixed<D, 4>(X, V, scale);
-    case 5: return RetractInPlaceFixed<D, 5>(X, V, scale);
-    case 6: return RetractInPlaceFixed<D, 6>(X, V, scale);
-    case 7: return RetractInPlaceFixed<D, 7>(X, V, scale);
-    case 8: return RetractInPlaceFixed<D, 8>(X, V, scale);
+/// Runs Kernel<D, R>::Run with the rank R = `rows` fixed at compile time for ranks 2..8 (whole
+/// blocks in registers), Eigen::Dynamic otherwise.
+template <int D, template <int, int> class Kernel, typename... Args>
+void WithRank(Index rows, Args&&... args) {
+  switch (rows) {
+    case 2: if constexpr (D == 2) return Kernel<D, 2>::Run(args...); break;
+    case 3: return Kernel<D, 3>::Run(args...);
+    case 4: return Kernel<D, 4>::Run(args...);
+    case 5: return Kernel<D, 5>::Run(args...);
+    case 6: return Kernel<D, 6>::Run(args...);
+    case 7: return Kernel<D, 7>::Run(args...);
+    case 8: return Kernel<D, 8>::Run(args...);
     default: break;
   }
-  RetractInPlaceFixed<D, Eigen::Dynamic>(X, V, scale);
+  Kernel<D, Eigen::Dynamic>::Run(args...);
 }
 
 }  // namespace
@@ -180,20 +175,20 @@ void RetractPoses(Matrix* X, const Matrix& V, double scale) {
 void LiftedTangentProjectionInPlace(const Matrix& X, Matrix* V, int d) {
   ASAPP_DCHECK(X.rows() == V->rows() && X.cols() == V->cols()) << "tangent shape mismatch";
   if (d == 2) {
-    ProjectPoses<2>(X, V);
+    WithRank<2, Project>(X.rows(), X, V);
   } else {
     ASAPP_DCHECK(d == 3) << "dimension must be 2 or 3";
-    ProjectPoses<3>(X, V);
+    WithRank<3, Project>(X.rows(), X, V);
   }
 }
 
 void LiftedRetractionInPlace(Matrix* X, const Matrix& V, double scale, int d) {
   ASAPP_DCHECK(X->rows() == V.rows() && X->cols() == V.cols()) << "tangent shape mismatch";
   if (d == 2) {
-    RetractPoses<2>(X, V, scale);
+    WithRank<2, Retract>(X->rows(), X, V, scale);
   } else {
     ASAPP_DCHECK(d == 3) << "dimension must be 2 or 3";
-    RetractPoses<3>(X, V, scale);
+    WithRank<3, Retract>(X->rows(), X, V, scale);
   }
 }
 

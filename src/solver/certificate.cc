@@ -10,6 +10,7 @@
 #include "asapp/common/check.h"
 #include "certificate_assembler.h"
 #include "cholmod_factor.h"
+#include "asapp/problem/sparse_product.h"
 #include "lifted_kernels.h"
 
 namespace asapp {

@@ -10,7 +10,6 @@
 #include <vector>
 
 #include "asapp/common/types.h"
-#include "asapp/problem/sparse_product.h"  // MultiplyRight, used with these kernels
 #include "asapp/graph/measurement.h"
 
 namespace asapp {

@@ -6,6 +6,7 @@
 #include "asapp/problem/connection_laplacian.h"
 #include "certificate_assembler.h"
 #include "cholmod_factor.h"
+#include "asapp/problem/sparse_product.h"
 #include "lifted_kernels.h"
 #include "tangent_hessian.h"
 

@@ -4,6 +4,7 @@
 
 #include "asapp/common/check.h"
 #include "asapp/geometry/lifted.h"
+#include "asapp/problem/sparse_product.h"
 #include "lifted_kernels.h"
 
 namespace asapp {

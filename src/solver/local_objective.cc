@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "asapp/common/check.h"
+#include "asapp/problem/sparse_product.h"
 #include "lifted_kernels.h"
 
 namespace asapp {
