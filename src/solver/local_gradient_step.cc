@@ -1,5 +1,6 @@
 #include "asapp/solver/local_gradient_step.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "asapp/common/check.h"
@@ -31,6 +32,7 @@ bool LocalGradientStepper::Initialize(const LocalProblem& problem, const LocalSt
   problem_ = &problem;
   options_ = options;
   product_valid_ = false;
+  first_trial_ = options.step;
   Q_sa_ = problem.Q_as().transpose();
   Q_sa_.makeCompressed();
   if (!options.precondition) return true;
@@ -94,9 +96,9 @@ LocalStepResult LocalGradientStepper::Step(const Matrix& Xhat_s, Matrix* X_a) {
     return result;
   }
   // Armijo backtracking on the local cost with the same separators: accept the first step
-  // gamma / 2^k with g(X') <= g(X) - c gamma <grad, eta>.
+  // gamma_0 / 2^k with g(X') <= g(X) - c gamma <grad, eta>, gamma_0 = first_trial_ <= step.
   const double slope = rgrad_.cwiseProduct(direction_).sum();
-  double gamma = options_.step;
+  double gamma = first_trial_;
   for (int k = 0; k <= options_.max_backtracks; ++k, gamma *= 0.5) {
     trial_ = *X_a;
     LiftedRetractionInPlace(&trial_, direction_, -gamma, d);
@@ -107,9 +109,11 @@ LocalStepResult LocalGradientStepper::Step(const Matrix& Xhat_s, Matrix* X_a) {
       product_valid_ = true;
       result.step = gamma;
       result.backtracks = k;
+      first_trial_ = k == 0 ? std::min(options_.step, 2.0 * gamma) : gamma;
       return result;
     }
   }
+  first_trial_ = options_.step;  // nothing acceptable (e.g. at rounding level): start afresh
   result.step = 0.0;  // no acceptable step: keep X_a (AX_ still holds its product)
   product_valid_ = true;
   result.backtracks = options_.max_backtracks + 1;

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
 #include <random>
 
 #include "asapp/geometry/lifted.h"
@@ -102,6 +104,43 @@ TEST_P(LocalStepTest, DecreasesTheCostFromTheInitialEstimate) {
     EXPECT_LE(cost, previous + 1e-12) << "step " << k;
     previous = cost;
   }
+}
+
+// The safeguard's first trial follows the accepted steps: after a backtracked step the next
+// starts at the step accepted, after one accepted at once at twice it (never above gamma).
+// Robot 0 of two, its neighbour's separators fixed at the lifted initial estimate.
+TEST_P(LocalStepTest, SafeguardStartsFromTheLastAcceptedStep) {
+  const auto [file, precondition] = GetParam();
+  const PoseGraph graph = ReadG2o(testing::DataPath(file));
+  const RobotView view = MakeRobotView(graph, PartitionContiguous(graph.num_poses(), 2), 0);
+  const LocalProblem local(view);
+  LocalStepOptions options;
+  options.precondition = precondition;
+  options.step = precondition ? 4.0 : 1.0;  // far too long: the first update must backtrack
+  LocalGradientStepper stepper;
+  ASSERT_TRUE(stepper.Initialize(local, options, nullptr));
+  std::mt19937 rng(9);
+  Poses neighbours;
+  for (std::size_t i : view.neighbour_poses) neighbours.push_back(graph.initial_estimate()[i]);
+  const Matrix Xhat = LiftPoses(neighbours, RandomStiefel(5, graph.dim(), rng));
+  Matrix X = RandomLiftedPoint(5, graph.dim(), static_cast<Index>(view.own_poses.size()), rng);
+  const LocalStepResult first = stepper.Step(Xhat, &X);
+  ASSERT_GT(first.step, 0.0);
+  ASSERT_GE(first.backtracks, 2) << "step " << first.step;
+  int later_backtracks = 0;
+  double previous = first.step;
+  bool previous_at_once = false;
+  for (int k = 0; k < kSteps; ++k) {
+    const LocalStepResult r = stepper.Step(Xhat, &X);
+    ASSERT_GT(r.step, 0.0) << "update " << k;
+    const double start = previous_at_once ? std::min(options.step, 2.0 * previous) : previous;
+    EXPECT_DOUBLE_EQ(r.step, start * std::pow(0.5, r.backtracks)) << "update " << k;
+    later_backtracks += r.backtracks;
+    previous = r.step;
+    previous_at_once = r.backtracks == 0;
+  }
+  // Starting from gamma every time would repeat at least the first update's failed trials.
+  EXPECT_LT(later_backtracks, kSteps * first.backtracks / 2);
 }
 
 INSTANTIATE_TEST_SUITE_P(TinyGraphs, LocalStepTest,
