@@ -32,7 +32,7 @@ bool LocalGradientStepper::Initialize(const LocalProblem& problem, const LocalSt
   problem_ = &problem;
   options_ = options;
   product_valid_ = false;
-  first_trial_ = options.step;
+  full_step_held_ = false;
   Q_sa_ = problem.Q_as().transpose();
   Q_sa_.makeCompressed();
   if (!options.precondition) return true;
@@ -96,9 +96,17 @@ LocalStepResult LocalGradientStepper::Step(const Matrix& Xhat_s, Matrix* X_a) {
     return result;
   }
   // Armijo backtracking on the local cost with the same separators: accept the first step
-  // gamma_0 / 2^k with g(X') <= g(X) - c gamma <grad, eta>, gamma_0 = first_trial_ <= step.
+  // gamma_0 / 2^k with g(X') <= g(X) - c gamma <grad, eta>. Plain gradient steps start at
+  // gamma_0 = step (the paper's constant step); preconditioned ones at min(step, gamma*), gamma*
+  // the minimiser of g_a(X - gamma eta) = g_a(X) - gamma <G, eta> + gamma^2 <eta, eta Q_aa> (the
+  // straight line, before the retraction; <G, eta> = <grad, eta> as eta is tangent).
   const double slope = rgrad_.cwiseProduct(direction_).sum();
-  double gamma = first_trial_;
+  double gamma = options_.step;
+  if (options_.precondition && !full_step_held_) {
+    const double curvature = QuadraticForm(direction_, problem_->Q_aa());
+    const double best = slope / (2.0 * curvature);
+    if (curvature > 0.0 && best > 0.0) gamma = std::min(gamma, best);  // else (a critical point) the step
+  }
   for (int k = 0; k <= options_.max_backtracks; ++k, gamma *= 0.5) {
     trial_ = *X_a;
     LiftedRetractionInPlace(&trial_, direction_, -gamma, d);
@@ -109,11 +117,11 @@ LocalStepResult LocalGradientStepper::Step(const Matrix& Xhat_s, Matrix* X_a) {
       product_valid_ = true;
       result.step = gamma;
       result.backtracks = k;
-      first_trial_ = k == 0 ? std::min(options_.step, 2.0 * gamma) : gamma;
+      full_step_held_ = k == 0 && gamma == options_.step;
       return result;
     }
   }
-  first_trial_ = options_.step;  // nothing acceptable (e.g. at rounding level): start afresh
+  full_step_held_ = false;
   result.step = 0.0;  // no acceptable step: keep X_a (AX_ still holds its product)
   product_valid_ = true;
   result.backtracks = options_.max_backtracks + 1;

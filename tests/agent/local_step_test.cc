@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <vector>
 
 #include "asapp/geometry/lifted.h"
 #include "asapp/geometry/stiefel.h"
@@ -13,6 +14,7 @@
 #include "asapp/graph/partition.h"
 #include "asapp/problem/lifted_problem.h"
 #include "asapp/problem/local_problem.h"
+#include "asapp/problem/sparse_product.h"
 #include "asapp/solver/local_gradient_step.h"
 #include "testing/test_util.h"
 
@@ -106,41 +108,58 @@ TEST_P(LocalStepTest, DecreasesTheCostFromTheInitialEstimate) {
   }
 }
 
-// The safeguard's first trial follows the accepted steps: after a backtracked step the next
-// starts at the step accepted, after one accepted at once at twice it (never above gamma).
-// Robot 0 of two, its neighbour's separators fixed at the lifted initial estimate.
-TEST_P(LocalStepTest, SafeguardStartsFromTheLastAcceptedStep) {
+// The safeguard's first trial: the constant step for plain gradient steps; for preconditioned
+// ones min(step, gamma*), gamma* = <grad, eta> / (2 <eta, eta Q_aa>) minimising the cost along
+// the straight line (here from the test's own dense products), except right after an update
+// that took the full step at once. Robot 0 of two, its neighbour's separators fixed at the
+// lifted initial estimate; step options far too long, then short enough to be taken whole.
+TEST_P(LocalStepTest, SafeguardStartsAtTheLineMinimiser) {
   const auto [file, precondition] = GetParam();
   const PoseGraph graph = ReadG2o(testing::DataPath(file));
+  const int d = graph.dim();
   const RobotView view = MakeRobotView(graph, PartitionContiguous(graph.num_poses(), 2), 0);
   const LocalProblem local(view);
-  LocalStepOptions options;
-  options.precondition = precondition;
-  options.step = precondition ? 4.0 : 1.0;  // far too long: the first update must backtrack
-  LocalGradientStepper stepper;
-  ASSERT_TRUE(stepper.Initialize(local, options, nullptr));
-  std::mt19937 rng(9);
-  Poses neighbours;
-  for (std::size_t i : view.neighbour_poses) neighbours.push_back(graph.initial_estimate()[i]);
-  const Matrix Xhat = LiftPoses(neighbours, RandomStiefel(5, graph.dim(), rng));
-  Matrix X = RandomLiftedPoint(5, graph.dim(), static_cast<Index>(view.own_poses.size()), rng);
-  const LocalStepResult first = stepper.Step(Xhat, &X);
-  ASSERT_GT(first.step, 0.0);
-  ASSERT_GE(first.backtracks, 2) << "step " << first.step;
-  int later_backtracks = 0;
-  double previous = first.step;
-  bool previous_at_once = false;
-  for (int k = 0; k < kSteps; ++k) {
-    const LocalStepResult r = stepper.Step(Xhat, &X);
-    ASSERT_GT(r.step, 0.0) << "update " << k;
-    const double start = previous_at_once ? std::min(options.step, 2.0 * previous) : previous;
-    EXPECT_DOUBLE_EQ(r.step, start * std::pow(0.5, r.backtracks)) << "update " << k;
-    later_backtracks += r.backtracks;
-    previous = r.step;
-    previous_at_once = r.backtracks == 0;
+  const Matrix Q = Matrix(local.Q_aa());
+  const std::vector<double> steps = precondition ? std::vector<double>{4.0, 0.01} : std::vector<double>{0.01, 1e-5};
+  for (std::size_t case_index = 0; case_index < steps.size(); ++case_index) {
+    const double step = steps[case_index];
+    const bool long_step = case_index == 0;
+    SCOPED_TRACE("step " + std::to_string(step));
+    LocalStepOptions options;
+    options.precondition = precondition;
+    options.step = step;
+    LocalGradientStepper stepper;
+    ASSERT_TRUE(stepper.Initialize(local, options, nullptr));
+    std::mt19937 rng(9);
+    Poses neighbours;
+    for (std::size_t i : view.neighbour_poses) neighbours.push_back(graph.initial_estimate()[i]);
+    const Matrix Xhat = LiftPoses(neighbours, RandomStiefel(5, d, rng));
+    Matrix X = RandomLiftedPoint(5, d, static_cast<Index>(view.own_poses.size()), rng);
+    const Matrix A = Q + options.precond_delta_relative * Q.diagonal().maxCoeff() * Matrix::Identity(Q.rows(), Q.cols());
+    int backtracks = 0, held = 0;
+    bool full_step_held = false;
+    for (int k = 0; k < kSteps; ++k) {
+      const Matrix grad = DenseProject(X, 2.0 * (X * Q + Xhat * Matrix(local.Q_as()).transpose()), d);
+      const Matrix eta = precondition ? DenseProject(X, grad * A.inverse(), d) : grad;
+      const double curvature = eta.cwiseProduct(eta * Q).sum();
+      EXPECT_NEAR(QuadraticForm(eta, local.Q_aa()), curvature, 1e-9 * (eta * Q).norm() * eta.norm());
+      const double line_min = grad.cwiseProduct(eta).sum() / (2.0 * curvature);
+      const double start = precondition && !full_step_held ? std::min(step, line_min) : step;
+      const LocalStepResult r = stepper.Step(Xhat, &X);
+      if (r.gradnorm < 1e-6) break;  // converged: no decrease left above rounding
+      ASSERT_GT(r.step, 0.0) << "update " << k;
+      EXPECT_NEAR(r.step, start * std::pow(0.5, r.backtracks), 1e-9 * start) << "update " << k;
+      backtracks += r.backtracks;
+      full_step_held = r.backtracks == 0 && r.step == step;
+      held += full_step_held ? 1 : 0;
+    }
+    if (long_step && precondition) {
+      EXPECT_LE(backtracks, kSteps / 4) << "the line minimiser is mostly taken at once";
+    }
+    if (!long_step) {
+      EXPECT_GT(held, kSteps / 2) << "a short step is taken whole";
+    }
   }
-  // Starting from gamma every time would repeat at least the first update's failed trials.
-  EXPECT_LT(later_backtracks, kSteps * first.backtracks / 2);
 }
 
 INSTANTIATE_TEST_SUITE_P(TinyGraphs, LocalStepTest,

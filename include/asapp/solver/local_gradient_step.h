@@ -14,12 +14,14 @@
 /// g_a(X') <= g_a(X) - c gamma <grad, eta> (Armijo). This is purely local (no message, no
 /// waiting) and keeps a constant step whenever the step is safe; it is what lets one default step
 /// work across graphs: on data/sim5 the plain rule diverged for gamma >= 0.1 with delta = 1e-6.
-/// The first trial is not always gamma: after a step accepted at its first trial the next one
-/// starts at twice that step (never above gamma), after a backtracked one at the step accepted.
-/// The accepted step is then the same as when starting from gamma whenever the acceptable step
-/// stays put, without the trials that fail every time: on sphere2500 (5 robots, gamma 0.5)
-/// almost every update was accepted only at gamma/4 or gamma/8, two to three failed trials of a
-/// retraction and a sparse product each.
+/// Preconditioned, the first trial is min(gamma, gamma*), gamma* the minimiser of the local
+/// cost's exact quadratic along the straight line X - gamma eta (one more pass over Q_aa, no
+/// product stored), except right after an update that took gamma at its first trial (then gamma
+/// again, with no extra pass). The projection onto the tangent space spoils the preconditioner's
+/// Newton scaling: on sphere2500 (5 robots, gamma 0.5) almost every update was accepted only at
+/// gamma/4 or gamma/8, after two to three failed trials of a retraction and a sparse product
+/// each (sim, to gradnorm 1e-2: 15,555 trials for 4,879 updates); with gamma* 4,879 trials for
+/// 4,879 updates. CSAIL keeps taking gamma whole (the same 43,534 updates to 1e-3).
 ///
 /// delta = precond_delta_relative * max diag(Q_aa): Q_aa is positive definite whenever the robot has
 /// a shared edge (the neighbours' poses anchor it), and positive semidefinite with the global
@@ -98,7 +100,7 @@ class LocalGradientStepper {
   SparseMatrix Q_sa_;
   Matrix AX_, BX_, rgrad_, direction_, trial_, trial_Q_;
   bool product_valid_ = false;  // AX_ == X_a Q_aa for the X_a that the last Step returned
-  double first_trial_ = 0.0;    // the safeguard's first trial step (0: options_.step)
+  bool full_step_held_ = false;  // the last Step was accepted at the full step, first trial
 };
 
 }  // namespace asapp
