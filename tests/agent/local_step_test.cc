@@ -12,7 +12,6 @@
 #include "asapp/geometry/stiefel.h"
 #include "asapp/graph/g2o_io.h"
 #include "asapp/graph/partition.h"
-#include "asapp/problem/lifted_problem.h"
 #include "asapp/problem/local_problem.h"
 #include "asapp/problem/sparse_product.h"
 #include "asapp/solver/local_gradient_step.h"
@@ -85,27 +84,39 @@ TEST_P(LocalStepTest, MatchesDenseReferenceForOneRobot) {
   EXPECT_LE(LiftedStiefelError(X, graph.dim()), 1e-12);
 }
 
+// The safeguard never raises the local cost and does make progress. Robot 0 of two, its
+// neighbour's separators fixed at the lifted initial estimate (a single robot's preconditioned
+// steps are all rejected on tiny_2d: its Q_aa is singular along the gauge, so that case would test
+// nothing).
 TEST_P(LocalStepTest, DecreasesTheCostFromTheInitialEstimate) {
   const auto [file, precondition] = GetParam();
   const PoseGraph graph = ReadG2o(testing::DataPath(file));
-  const Partition partition = PartitionContiguous(graph.num_poses(), 1);
-  const LocalProblem local(MakeRobotView(graph, partition, 0));
-  const LiftedProblem problem(graph);
+  const RobotView view = MakeRobotView(graph, PartitionContiguous(graph.num_poses(), 2), 0);
+  const LocalProblem local(view);
   LocalStepOptions options;
   options.precondition = precondition;
   options.step = precondition ? 0.2 : 1e-4;
   LocalGradientStepper stepper;
   ASSERT_TRUE(stepper.Initialize(local, options, nullptr));
   std::mt19937 rng(9);
-  Matrix X = LiftPoses(graph.initial_estimate(), RandomStiefel(5, graph.dim(), rng));
-  double previous = problem.Cost(X);
-  const Matrix none(5, 0);
+  const Matrix lift = RandomStiefel(5, graph.dim(), rng);
+  Poses own, neighbours;
+  for (std::size_t i : view.own_poses) own.push_back(graph.initial_estimate()[i]);
+  for (std::size_t i : view.neighbour_poses) neighbours.push_back(graph.initial_estimate()[i]);
+  const Matrix Xhat = LiftPoses(neighbours, lift);
+  Matrix X = LiftPoses(own, lift);
+  const double initial = local.Cost(X, Xhat);
+  double previous = initial;
+  int accepted = 0;
   for (int k = 0; k < kSteps; ++k) {
-    stepper.Step(none, &X);
-    const double cost = problem.Cost(X);
-    EXPECT_LE(cost, previous + 1e-12) << "step " << k;
+    const LocalStepResult r = stepper.Step(Xhat, &X);
+    const double cost = local.Cost(X, Xhat);
+    EXPECT_LE(cost, previous + 1e-12 * std::abs(previous)) << "step " << k;
+    accepted += r.step > 0.0 ? 1 : 0;
     previous = cost;
   }
+  EXPECT_GE(accepted, kSteps / 2);
+  EXPECT_LT(previous, initial - 1e-6 * std::abs(initial)) << "no progress from " << initial;
 }
 
 // The safeguard's first trial: the constant step for plain gradient steps; for preconditioned
