@@ -1,5 +1,7 @@
 #include "asapp/problem/sparse_product.h"
 
+#include <type_traits>
+
 #include "asapp/common/check.h"
 
 namespace asapp {
@@ -45,34 +47,33 @@ double QuadraticFormImpl(const Matrix& V, const SparseMatrix& Q) {
   return total;
 }
 
+// kernel(std::integral_constant<int, R>{}) with R = r for the lifted ranks 2..6, else Dynamic.
+template <typename Kernel>
+decltype(auto) WithRowCount(Index r, Kernel&& kernel) {
+  switch (r) {
+    case 2: return kernel(std::integral_constant<int, 2>{});
+    case 3: return kernel(std::integral_constant<int, 3>{});
+    case 4: return kernel(std::integral_constant<int, 4>{});
+    case 5: return kernel(std::integral_constant<int, 5>{});
+    case 6: return kernel(std::integral_constant<int, 6>{});
+    default: return kernel(std::integral_constant<int, Dynamic>{});
+  }
+}
+
 }  // namespace
 
 double QuadraticForm(const Matrix& V, const SparseMatrix& Q) {
   ASAPP_CHECK(V.cols() == Q.rows() && Q.rows() == Q.cols())
       << "tr(V Q V^T): V has " << V.cols() << " columns, Q is " << Q.rows() << "x" << Q.cols();
   ASAPP_CHECK(Q.isCompressed()) << "Q must be compressed";
-  switch (V.rows()) {
-    case 2: return QuadraticFormImpl<2>(V, Q);
-    case 3: return QuadraticFormImpl<3>(V, Q);
-    case 4: return QuadraticFormImpl<4>(V, Q);
-    case 5: return QuadraticFormImpl<5>(V, Q);
-    case 6: return QuadraticFormImpl<6>(V, Q);
-    default: return QuadraticFormImpl<Dynamic>(V, Q);
-  }
+  return WithRowCount(V.rows(), [&](auto rows) { return QuadraticFormImpl<decltype(rows)::value>(V, Q); });
 }
 
 void MultiplyRight(const Matrix& V, const SparseMatrix& Q, Matrix* out) {
   ASAPP_CHECK(V.cols() == Q.rows()) << "V Q: V has " << V.cols() << " columns, Q is " << Q.rows() << "x" << Q.cols();
   ASAPP_CHECK(Q.isCompressed()) << "Q must be compressed";
   if (out->rows() != V.rows() || out->cols() != Q.cols()) out->resize(V.rows(), Q.cols());
-  switch (V.rows()) {
-    case 2: return MultiplyRightImpl<2>(V, Q, out);
-    case 3: return MultiplyRightImpl<3>(V, Q, out);
-    case 4: return MultiplyRightImpl<4>(V, Q, out);
-    case 5: return MultiplyRightImpl<5>(V, Q, out);
-    case 6: return MultiplyRightImpl<6>(V, Q, out);
-    default: return MultiplyRightImpl<Dynamic>(V, Q, out);
-  }
+  WithRowCount(V.rows(), [&](auto rows) { MultiplyRightImpl<decltype(rows)::value>(V, Q, out); });
 }
 
 }  // namespace asapp
