@@ -39,6 +39,8 @@ struct RawG2o {
   std::size_t num_lines = 0;
   std::map<std::uint64_t, RawVertex> vertices;
   std::vector<RawEdge> edges;
+  std::size_t indefinite_information = 0;  // edges whose full information matrix is not PD
+  std::size_t first_indefinite_line = 0;
 };
 
 /// One data line split into whitespace-separated fields, with conversion helpers that throw
@@ -97,13 +99,30 @@ class LineParser {
       for (int c = r; c < size; ++c) {
         I(r, c) = I(c, r) = Number(k++, "an information matrix entry");
       }
-    Eigen::LLT<Matrix> llt(I);
+    return I;
+  }
+
+  /// The block of an information matrix that a weight is computed from must be positive
+  /// definite (the cost uses the rotation and translation blocks only; docs/ARCHITECTURE.md).
+  void RequirePositiveDefinite(const Matrix& block, const char* which) const {
+    Eigen::LLT<Matrix> llt(block);
     if (llt.info() != Eigen::Success) {
       std::ostringstream found;
-      found << "eigenvalues " << Eigen::SelfAdjointEigenSolver<Matrix>(I).eigenvalues().transpose();
-      throw ParseError(path_, line_, "a symmetric positive definite information matrix", found.str());
+      found << "eigenvalues " << Eigen::SelfAdjointEigenSolver<Matrix>(block).eigenvalues().transpose();
+      throw ParseError(path_, line_, std::string("a positive definite ") + which + " block of the information matrix",
+                       found.str());
     }
-    return I;
+  }
+
+  /// kappa or tau: finite and positive (a block can pass the Cholesky test and still give 0 or
+  /// inf, e.g. with denormal entries).
+  double Weight(double w, const char* which) const {
+    if (!(w > 0.0) || !std::isfinite(w)) {
+      std::ostringstream found;
+      found << which << " = " << w;
+      throw ParseError(path_, line_, std::string("an information matrix giving a finite positive ") + which, found.str());
+    }
+    return w;
   }
 
   [[noreturn]] void Fail(const std::string& expected, const std::string& found) const {
@@ -164,20 +183,31 @@ void ParseEdge(RawG2o& raw, const LineParser& p, const std::vector<std::string>&
   if (e.from == e.to) p.Fail("an edge between two different vertices", f[1] + " " + f[2]);
   RelativeMeasurement& m = e.m;
   m.line = line;
+  Matrix I;
   if (d == 2) {
     m.t = Vector(2);
     m.t << p.Number(3, "dx"), p.Number(4, "dy");
     m.R = Rotation2D(p.Number(5, "dtheta"));
-    const Matrix I = p.UpperTriangle(6, 3);
-    m.kappa = I(2, 2);
-    m.tau = 2.0 / I.topLeftCorner(2, 2).inverse().trace();
+    I = p.UpperTriangle(6, 3);
+    p.RequirePositiveDefinite(I.topLeftCorner(2, 2), "translation");
+    p.RequirePositiveDefinite(I.bottomRightCorner(1, 1), "rotation");
+    m.kappa = p.Weight(I(2, 2), "kappa");
+    m.tau = p.Weight(2.0 / I.topLeftCorner(2, 2).inverse().trace(), "tau");
   } else {
     m.t = Vector(3);
     m.t << p.Number(3, "dx"), p.Number(4, "dy"), p.Number(5, "dz");
     m.R = RotationFromQuaternion(p.Quaternion(6));
-    const Matrix I = p.UpperTriangle(10, 6);
-    m.tau = 3.0 / I.topLeftCorner(3, 3).inverse().trace();
-    m.kappa = 3.0 / (2.0 * I.bottomRightCorner(3, 3).inverse().trace());
+    I = p.UpperTriangle(10, 6);
+    p.RequirePositiveDefinite(I.topLeftCorner(3, 3), "translation");
+    p.RequirePositiveDefinite(I.bottomRightCorner(3, 3), "rotation");
+    m.tau = p.Weight(3.0 / I.topLeftCorner(3, 3).inverse().trace(), "tau");
+    m.kappa = p.Weight(3.0 / (2.0 * I.bottomRightCorner(3, 3).inverse().trace()), "kappa");
+  }
+  // The whole matrix need not be positive definite (cross terms are not part of the cost): count
+  // such edges for one warning per file.
+  if (Eigen::LLT<Matrix>(I).info() != Eigen::Success) {
+    if (raw.indefinite_information == 0) raw.first_indefinite_line = line;
+    ++raw.indefinite_information;
   }
   raw.edges.push_back(std::move(e));
 }
@@ -211,6 +241,14 @@ RawG2o ParseRaw(std::istream& in, const std::string& path, const G2oReadOptions&
   }
   if (in.bad()) throw ParseError(path, line, "a readable file", "a read error");
   raw.num_lines = line;
+  if (raw.indefinite_information > 0) {
+    const std::string msg = path + ":" + std::to_string(raw.first_indefinite_line) + ": warning: " +
+                            std::to_string(raw.indefinite_information) + " of " + std::to_string(raw.edges.size()) +
+                            " edges have an information matrix that is not positive definite (first at this line); "
+                            "their rotation and translation blocks are, and only those blocks give the weights "
+                            "(kappa, tau), so the cross terms are ignored";
+    if (options.warn) options.warn(msg); else Log(LogLevel::kSummary, msg);
+  }
   return raw;
 }
 

@@ -130,16 +130,59 @@ TEST(ReadG2o, UnknownTagIsSkippedWithWarningWhenAllowed) {
   EXPECT_THAT(warnings[0], HasSubstr("PARAMS_SE3OFFSET"));
 }
 
-TEST(ReadG2o, InformationMatrixNotPositiveDefiniteIsRejected) {
+TEST(ReadG2o, TranslationBlockNotPositiveDefiniteIsRejected) {
   // [[1, 2], [2, 1]] has eigenvalues -1 and 3.
   EXPECT_THAT(ReadError(kEdge2 + "\nEDGE_SE2 1 2 1 0 0 1 2 0 1 0 1\n"),
-              StartsWith("name.g2o:2: expected a symmetric positive definite information matrix, found "
-                         "'eigenvalues"));
+              StartsWith("name.g2o:2: expected a positive definite translation block of the information matrix, "
+                         "found 'eigenvalues"));
 }
 
-TEST(ReadG2o, SingularInformationMatrixIsRejected) {
+TEST(ReadG2o, SingularRotationBlockIsRejected) {
   EXPECT_THAT(ReadError("EDGE_SE2 0 1 1 0 0 1 0 0 1 0 0\n"),
-              StartsWith("name.g2o:1: expected a symmetric positive definite information matrix"));
+              StartsWith("name.g2o:1: expected a positive definite rotation block of the information matrix"));
+  // 3D: the rotation block (the last three rows) diag(1, 1, -1).
+  EXPECT_THAT(ReadError(kEdge3 + "\nEDGE_SE3:QUAT 1 2 1 0 0 0 0 0 1 1 0 0 0 0 0 1 0 0 0 0 1 0 0 0 1 0 0 1 0 -1\n"),
+              StartsWith("name.g2o:2: expected a positive definite rotation block of the information matrix"));
+}
+
+TEST(ReadG2o, DenormalInformationIsRejectedAsANonFiniteWeight) {
+  // The 3x3 block passes a Cholesky test, but tau = 3 / tr(inv) = 3 / inf = 0.
+  EXPECT_THAT(ReadError("EDGE_SE3:QUAT 0 1 1 0 0 0 0 0 1 1e-320 0 0 0 0 0 1e-320 0 0 0 0 1e-320 0 0 0 1 0 0 1 0 1\n"),
+              StartsWith("name.g2o:1: expected an information matrix giving a finite positive tau, found 'tau = "));
+}
+
+// Cross terms between translation and rotation can make the whole matrix indefinite while both
+// blocks are positive definite: accepted, the weights come from the blocks, one warning per file
+// with the count and the first line.
+TEST(ReadG2o, IndefiniteCrossTermsAreAcceptedWithOneWarning) {
+  // Translation block 4 I, rotation block 9 I; off-diagonal t-r terms 10 > sqrt(4 * 9).
+  const std::string coupled3 = "4 0 0 10 0 0 4 0 0 10 0 4 0 0 10 9 0 0 9 0 9";
+  const std::string plain3 = "4 0 0 0 0 0 4 0 0 0 0 4 0 0 0 9 0 0 9 0 9";
+  std::vector<std::string> warnings;
+  G2oReadOptions options;
+  options.warn = [&warnings](const std::string& w) { warnings.push_back(w); };
+  const PoseGraph coupled = Read(kEdge3 + "\nEDGE_SE3:QUAT 1 2 1 0 0 0 0 0 1 " + coupled3 +
+                                     "\nEDGE_SE3:QUAT 2 3 1 0 0 0 0 0 1 " + coupled3 + "\n",
+                                 options);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_THAT(warnings[0], StartsWith("name.g2o:2: warning: 2 of 3 edges have an information matrix that is not positive definite"));
+  const PoseGraph plain = Read(kEdge3 + "\nEDGE_SE3:QUAT 1 2 1 0 0 0 0 0 1 " + plain3 +
+                               "\nEDGE_SE3:QUAT 2 3 1 0 0 0 0 0 1 " + plain3 + "\n",
+                               options);
+  EXPECT_EQ(warnings.size(), 1u) << "a positive definite file warns about nothing";
+  for (std::size_t e = 0; e < 3; ++e) {
+    EXPECT_EQ(coupled.measurements()[e].kappa, plain.measurements()[e].kappa) << "edge " << e;
+    EXPECT_EQ(coupled.measurements()[e].tau, plain.measurements()[e].tau) << "edge " << e;
+  }
+  EXPECT_NEAR(coupled.measurements()[1].tau, 4.0, kTolerance);        // 3 / tr(I / 4)
+  EXPECT_NEAR(coupled.measurements()[1].kappa, 4.5, kTolerance);      // 3 / (2 tr(I / 9))
+  // 2D: [[1, 0, 3], [0, 1, 0], [3, 0, 1]] is indefinite; tau = 1, kappa = 1.
+  warnings.clear();
+  const PoseGraph g2 = Read(kEdge2 + "\nEDGE_SE2 1 2 1 0 0 1 0 3 1 0 1\n", options);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_THAT(warnings[0], StartsWith("name.g2o:2: warning: 1 of 2 edges"));
+  EXPECT_NEAR(g2.measurements()[1].tau, 1.0, kTolerance);
+  EXPECT_NEAR(g2.measurements()[1].kappa, 1.0, kTolerance);
 }
 
 TEST(ReadG2o, ZeroNormQuaternionIsRejected) {

@@ -8,6 +8,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
 #include <numeric>
 #include <random>
 
@@ -58,6 +62,42 @@ void ExpectCertifiedOptimum(const PoseGraph& graph, double pinned, const std::st
 TEST(SolveCertified, CertifiesTheBundledGraphs) {
   ExpectCertifiedOptimum(ReadG2o(testing::DataPath("tiny_2d.g2o")), kTiny2dOptimum, testing::TempDir());
   ExpectCertifiedOptimum(ReadG2o(testing::DataPath("tiny_3d.g2o")), kTiny3dOptimum, testing::TempDir());
+}
+
+// A file whose 6x6 information matrices are indefinite through large translation-rotation cross
+// terms (while both blocks are positive definite) certifies, with the f* its blocks give: the
+// pinned optimum of the same graph without the cross terms.
+TEST(SolveCertified, IndefiniteCrossTermsGiveTheOptimumOfTheBlocks) {
+  std::ifstream in(testing::DataPath("tiny_3d.g2o"));
+  std::ostringstream planted;
+  std::string line;
+  int edges = 0;
+  while (std::getline(in, line)) {
+    std::istringstream fields(line);
+    std::vector<std::string> f;
+    for (std::string w; fields >> w;) f.push_back(w);
+    if (!f.empty() && f[0] == "EDGE_SE3:QUAT") {
+      ASSERT_EQ(f.size(), 31u) << line;
+      // Upper-triangle entries (0,3), (1,4), (2,5) are fields 13, 19, 24; blocks are 100 I and 400 I,
+      // so a cross term of 300 > sqrt(100 * 400) makes the matrix indefinite.
+      for (int k : {13, 19, 24}) f[k] = (edges % 2 == 0) ? "300" : "-250";
+      ++edges;
+      for (std::size_t k = 0; k < f.size(); ++k) planted << (k ? " " : "") << f[k];
+      planted << "\n";
+    } else {
+      planted << line << "\n";
+    }
+  }
+  ASSERT_GT(edges, 0);
+  std::vector<std::string> warnings;
+  G2oReadOptions read;
+  read.warn = [&warnings](const std::string& w) { warnings.push_back(w); };
+  std::istringstream planted_in(planted.str());
+  const PoseGraph graph = ReadG2o(planted_in, "planted.g2o", read);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find(std::to_string(edges) + " of " + std::to_string(edges) + " edges"), std::string::npos)
+      << warnings[0];
+  ExpectCertifiedOptimum(graph, kTiny3dOptimum, testing::TempDir());
 }
 
 TEST(SolveCertified, CertifiesAGenerated2DGraph) {

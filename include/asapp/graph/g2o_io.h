@@ -8,7 +8,10 @@
 /// - 3D, `EDGE_SE3:QUAT i j x y z qx qy qz qw` + the 21 upper-triangle entries of the 6 x 6
 ///   information (translation block first): kappa = 3 / (2 tr(inv(Omega_rot))),
 ///   tau = 3 / tr(inv(Omega_trans)).
-/// Quaternions are normalised. Blank lines and lines starting with '#' are skipped; `FIX` lines
+/// Only the translation and rotation blocks of the information matrix enter the cost, so those
+/// blocks must be positive definite (and give finite positive weights); cross terms between them
+/// are ignored, and a file where they make the whole matrix indefinite is read with one warning
+/// (file, count, first line). Quaternions are normalised. Blank lines and lines starting with '#' are skipped; `FIX` lines
 /// are accepted and ignored (asapp fixes the gauge itself). Every edge line is one measurement
 /// (duplicates are kept). VERTEX lines are optional and form the initial estimate.
 /// Every malformed input throws ParseError `path:line: expected X, found 'Y'`.
