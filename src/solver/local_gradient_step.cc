@@ -35,11 +35,23 @@ bool LocalGradientStepper::Initialize(const LocalProblem& problem, const LocalSt
   full_step_held_ = false;
   Q_sa_ = problem.Q_as().transpose();
   Q_sa_.makeCompressed();
+  // A robot with no neighbours (a team of one) has no separators to anchor its problem: its cost
+  // is invariant under the global gauge, and the preconditioner (Q_aa + delta I)^-1 scales the
+  // gauge's near-null directions by up to 1/delta, so the direction is mostly gauge and the
+  // safeguard shrinks the step to nothing. It then keeps its first pose fixed instead (see header).
+  anchor_columns_ = options.precondition && problem.num_neighbour_poses() == 0 && problem.num_own_poses() > 1
+                        ? problem.dim() + 1
+                        : 0;
   if (!options.precondition) return true;
   const SparseMatrix& Q = problem.Q_aa();
   const double delta = options.precond_delta_relative * Q.diagonal().maxCoeff();
   SparseMatrix A = Q;
   for (Index k = 0; k < A.rows(); ++k) A.coeffRef(k, k) += delta;
+  if (anchor_columns_ > 0) {
+    // Decouple the anchored pose: its rows and columns keep only their diagonal.
+    const Index anchor = anchor_columns_;
+    A.prune([anchor](Index row, Index col, double) { return row == col || (row >= anchor && col >= anchor); });
+  }
   return factor_.Factorize(A, message);
 }
 
@@ -84,6 +96,8 @@ LocalStepResult LocalGradientStepper::Step(const Matrix& Xhat_s, Matrix* X_a) {
   LocalStepResult result;
   result.gradnorm = ProjectedGradientNorm(*X_a, Xhat_s);
   if (options_.precondition) {
+    // Anchored: the fixed pose's gradient columns are dropped, so its direction columns are 0.
+    if (anchor_columns_ > 0) rgrad_.leftCols(anchor_columns_).setZero();
     factor_.SolveRight(rgrad_, &direction_);
     LiftedTangentProjectionInPlace(*X_a, &direction_, d);
   } else {

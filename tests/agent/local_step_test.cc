@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "asapp/geometry/lifted.h"
@@ -36,12 +38,22 @@ Matrix DenseProject(const Matrix& X, const Matrix& V, int d) {
 }
 
 /// Dense reference: one step X <- Retr_X(-gamma Proj_X(grad (Q + delta I)^{-1})), grad the
-/// projected 2 X Q, with the Stiefel blocks retracted by their polar factor (SVD).
-Matrix DenseStep(const Matrix& X, const Matrix& Q, double delta, double gamma, bool precondition, int d) {
-  const Matrix grad = DenseProject(X, 2.0 * X * Q, d);
-  const Matrix D = precondition
-                       ? DenseProject(X, grad * (Q + delta * Matrix::Identity(Q.rows(), Q.cols())).inverse(), d)
-                       : grad;
+/// projected 2 X Q, with the Stiefel blocks retracted by their polar factor (SVD). A robot without
+/// neighbours, preconditioned, holds its first pose: its gradient columns are dropped and its rows
+/// and columns of Q + delta I keep only their diagonal (`anchored`).
+Matrix DenseStep(const Matrix& X, const Matrix& Q, double delta, double gamma, bool precondition, int d,
+                 bool anchored = false) {
+  Matrix grad = DenseProject(X, 2.0 * X * Q, d);
+  Matrix A = Q + delta * Matrix::Identity(Q.rows(), Q.cols());
+  if (precondition && anchored) {
+    const Index a = d + 1, rest = Q.cols() - a;
+    grad.leftCols(a).setZero();
+    A.topRightCorner(a, rest).setZero();
+    A.bottomLeftCorner(rest, a).setZero();
+    const Vector diag = A.topLeftCorner(a, a).diagonal();
+    A.topLeftCorner(a, a) = diag.asDiagonal();
+  }
+  const Matrix D = precondition ? DenseProject(X, grad * A.inverse(), d) : grad;
   Matrix Z = X;
   for (Index k = 0; k < X.cols() / (d + 1); ++k) {
     const Index c = k * (d + 1);
@@ -78,16 +90,47 @@ TEST_P(LocalStepTest, MatchesDenseReferenceForOneRobot) {
   const Matrix none(5, 0);
   for (int k = 0; k < kSteps; ++k) {
     stepper.Step(none, &X);
-    X_ref = DenseStep(X_ref, Q, delta, options.step, precondition, graph.dim());
+    X_ref = DenseStep(X_ref, Q, delta, options.step, precondition, graph.dim(), /*anchored=*/true);
     ASSERT_LE((X - X_ref).norm(), kIterateTolerance * X_ref.norm()) << "step " << k;
   }
   EXPECT_LE(LiftedStiefelError(X, graph.dim()), 1e-12);
 }
 
+// A team of one converges like a centralized local search: from its own odometry chain, the
+// preconditioned safeguarded step (0.5) reaches the certified optimum of the bundled graphs
+// (pinned in tests/solver/certifying_solver_test.cc), with its first pose held. Without the
+// anchor the preconditioned direction was mostly gauge and tiny_2d stalled at gradnorm ~2.
+TEST(LocalStepAlone, ATeamOfOneReachesTheCertifiedOptimum) {
+  const std::vector<std::pair<std::string, double>> cases = {{"tiny_2d.g2o", 0.484927945417171},
+                                                             {"tiny_3d.g2o", 5.35349610672869}};
+  for (const auto& [file, f_star] : cases) {
+    SCOPED_TRACE(file);
+    const PoseGraph graph = ReadG2o(testing::DataPath(file));
+    const RobotView view = MakeRobotView(graph, PartitionContiguous(graph.num_poses(), 1), 0);
+    const LocalProblem local(view);
+    LocalStepOptions options;
+    options.step = 0.5;
+    LocalGradientStepper stepper;
+    ASSERT_TRUE(stepper.Initialize(local, options, nullptr));
+    std::mt19937 rng(3);
+    const Matrix lift = RandomStiefel(5, graph.dim(), rng);
+    Matrix X = LiftPoses(graph.initial_estimate(), lift);
+    const Matrix first_pose = X.leftCols(graph.dim() + 1);
+    const Matrix none(5, 0);
+    double gradnorm = stepper.GradientNorm(X, none);
+    int updates = 0;
+    for (; updates < 1000 && gradnorm > 1e-5; ++updates) gradnorm = stepper.Step(none, &X).gradnorm;
+    // 1e-5 is ~1e-8 of the starting gradnorm (578 on tiny_2d); the safeguard's test stops the
+    // iterate near 1e-6, at the rounding of the local cost change.
+    EXPECT_LE(gradnorm, 1e-5) << "after " << updates << " updates";
+    EXPECT_LT(updates, 100);
+    EXPECT_NEAR(local.Cost(X, none), f_star, 1e-9 * f_star);
+    EXPECT_LE((X.leftCols(graph.dim() + 1) - first_pose).norm(), 1e-12) << "the anchor moved";
+  }
+}
+
 // The safeguard never raises the local cost and does make progress. Robot 0 of two, its
-// neighbour's separators fixed at the lifted initial estimate (a single robot's preconditioned
-// steps are all rejected on tiny_2d: its Q_aa is singular along the gauge, so that case would test
-// nothing).
+// neighbour's separators fixed at the lifted initial estimate.
 TEST_P(LocalStepTest, DecreasesTheCostFromTheInitialEstimate) {
   const auto [file, precondition] = GetParam();
   const PoseGraph graph = ReadG2o(testing::DataPath(file));

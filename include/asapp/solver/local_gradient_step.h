@@ -24,9 +24,15 @@
 /// 4,879 updates. CSAIL keeps taking gamma whole (the same 43,534 updates to 1e-3).
 ///
 /// delta = precond_delta_relative * max diag(Q_aa): Q_aa is positive definite whenever the robot has
-/// a shared edge (the neighbours' poses anchor it), and positive semidefinite with the global
-/// translation in its null space otherwise (a single robot); the gradient never has a component
-/// along that null space, so a small delta only guards the factorization.
+/// a shared edge (the neighbours' poses anchor it). A robot without neighbours (a team of one)
+/// has the whole problem, whose cost is invariant under a global rotation and translation: Q_aa
+/// is singular along the translation and nearly so along the rotation gauge, and the
+/// preconditioned direction is dominated by those directions (on data/tiny_2d.g2o the iterate
+/// stalled at gradnorm 2 after 5,000 updates). Such a robot, preconditioned, keeps its first
+/// pose fixed: that pose's gradient columns are dropped and its rows and columns of
+/// Q_aa + delta I keep only their diagonal. The anchored problem has the same critical points up
+/// to the gauge: its gradient with respect to the fixed pose vanishes wherever the others'
+/// does (the cost's invariance under the gauge), so the reported gradnorm is the full one.
 ///
 /// After Initialize, Step performs no heap allocation (buffers are kept between calls).
 #ifndef ASAPP_SOLVER_LOCAL_GRADIENT_STEP_H_
@@ -101,6 +107,7 @@ class LocalGradientStepper {
   Matrix AX_, BX_, rgrad_, direction_, trial_, trial_Q_;
   bool product_valid_ = false;  // AX_ == X_a Q_aa for the X_a that the last Step returned
   bool full_step_held_ = false;  // the last Step was accepted at the full step, first trial
+  Index anchor_columns_ = 0;     // d + 1 when the first pose is held fixed (no neighbours), else 0
 };
 
 }  // namespace asapp
