@@ -66,7 +66,7 @@ std::string DescribeRun(const BenchRun& run) {
     << ", local " << LocalSolverName(o.local_solver);
   if (o.local_solver == LocalSolver::kTrustRegion) s << " (" << o.rtr_iterations << " RTR iterations per update)";
   s << ", step " << (o.step ? Fmt(*o.step) : std::string("auto")) << (o.precondition ? ", preconditioned" : ", no preconditioner")
-    << ", rate " << Fmt(o.rate_hz) << " Hz, comm-period " << Fmt(o.comm_period) << " s, latency " << Fmt(o.latency)
+    << ", rate " << Fmt(o.Rate()) << " Hz, comm-period " << Fmt(o.comm_period) << " s, latency " << Fmt(o.latency)
     << " s, init " << InitMethodName(o.init) << ", " << o.robots << " robots, rank " << o.rank << ", "
     << Fmt(o.time_limit) << " s";
   if (run.kind != BenchKind::kAsync) {

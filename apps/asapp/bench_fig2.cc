@@ -126,7 +126,7 @@ int Report(const std::string& figure, const ScenarioOptions& o, const Scenario& 
     for (double t : times) {
       const TraceSample* x = SampleAt(b.result, t);
       csv << b.run.name << ',' << BenchKindName(b.run.kind) << ',' << LocalSolverName(op.local_solver) << ','
-          << (op.step ? Fmt(*op.step, "%.6g") : "auto") << ',' << (op.precondition ? 1 : 0) << ',' << Fmt(op.rate_hz, "%g")
+          << (op.step ? Fmt(*op.step, "%.6g") : "auto") << ',' << (op.precondition ? 1 : 0) << ',' << Fmt(op.Rate(), "%g")
           << ',' << Fmt(op.comm_period, "%g") << ',' << Fmt(round_s, "%g") << ',' << Fmt(t, "%g") << ','
           << Fmt(x->lifted_cost - sc.f_star, "%.10g") << ',' << Fmt(x->gradnorm, "%.10g") << ','
           << Fmt(b.result.cost - sc.f_star, "%.10g") << ',' << Fmt(b.result.gradnorm, "%.10g") << ','

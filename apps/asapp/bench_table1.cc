@@ -101,7 +101,7 @@ std::string CsvRow(const Row& r, const DatasetFacts& f) {
   std::ostringstream s;
   s << d.key << ',' << r.setting << ',' << (r.outcome.run.kind == BenchKind::kAsync ? "sim" : BenchKindName(r.outcome.run.kind))
     << ',' << f.poses << ',' << f.edges << ',' << (op.step ? Fmt(*op.step, "%g") : "auto") << ',' << (op.precondition ? 1 : 0)
-    << ',' << LocalSolverName(op.local_solver) << ',' << Fmt(op.rate_hz, "%g") << ',' << Fmt(op.comm_period, "%g") << ','
+    << ',' << LocalSolverName(op.local_solver) << ',' << Fmt(op.Rate(), "%g") << ',' << Fmt(op.comm_period, "%g") << ','
     << (r.outcome.run.kind == BenchKind::kAsync ? "" : Fmt(SyncRoundSeconds(r.outcome.run.sync, op), "%g")) << ','
     << x.init << ',' << Fmt(x.initial_lifted_cost - f.f_star, "%.8g") << ',' << Fmt(gap, "%.8g") << ','
     << Fmt(0.5 * gap, "%.8g") << ',' << Fmt(x.lifted_cost - f.f_star, "%.8g") << ',' << Fmt(x.gradnorm, "%.8g") << ','
@@ -123,7 +123,7 @@ std::string MdRow(const Row& r, const DatasetFacts& f) {
     << f.edges << " | " << (op.step ? Fmt(*op.step, "%g") : "auto") << (op.local_solver == LocalSolver::kTrustRegion ? " (RTR)" : "")
     << " | " << Fmt(x.initial_lifted_cost - f.f_star, "%.1f") << " | " << Fmt(gap, "%.3g") << " (" << Fmt(0.5 * gap, "%.3g")
     << ") | " << Fmt(x.gradnorm, "%.3g") << " | " << Fmt(r.errors.rotation_rmse_deg, "%.3g") << " | "
-    << Fmt(r.errors.translation_rmse_m, "%.3g") << " | " << Fmt(op.rate_hz, "%g") << " | " << x.init << " | "
+    << Fmt(r.errors.translation_rmse_m, "%.3g") << " | " << Fmt(op.Rate(), "%g") << " | " << x.init << " | "
     << RoundingName(x.rounding) << " | " << x.init_messages << " | "
     << (x.termination == TerminationReason::kConverged ? Fmt(x.seconds_optimize, "%.1f") : "-") << " |\n";
   return s.str();

@@ -1,5 +1,6 @@
 // `asapp solve GRAPH --robots N [options]`: the distributed ASAPP solve (INTERFACES.md).
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <iostream>
@@ -9,6 +10,7 @@
 #include "asapp/common/errors.h"
 #include "asapp/common/logging.h"
 #include "asapp/config.h"
+#include "asapp/engine/agent_setup.h"
 #include "asapp/engine/executors.h"
 #include "asapp/graph/g2o_io.h"
 #include "asapp/solver/certifying_solver.h"
@@ -27,7 +29,7 @@ extern "C" void OnSigint(int) { g_interrupted.store(true); }
 struct SolveCliOptions {
   std::string graph;
   std::string transport = "threads";
-  std::string init = "spanning-tree";
+  std::string init = "chordal";
   std::string initial;
   std::string step = "auto";
   std::string local_solver = "gradient";
@@ -75,11 +77,15 @@ SolveOptions Resolve(SolveCliOptions& o) {
   if (!init || *init == InitMethod::kWarmStart)
     throw InvalidInput("expected --init odometry, spanning-tree or chordal, found '" + o.init + "'");
   s.init = *init;
-  if (o.step != "auto") {
+  if (o.step == "auto") {
+    s.step_rule = StepRule::kAuto;
+  } else if (o.step == "theorem1") {
+    s.step_rule = StepRule::kTheorem1;
+  } else {
     char* end = nullptr;
     const double v = std::strtod(o.step.c_str(), &end);
-    if (o.step.empty() || end != o.step.c_str() + o.step.size() || !(v > 0.0))
-      throw InvalidInput("expected --step auto or a positive number, found '" + o.step + "'");
+    if (o.step.empty() || end != o.step.c_str() + o.step.size() || !(v > 0.0) || !std::isfinite(v))
+      throw InvalidInput("expected --step auto, theorem1 or a positive number, found '" + o.step + "'");
     s.step = v;
   }
   const auto local_solver = ParseLocalSolver(o.local_solver);
@@ -155,7 +161,7 @@ int RunSolve(SolveCliOptions& o) {
   WriteSolveOutputs(o.out, graph, partition, s_final, result, summary);
   {
     std::ostringstream tail;
-    tail << "step: " << (result.step_auto ? DescribeStep(result.step, result.step_inputs) : "gamma = " + std::to_string(result.step) + " (given)")
+    tail << "step: " << DescribeChosenStep(result)
          << "\ninit: " << result.init << ", " << result.init_rounds << " rounds, " << result.init_messages
          << " messages; factorize " << result.seconds_factorize << " s\nwrote " << o.out
          << "/{solution.g2o,robot_K.tum,trace.csv,summary.json}";
@@ -191,9 +197,14 @@ void RegisterSolveCommand(CLI::App& app, const GlobalOptions& /*global*/, Comman
       ->check(RobotGraphPathCheck());
   cmd->add_option("--straggle", o->straggle, "K:F slows robot K's updates by the factor F (tests, benchmarks)");
   cmd->add_option("--rank", o->solve.rank, "Relaxation rank r")->capture_default_str();
-  cmd->add_option("--init", o->init, "Initialisation: odometry, spanning-tree, chordal")->capture_default_str();
+  cmd->add_option("--init", o->init,
+                  "Initialisation: chordal (spanning tree, then the team's chordal relaxation), spanning-tree, odometry")
+      ->capture_default_str();
   cmd->add_option("--initial", o->initial, "Warm start from an estimate (g2o VERTEX lines)")->check(CLI::ExistingFile);
-  cmd->add_option("--step", o->step, "Step size, or auto (Theorem 1 bound)")->capture_default_str();
+  cmd->add_option("--step", o->step,
+                  "Step size: auto (0.5 preconditioned, 1/L plain; safeguarded: a robot halves a step that would raise "
+                  "its own local cost), theorem1 (the paper's delay-dependent bound, inputs printed), or a number")
+      ->capture_default_str();
   cmd->add_flag("--no-precond", o->no_precond, "Plain Riemannian gradient steps (no preconditioner)");
   cmd->add_flag("--no-safeguard", o->no_safeguard, "Never backtrack: the paper's constant step even if a robot's cost rises");
   cmd->add_option("--local-solver", o->local_solver,
@@ -201,7 +212,10 @@ void RegisterSolveCommand(CLI::App& app, const GlobalOptions& /*global*/, Comman
       ->capture_default_str();
   cmd->add_option("--rtr-iterations", o->solve.rtr_iterations, "Outer RTR iterations per tick with --local-solver rtr")
       ->capture_default_str();
-  cmd->add_option("--rate", o->solve.rate_hz, "Poisson clock rate per robot, Hz; 0 = as fast as possible")->capture_default_str();
+  cmd->add_option_function<double>(
+         "--rate", [o](const double& hz) { o->solve.rate_hz = hz; },
+         "Poisson clock rate per robot, Hz; 0 = as fast as possible [default: 0 on threads, mpi and lcm; 1000 "
+         "on sim, whose clock is virtual]");
   cmd->add_option("--comm-period", o->solve.comm_period, "Seconds between publications; 0 = every update")->capture_default_str();
   cmd->add_option("--latency", o->solve.latency, "Added in-flight latency of every message, s")->capture_default_str();
   cmd->add_option("--time-limit", o->solve.time_limit, "Stop after this many seconds (virtual for sim)")->capture_default_str();

@@ -62,7 +62,7 @@ nlohmann::json OwnSummary(const LcmRobotOutcome& o, const SolveOptions& s, const
   j["termination"] = TerminationName(r.termination);
   if (!r.message.empty()) j["message"] = r.message;
   j["step"] = JsonNumber(r.step);
-  j["step_rule"] = r.step_auto ? "auto (Theorem 1)" : "given";
+  j["step_rule"] = StepRuleName(r.step_rule);
   j["init"] = r.init;
   j["updates"] = t.updates;
   j["rate_hz"] = JsonNumber(r.rate_hz);

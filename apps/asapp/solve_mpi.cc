@@ -10,6 +10,7 @@
 #include "asapp/common/errors.h"
 #include "asapp/common/logging.h"
 #include "asapp/config.h"
+#include "asapp/engine/agent_setup.h"
 #include "asapp/graph/g2o_io.h"
 #include "asapp/solver/certifying_solver.h"
 #include "cli_common.h"
@@ -71,7 +72,7 @@ int Report(const MpiSolveRequest& q, const PoseGraph& graph, const SolveOptions&
   const Partition partition = PartitionGraph(graph, graph.HasSymbolKeys() ? 0 : s.robots);
   WriteSolveOutputs(q.out, graph, partition, s, result, summary);
   std::ostringstream tail;
-  tail << "step: " << (result.step_auto ? DescribeStep(result.step, result.step_inputs) : "gamma = " + std::to_string(result.step) + " (given)")
+  tail << "step: " << DescribeChosenStep(result)
        << "\nfactorize " << result.seconds_factorize << " s, init " << result.seconds_init << " s\nwrote " << q.out
        << "/{solution.g2o,robot_K.tum,trace.csv,summary.json}";
   Log(LogLevel::kSummary, tail.str());

@@ -77,7 +77,7 @@ nlohmann::json SolveSummaryJson(const PoseGraph& graph, const SolveOptions& opti
   j["initial_gradnorm"] = JsonNumber(r.initial_gradnorm);
   j["rounding"] = RoundingName(r.rounding);
   j["step"] = JsonNumber(r.step);
-  j["step_rule"] = r.step_auto ? "auto (Theorem 1)" : "given";
+  j["step_rule"] = StepRuleName(r.step_rule);
   j["step_inputs"] = {{"L", r.step_inputs.L}, {"alpha", r.step_inputs.alpha}, {"rho", r.step_inputs.rho},
                       {"B", r.step_inputs.B}, {"rate_hz", r.step_inputs.rate_hz}, {"window_s", r.step_inputs.window_s},
                       {"preconditioned", r.step_inputs.preconditioned}};
@@ -94,7 +94,7 @@ nlohmann::json SolveSummaryJson(const PoseGraph& graph, const SolveOptions& opti
                   {"optimize_wall", r.wall_seconds_optimize}};
   j["poses"] = graph.num_poses();
   j["edges"] = graph.num_measurements();
-  j["options"] = {{"robots", options.robots}, {"rank", options.rank}, {"rate_hz", options.rate_hz},
+  j["options"] = {{"robots", options.robots}, {"rank", options.rank}, {"rate_hz", options.Rate()},
                   {"comm_period", options.comm_period}, {"latency", options.latency}, {"time_limit", options.time_limit},
                   {"grad_tol", options.grad_tol}, {"precondition", options.precondition}, {"seed", options.seed}};
   nlohmann::json robots = nlohmann::json::array();

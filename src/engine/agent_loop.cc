@@ -18,7 +18,7 @@ void SleepFor(double seconds) {
 
 AgentLoopOptions LoopOptionsFrom(const SolveOptions& o, int robot, bool own_stop) {
   AgentLoopOptions l;
-  l.rate_hz = o.rate_hz;
+  l.rate_hz = o.Rate();
   l.comm_period = o.comm_period;
   l.status_period = o.status_period;
   l.time_limit = o.time_limit;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <random>
+#include <sstream>
 #include <thread>
 
 #include "asapp/agent/step_size.h"
@@ -27,13 +28,44 @@ void ChooseStep(const SolveOptions& options, const TeamStepFacts& facts, bool co
   in.preconditioned = options.precondition;
   in.alpha = 1.0;
   in.rho = facts.rho;
-  in.rate_hz = measured_rate_hz > 0.0 ? measured_rate_hz : options.rate_hz;
+  in.rate_hz = measured_rate_hz > 0.0 ? measured_rate_hz : options.Rate();
   in.window_s = options.comm_period + options.latency;
   in.B = DelayBound(facts.robots, in.rate_hz, in.window_s, concurrent);
   in.L = options.precondition ? 2.0 : 2.0 * facts.gershgorin_bound;
   result->step_inputs = in;
-  result->step_auto = !options.step.has_value();
-  result->step = options.step ? *options.step : TheoremOneStep(in);
+  if (options.step) {
+    result->step_rule = StepRule::kGiven;
+    result->step = *options.step;
+  } else if (options.step_rule == StepRule::kTheorem1 || !options.safeguard) {
+    // Without the safeguard nothing stops a long step from raising the cost: the bound.
+    result->step_rule = StepRule::kTheorem1;
+    result->step = TheoremOneStep(in);
+  } else {
+    result->step_rule = StepRule::kAuto;
+    // Preconditioned: a fraction of the Newton-scaled step (the preconditioned L is 2); plain:
+    // 1/L of the robots' own rows, the delay-free bound, which the safeguard backtracks from.
+    result->step = options.precondition ? kDefaultPreconditionedStep : 1.0 / in.L;
+  }
+}
+
+std::string DescribeChosenStep(const SolveResult& result) {
+  switch (result.step_rule) {
+    case StepRule::kTheorem1:
+      return DescribeStep(result.step, result.step_inputs);
+    case StepRule::kAuto: {
+      std::ostringstream ss;
+      if (result.step_inputs.preconditioned) {
+        ss << "gamma = " << result.step << " (auto: preconditioned, safeguarded; --step theorem1 for the Theorem 1 bound)";
+      } else {
+        ss << "gamma = 1/L = " << result.step << " (auto: plain gradient, safeguarded, L = " << result.step_inputs.L
+           << " [2 x Gershgorin bound of lambda_max(Q)])";
+      }
+      return ss.str();
+    }
+    case StepRule::kGiven:
+      break;
+  }
+  return "gamma = " + std::to_string(result.step) + " (given)";
 }
 
 double MeasureStepRate(const RobotView& view, const SolveOptions& options, double fallback) {

@@ -182,7 +182,7 @@ LcmRobotOutcome RunLcmRobot(const PoseGraph& graph, const SolveOptions& options,
   out.own_poses = view.own_poses;
   SolveResult& result = out.result;
   result.executor = ExecutorName(ExecutorKind::kLcm);
-  const double measured_rate = options.rate_hz == 0.0 ? MeasureStepRate(view, options, 1000.0) : 0.0;
+  const double measured_rate = options.Rate() == 0.0 ? MeasureStepRate(view, options, 1000.0) : 0.0;
   ChooseStep(options, layout.facts, /*concurrent=*/true, measured_rate, &result);
 
   LcmTransportOptions to;

@@ -206,7 +206,7 @@ SolveResult SolveMpi(MPI_Comm comm, const MpiSolveInput& input, const SolveOptio
   Matrix lift;
   {
     double local[3] = {static_cast<double>(view.neighbours.size()), LocalGershgorinBound(view),
-                       options.rate_hz == 0.0 ? CoreShare(size) * MeasureStepRate(view, options, 1000.0) : 0.0};
+                       options.Rate() == 0.0 ? CoreShare(size) * MeasureStepRate(view, options, 1000.0) : 0.0};
     double team[3] = {0, 0, 0};
     MpiCallLock lock;
     CheckMpi(MPI_Allreduce(local, team, 3, MPI_DOUBLE, MPI_MAX, comm), "MPI_Allreduce (step inputs)");

@@ -90,7 +90,7 @@ void RunSimulated(Team& team, const SolveOptions& options, const ProgressCallbac
                   const std::atomic<bool>* interrupt, SolveResult* result) {
   const int n = team.size();
   std::mt19937_64 rng(options.seed);
-  std::exponential_distribution<double> interval(options.rate_hz);
+  std::exponential_distribution<double> interval(options.Rate());
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   SimWorld world(team.NeighbourLists(), options.latency);
   std::vector<std::unique_ptr<Transport>> endpoints;

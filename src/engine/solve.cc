@@ -54,7 +54,7 @@ SolveResult SolveInProcess(const PoseGraph& graph, const SolveOptions& options, 
                        " (the graph's symbol keys name that many robots), found '" + std::to_string(options.robots) + "'");
   Team team(graph, partition, options, warm_start);
   const bool concurrent = options.executor == ExecutorKind::kThreads;
-  const double measured_rate = (concurrent && options.rate_hz == 0.0)
+  const double measured_rate = (concurrent && options.Rate() == 0.0)
                                    ? CoreShare(team.size()) * MeasureStepRate(team.views().front(), options, 1000.0)
                                    : 0.0;
   if (!team.Prepare(concurrent, measured_rate, &result)) return result;

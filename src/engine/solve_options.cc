@@ -18,6 +18,28 @@ std::string ExecutorName(ExecutorKind kind) {
   return "unknown";
 }
 
+std::string StepRuleName(StepRule rule) {
+  switch (rule) {
+    case StepRule::kAuto:
+      return "auto";
+    case StepRule::kTheorem1:
+      return "theorem1";
+    case StepRule::kGiven:
+      return "given";
+  }
+  return "unknown";
+}
+
+double DefaultRate(ExecutorKind executor) {
+  // Virtual time needs a clock (the paper's 1000 Hz). Real-time executors update as fast as they
+  // can: a clock only idles a core between updates. LCM too: what reaches the network is bounded
+  // by --lcm-min-interval (a robot's separator sets leave at most every 0.5 ms, a newer set
+  // replacing the held one), not by the update rate (docs/RESULTS.md "Defaults": CSAIL over 5
+  // processes to gradnorm 1e-2, 7.7 s at rate 0 against 18.1 s at 1000 Hz; 5.3 MB/s sent per robot
+  // against 2.3 MB/s).
+  return executor == ExecutorKind::kSim ? 1000.0 : 0.0;
+}
+
 std::optional<ExecutorKind> ParseExecutor(const std::string& name) {
   for (ExecutorKind k : {ExecutorKind::kSim, ExecutorKind::kThreads, ExecutorKind::kMpi, ExecutorKind::kLcm})
     if (ExecutorName(k) == name) return k;
@@ -40,8 +62,8 @@ bool SolveOptions::IsValid(std::string* error) const {
   if (rank < 2) return Fail(error, "--rank must be at least the pose dimension, got " + std::to_string(rank));
   if (step && !(*step > 0.0 && std::isfinite(*step))) return Fail(error, "--step must be positive");
   if (rtr_iterations < 1) return Fail(error, "--rtr-iterations must be at least 1, got " + std::to_string(rtr_iterations));
-  if (!NonNegativeFinite(rate_hz)) return Fail(error, "--rate must be >= 0");
-  if (executor == ExecutorKind::kSim && rate_hz == 0.0)
+  if (rate_hz && !NonNegativeFinite(*rate_hz)) return Fail(error, "--rate must be >= 0");
+  if (executor == ExecutorKind::kSim && Rate() == 0.0)
     return Fail(error, "--rate 0 (as fast as possible) has no meaning in virtual time: give --rate > 0 with --transport sim");
   if (!NonNegativeFinite(comm_period)) return Fail(error, "--comm-period must be >= 0");
   if (!NonNegativeFinite(latency)) return Fail(error, "--latency must be >= 0");
@@ -60,9 +82,9 @@ bool SolveOptions::IsValid(std::string* error) const {
 
 std::ostream& operator<<(std::ostream& os, const SolveOptions& o) {
   os << "transport " << ExecutorName(o.executor) << ", robots " << o.robots << ", rank " << o.rank << ", init "
-     << InitMethodName(o.init) << ", step " << (o.step ? std::to_string(*o.step) : std::string("auto"))
+     << InitMethodName(o.init) << ", step " << (o.step ? std::to_string(*o.step) : StepRuleName(o.step_rule))
      << (o.precondition ? ", preconditioned" : ", plain gradient") << (o.safeguard ? ", safeguarded" : "")
-     << (o.local_solver == LocalSolver::kTrustRegion ? ", local RTR x" + std::to_string(o.rtr_iterations) : std::string()) << ", rate " << o.rate_hz << " Hz, comm-period "
+     << (o.local_solver == LocalSolver::kTrustRegion ? ", local RTR x" + std::to_string(o.rtr_iterations) : std::string()) << ", rate " << o.Rate() << " Hz" << (o.rate_hz ? "" : " (default)") << ", comm-period "
      << o.comm_period << " s, latency " << o.latency << " s, time-limit " << o.time_limit << " s, grad-tol "
      << o.grad_tol << ", seed " << o.seed;
   return os;

@@ -122,13 +122,13 @@ bool SyncOptions::IsValid(std::string* error) const {
 
 double SyncRoundSeconds(const SyncOptions& sync, const SolveOptions& options) {
   if (sync.round_seconds > 0.0) return sync.round_seconds;
-  return std::max(1.0 / options.rate_hz, options.comm_period) + options.latency;
+  return std::max(1.0 / options.Rate(), options.comm_period) + options.latency;
 }
 
 int SyncUpdatesPerRound(const SyncOptions& sync, const SolveOptions& options) {
   if (sync.updates_per_round > 0) return sync.updates_per_round;
   const double compute_s = std::max(0.0, SyncRoundSeconds(sync, options) - options.latency);
-  return std::max(1, static_cast<int>(std::floor(compute_s * options.rate_hz + 1e-9)));
+  return std::max(1, static_cast<int>(std::floor(compute_s * options.Rate() + 1e-9)));
 }
 
 SolveResult SolveSynchronous(const PoseGraph& graph, const SolveOptions& options, const SyncOptions& sync,
@@ -138,7 +138,7 @@ SolveResult SolveSynchronous(const PoseGraph& graph, const SolveOptions& options
   result.executor = SyncSchemeName(sync.scheme);
   std::string error;
   if (!options.IsValid(&error) || !sync.IsValid(&error)) throw InvalidInput(error);
-  if (!(options.rate_hz > 0.0)) throw InvalidInput("a synchronous schedule needs --rate > 0 (its round clock)");
+  if (!(options.Rate() > 0.0)) throw InvalidInput("a synchronous schedule needs --rate > 0 (its round clock)");
   if (options.rank < graph.dim())
     throw InvalidInput("expected --rank >= " + std::to_string(graph.dim()) + ", found '" + std::to_string(options.rank) + "'");
   const Partition partition = PartitionGraph(graph, graph.HasSymbolKeys() ? 0 : options.robots);

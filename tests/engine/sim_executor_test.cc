@@ -8,6 +8,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <tuple>
 
 #include "asapp/engine/executors.h"
 #include "asapp/graph/g2o_io.h"
@@ -87,10 +88,12 @@ const testing::ReferenceOptimum& Sim3Optimum() {
   return optimum;
 }
 
-class DelaySweep : public ::testing::TestWithParam<double> {};
+// Both step rules converge under delay: Theorem 1's bound (the paper's guarantee) and the default
+// (0.5, safeguarded), each from the spanning-tree start.
+class DelaySweep : public ::testing::TestWithParam<std::tuple<double, StepRule>> {};
 
 TEST_P(DelaySweep, ConvergesToTheCentralizedOptimum) {
-  const double comm_period = GetParam();
+  const auto [comm_period, rule] = GetParam();
   const testing::ReferenceOptimum& optimum = Sim3Optimum();
   ASSERT_LT(optimum.gradnorm, 1e-8);
   const PoseGraph graph = ReadG2o(Sim3Graph());
@@ -104,13 +107,16 @@ TEST_P(DelaySweep, ConvergesToTheCentralizedOptimum) {
   o.trace_period = 1.0;
   o.progress_period = 0.0;
   o.seed = 3;
-  SCOPED_TRACE("comm-period " + std::to_string(comm_period) + ", seed 3");
+  o.init = InitMethod::kSpanningTree;
+  o.step_rule = rule;
+  SCOPED_TRACE("comm-period " + std::to_string(comm_period) + ", step " + StepRuleName(rule) + ", seed 3");
   const SolveResult r = SolveInProcess(graph, o, nullptr);
   ::testing::Test::RecordProperty("step", std::to_string(r.step));
   ::testing::Test::RecordProperty("virtual_seconds", std::to_string(r.seconds_optimize));
   ::testing::Test::RecordProperty("wall_seconds", std::to_string(r.wall_seconds_optimize));
   ::testing::Test::RecordProperty("updates", std::to_string(r.total_updates));
-  EXPECT_TRUE(r.step_auto);
+  EXPECT_EQ(r.step_rule, rule);
+  if (rule == StepRule::kAuto) EXPECT_EQ(r.step, kDefaultPreconditionedStep);
   EXPECT_EQ(TerminationName(r.termination), "converged") << r.message;
   EXPECT_LT(r.seconds_optimize, kSweepHorizonS);
   EXPECT_NEAR(r.lifted_cost, optimum.f_star, kSweepCostRelTolerance * optimum.f_star)
@@ -123,9 +129,13 @@ TEST_P(DelaySweep, ConvergesToTheCentralizedOptimum) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(CommPeriods, DelaySweep, ::testing::Values(0.0, 0.1, 0.3, 1.0),
-                         [](const ::testing::TestParamInfo<double>& info) {
-                           return "period_" + std::to_string(static_cast<int>(std::lround(info.param * 1000))) + "ms";
+INSTANTIATE_TEST_SUITE_P(CommPeriods, DelaySweep,
+                         ::testing::Combine(::testing::Values(0.0, 0.1, 0.3, 1.0),
+                                            ::testing::Values(StepRule::kTheorem1, StepRule::kAuto)),
+                         [](const ::testing::TestParamInfo<std::tuple<double, StepRule>>& info) {
+                           return "period_" +
+                                  std::to_string(static_cast<int>(std::lround(std::get<0>(info.param) * 1000))) +
+                                  "ms_" + StepRuleName(std::get<1>(info.param));
                          });
 
 TEST(SimExecutor, StepShrinksWithTheCommunicationWindow) {
@@ -139,7 +149,9 @@ TEST(SimExecutor, StepShrinksWithTheCommunicationWindow) {
     o.comm_period = period;
     o.max_updates = 1;
     o.progress_period = 0.0;
+    o.step_rule = StepRule::kTheorem1;
     const SolveResult r = SolveInProcess(graph, o, nullptr);
+    EXPECT_EQ(r.step_rule, StepRule::kTheorem1);
     EXPECT_LT(r.step, previous) << "comm-period " << period;
     EXPECT_NEAR(r.step, TheoremOneStep(r.step_inputs), 1e-15);
     previous = r.step;

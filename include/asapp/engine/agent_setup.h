@@ -5,6 +5,7 @@
 #ifndef ASAPP_ENGINE_AGENT_SETUP_H_
 #define ASAPP_ENGINE_AGENT_SETUP_H_
 
+#include <string>
 #include <vector>
 
 #include "asapp/agent/agent.h"
@@ -24,11 +25,18 @@ struct TeamStepFacts {
 };
 TeamStepFacts ComputeTeamStepFacts(const std::vector<RobotView>& views);
 
-/// The step (given or Theorem 1) and its inputs, into result->step / step_auto / step_inputs.
+/// The step and its inputs, into result->step / step_rule / step_inputs:
+/// - given (--step X): X;
+/// - theorem1, or auto with the safeguard off: the Theorem 1 bound (agent/step_size.h);
+/// - auto: preconditioned kDefaultPreconditionedStep, plain gradient 1/L (L = 2 x the Gershgorin
+///   bound, the bound without delay), both safeguarded (the Armijo test of LocalGradientStepper).
 /// `concurrent`: robots run in parallel (threads, mpi, lcm); `measured_rate_hz` replaces
-/// options.rate_hz when > 0 (for --rate 0).
+/// options.Rate() in Theorem 1's B when > 0 (for --rate 0).
 void ChooseStep(const SolveOptions& options, const TeamStepFacts& facts, bool concurrent, double measured_rate_hz,
                 SolveResult* result);
+
+/// One line for the solve's tail: "gamma = ... (auto: ...)", Theorem 1 with its inputs, or given.
+std::string DescribeChosenStep(const SolveResult& result);
 
 /// Updates per second of one robot's local step on one core of this machine (a few steps on a
 /// copy of its problem; for --rate 0, where B of the step rule needs a rate). `fallback` when the

@@ -25,18 +25,40 @@ enum class ExecutorKind {
 std::string ExecutorName(ExecutorKind kind);
 std::optional<ExecutorKind> ParseExecutor(const std::string& name);
 
+/// How the step is chosen when no number is given (`--step auto|theorem1`).
+enum class StepRule {
+  kAuto,      ///< the default: preconditioned and safeguarded, kDefaultPreconditionedStep (see ChooseStep)
+  kTheorem1,  ///< the delay-dependent bound of the paper's Theorem 1 (eq. (15)), agent/step_size.h
+  kGiven,     ///< a number (--step X); only in results
+};
+/// "auto", "theorem1", "given".
+std::string StepRuleName(StepRule rule);
+
+/// The default step of preconditioned, safeguarded updates. Measured (docs/RESULTS.md "Defaults"):
+/// on every benchmark graph, sim and threads, 0.4-0.7 are within noise of each other and of the
+/// best per-graph step, and 0.5 reached every target without tuning.
+constexpr double kDefaultPreconditionedStep = 0.5;
+
+/// The Poisson clock rate an executor uses when --rate is not given: 1000 Hz in virtual time (sim
+/// needs a clock; the paper's rate), as fast as possible (0) on threads, MPI and LCM (see the
+/// comment in solve_options.cc).
+double DefaultRate(ExecutorKind executor);
+
 /// Options of one distributed solve.
 struct SolveOptions {
   ExecutorKind executor = ExecutorKind::kThreads;  ///< --transport
   int robots = 5;                 ///< --robots: team size
   int rank = 5;                   ///< --rank: relaxation rank r >= d
-  InitMethod init = InitMethod::kSpanningTree;  ///< --init (kWarmStart with --initial)
-  std::optional<double> step;     ///< --step X; nullopt = auto (Theorem 1)
+  InitMethod init = InitMethod::kChordal;  ///< --init (kWarmStart with --initial)
+  std::optional<double> step;     ///< --step X; nullopt = step_rule
+  StepRule step_rule = StepRule::kAuto;  ///< --step auto|theorem1 when no number is given
   bool precondition = true;       ///< false with --no-precond
   bool safeguard = true;          ///< false with --no-safeguard: the paper's plain constant step
   LocalSolver local_solver = LocalSolver::kGradient;  ///< --local-solver gradient|rtr: update rule per tick
   int rtr_iterations = 10;        ///< --rtr-iterations: RTR outer iterations per tick (rtr only, >= 1)
-  double rate_hz = 1000.0;        ///< --rate: Poisson clock rate; 0 = as fast as possible (not sim)
+  std::optional<double> rate_hz;  ///< --rate: Poisson clock rate, 0 = as fast as possible (not sim); nullopt = DefaultRate
+  /// The rate in force: rate_hz, or DefaultRate(executor) when it is not set.
+  double Rate() const { return rate_hz ? *rate_hz : DefaultRate(executor); }
   double comm_period = 0.0;       ///< --comm-period: seconds between publications; 0 = every update
   double latency = 0.0;           ///< --latency: added in-flight latency, seconds
   double time_limit = 60.0;       ///< --time-limit: seconds (virtual seconds for sim)

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "asapp/agent/step_size.h"
+#include "asapp/engine/solve_options.h"
 #include "asapp/geometry/pose.h"
 #include "asapp/geometry/rounding.h"
 
@@ -53,7 +54,7 @@ struct SolveResult {
   double initial_lifted_cost = 0.0;    ///< At the initial estimate (after initialisation).
   double initial_gradnorm = 0.0;
   double step = 0.0;                   ///< Step used.
-  bool step_auto = false;              ///< From Theorem 1.
+  StepRule step_rule = StepRule::kGiven;  ///< How `step` was chosen.
   StepSizeInputs step_inputs;          ///< Its inputs (when auto).
   double seconds_init = 0.0, seconds_factorize = 0.0, seconds_optimize = 0.0;
   double wall_seconds_optimize = 0.0;  ///< Wall-clock time of the optimisation (differs in sim).
