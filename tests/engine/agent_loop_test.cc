@@ -159,6 +159,9 @@ TEST_F(AgentLoopTest, AStragglerDoesNotHoldTheOthersBack) {
     o.time_limit = 1.0;
     o.straggle_robot = 1;
     o.straggle_factor = kFactor;
+    // The spanning-tree start: the distributed chordal start steps when neighbour values change,
+    // so a straggler paces it for everyone (with F = 10 it did not end within the second).
+    o.init = InitMethod::kSpanningTree;
     // Without yielding: on a machine loaded by other processes a yielding robot hands its core
     // to them, which measures the machine, not the straggle.
     const TeamRun run = RunTeam(*graph_, o, -1, 0.0, /*idle=*/false);

@@ -203,7 +203,7 @@ TEST(MpiSolve, AStragglerDoesNotSlowTheOthers) {
   for (int attempt = 0; attempt < kStraggleTries && best < kStraggleRatio; ++attempt) {
     const std::string out = tmp + "/out" + std::to_string(attempt);
     const testing::CommandResult r = testing::RunMpi(
-        3, {"solve", tmp + "/graph/graph.g2o", "--transport", "mpi", "--robots", "3", "--rate", "200", "--straggle",
+        3, {"solve", tmp + "/graph/graph.g2o", "--transport", "mpi", "--robots", "3", "--rate", "200", "--init", "spanning-tree", "--straggle",
             "1:" + std::to_string(kStraggleFactor), "--grad-tol", "1e-12", "--time-limit", "3", "--trace-period", "1",
             "--out", out, "--quiet"},
         kDeadlineS);
