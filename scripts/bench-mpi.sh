@@ -2,7 +2,7 @@
 # Time to a global gradnorm of TOL (default 1e-2) with 5 robots: the threads executor and 5 MPI
 # ranks (one host, osc sm), in the same run, on CSAIL and sphere2500, RUNS times each; prints every
 # run and the medians. Times are from trace.csv (seconds since the team was ready) plus the init
-# time. Env: TOL, RATE (--rate, default 1000), LIMIT (--time-limit, default 60).
+# time. Env: TOL, RATE (--rate; unset: the executors' default), LIMIT (--time-limit, default 60).
 # usage: scripts/bench-mpi.sh BUILD_DIR DATASETS_DIR [RUNS=3]
 set -euo pipefail
 build=$1 datasets=$2 runs=${3:-3}
@@ -29,7 +29,7 @@ PY
 for g in CSAIL sphere2500; do
   t_threads=() t_mpi=()
   for k in $(seq "$runs"); do
-    common=("$datasets/$g.g2o" --robots 5 --grad-tol 1e-4 --time-limit "${LIMIT:-60}" --rate "${RATE:-1000}"
+    common=("$datasets/$g.g2o" --robots 5 --grad-tol 1e-4 --time-limit "${LIMIT:-60}" ${RATE:+--rate "$RATE"}
             --trace-period 0.02 --quiet)
     "$asapp" solve "${common[@]}" --transport threads --out "$out/threads"
     "${mpirun[@]}" "$asapp" solve "${common[@]}" --transport mpi --out "$out/mpi"

@@ -25,11 +25,13 @@ keep_openmpi_default() {
   fi
 }
 
+# One dpkg-query for the whole list; system settings are touched only after an install.
 missing=()
+installed="$(dpkg-query -W -f='${Package} ${Status}\n' "${PACKAGES[@]}" 2>/dev/null | awk '/install ok installed/ {print $1}')"
 for p in "${PACKAGES[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  grep -qx "$p" <<<"$installed" || missing+=("$p")
 done
-if [ ${#missing[@]} -eq 0 ]; then keep_openmpi_default; exit 0; fi
+if [ ${#missing[@]} -eq 0 ]; then exit 0; fi
 
 SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi

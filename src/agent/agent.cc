@@ -293,7 +293,12 @@ bool Agent::InitStep(double now) {
   if (aligned_) return false;
   if (!chordal_) return TryAlign(now);
   if (!tree_aligned_) return TryAlign(now);  // then Jacobi starts from the tree estimate
-  const bool changed = chordal_->Step();
+  if (!chordal_start_) chordal_start_ = now;
+  bool changed = chordal_->Step();
+  if (!chordal_->finished() && now - *chordal_start_ >= options_.chordal.max_seconds) {
+    chordal_->Finish();
+    changed = true;
+  }
   chordal_iterations_ = chordal_->iterations();
   if (chordal_->finished()) {
     SetOwnPoses(chordal_->Estimate());  // already in the team frame (robot 0's anchor)

@@ -222,6 +222,13 @@ bool DistributedChordal::Step() {
   return true;
 }
 
+void DistributedChordal::Finish() {
+  if (finished()) return;
+  if (stage_ == 1)
+    for (Index s = 0; s < W_.cols() / d_; ++s) W_.middleCols(s * d_, d_) = ProjectToSO(W_.middleCols(s * d_, d_));
+  stage_ = 3;
+}
+
 void DistributedChordal::FillMessage(int r, SeparatorMessage* m) const {
   const Index b = d_ + 1;
   m->phase = std::min(stage_, 2);

@@ -60,7 +60,9 @@ AgentLoopResult RunAgentLoop(Agent& agent, Transport& transport, const AgentLoop
     }
     transport.Poll(agent);
     // Initialisation (spanning-tree alignment or a chordal Jacobi step); new values go out at once.
+    bool init_stepped = false;
     if (!agent.aligned() && agent.InitStep(now)) {
+      init_stepped = true;
       agent.PublishSeparators(transport, now, team_count());
       next_publish = now + std::max(o.comm_period, o.init_publish_period);
     }
@@ -94,6 +96,13 @@ AgentLoopResult RunAgentLoop(Agent& agent, Transport& transport, const AgentLoop
           result.termination = agent.done() ? TerminationReason::kConverged : TerminationReason::kIterationLimit;
           break;
         }
+      }
+      // Initialising: the next step waits for the neighbours' new values, so poll again soon
+      // (a 1 ms pause per pass made each chordal Jacobi round cost ~1 ms: CSAIL over 5 MPI ranks
+      // spent 4.5 s in 4,000 rounds); a pass that stepped goes on at once.
+      if (!ready && !agent.done() && !limit) {
+        if (!init_stepped) SleepFor(o.idle_sleep);
+        continue;
       }
       SleepFor(0.001);
       continue;

@@ -104,6 +104,9 @@ AgentOptions MakeAgentOptions(const SolveOptions& options, double step, bool war
   ao.convergence_checks = options.convergence_checks;
   ao.peer_timeout = std::max(5.0, 50.0 * options.status_period);
   ao.seed = options.seed;
+  // The in-loop chordal start may use a quarter of the time limit (a bound that matters only
+  // across a network; the in-process executors run it in rounds, with no clock).
+  ao.chordal.max_seconds = 0.25 * options.time_limit;
   return ao;
 }
 

@@ -118,29 +118,27 @@ class TraceSampler {
 
  private:
   void Run() {
-    double next = 0.0, next_progress = 0.0;
+    // Sample() is true once per trace instant that every rank has published (see mpi_snapshot.h).
+    double next_progress = 0.0;
     while (!stop_.load()) {
-      const double now = clock_.Now();
-      if (now >= next) {
-        next = now + options_.trace_period;
-        std::uint64_t updates = 0;
-        int done = 0;
-        if (snapshot_.Sample(columns_, d_, &X_, &updates, &done)) {
-          const TraceSample s = EvaluateLifted(problem_, X_, now, updates);
-          samples.push_back(s);
-          if (progress_ && options_.progress_period > 0.0 && now >= next_progress) {
-            SolveProgress p;
-            p.time_s = s.time_s;
-            p.updates = s.updates;
-            p.lifted_cost = s.lifted_cost;
-            p.gradnorm = s.gradnorm;
-            p.robots_done = done;
-            progress_(p);
-            next_progress = now + options_.progress_period;
-          }
+      std::uint64_t updates = 0;
+      int done = 0;
+      if (snapshot_.Sample(columns_, d_, &X_, &updates, &done)) {
+        const double now = clock_.Now();
+        const TraceSample s = EvaluateLifted(problem_, X_, now, updates);
+        samples.push_back(s);
+        if (progress_ && options_.progress_period > 0.0 && now >= next_progress) {
+          SolveProgress p;
+          p.time_s = s.time_s;
+          p.updates = s.updates;
+          p.lifted_cost = s.lifted_cost;
+          p.gradnorm = s.gradnorm;
+          p.robots_done = done;
+          progress_(p);
+          next_progress = now + options_.progress_period;
         }
       }
-      std::this_thread::sleep_for(std::chrono::duration<double>(std::min(0.005, std::max(0.0, next - clock_.Now()))));
+      std::this_thread::sleep_for(std::chrono::duration<double>(std::min(0.001, 0.1 * options_.trace_period)));
     }
   }
 
@@ -301,13 +299,13 @@ SolveResult SolveMpi(MPI_Comm comm, const MpiSolveInput& input, const SolveOptio
     std::atomic<bool> stop{false};
     AgentLoopHooks hooks;
     hooks.stop = &stop;
-    hooks.each_iteration = [&](double now) {
+    hooks.each_iteration = [&](double /*now*/) {
       if (interrupt != nullptr && interrupt->load(std::memory_order_relaxed) && !stop.load()) {
         transport.RequestStop();
         stop.store(true);
       }
       if (transport.peer_requested_stop()) stop.store(true);
-      snapshot.MaybePublish(agent, now, options.trace_period);
+      snapshot.MaybePublish(agent, options.trace_period);
     };
     const AgentLoopResult loop = RunAgentLoop(agent, wire, LoopOptionsFrom(options, rank, /*own_stop=*/true), hooks);
     if (loop.termination == TerminationReason::kInterrupted) transport.RequestStop();

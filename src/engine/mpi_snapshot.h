@@ -1,8 +1,11 @@
 // MpiSnapshot: the evaluation window of the mpi executor (INTERFACES.md "Privacy": global
-// metrics are an evaluation feature). Each rank's block holds [updates, done, X_a]; the owner
-// refreshes it every trace period once its robot is ready, and rank 0 reads every block to
-// assemble one global X for trace.csv and progress lines. Uses the same seqlock window as the
-// separators, so samples are consistent per robot (not across robots, as in-process).
+// metrics are an evaluation feature). Each rank's block holds [updates, done, grid, X_a]; the
+// owner refreshes it at the instants of a grid on the system clock (one per trace period, the
+// clock shared by the ranks of one host and NTP-close across hosts) once its robot is ready, and
+// rank 0 assembles one global X for trace.csv and progress lines from the blocks of one instant.
+// Mixing states taken up to a period apart (each rank on its own phase) inflated the team
+// gradnorm: CSAIL over 5 ranks "reached" 1e-2 at 2.3 s with a 20 ms period, 1.5 s with 2 ms.
+// Uses the same seqlock window as the separators, so each block is consistent.
 #ifndef ASAPP_SRC_ENGINE_MPI_SNAPSHOT_H_
 #define ASAPP_SRC_ENGINE_MPI_SNAPSHOT_H_
 
@@ -20,18 +23,24 @@ class MpiSnapshot {
   /// Collective. `enabled` false allocates empty blocks (no tracing).
   MpiSnapshot(MPI_Comm comm, const Agent& agent, int r, bool enabled);
 
-  /// Owner: copies the agent's state into its block when `period` has passed since the last time.
-  void MaybePublish(const Agent& agent, double now, double period);
+  /// Owner: copies the agent's state into its block at the first call after each instant of the
+  /// system-clock grid of spacing `period`.
+  void MaybePublish(const Agent& agent, double period);
 
-  /// Rank 0: reads every block; false until every robot published once. `columns[k]` holds
-  /// robot k's own poses as indices of the global X (r x (d+1)n).
+  /// Rank 0: reads every block. True (and X filled) when every block holds the same instant, one
+  /// not sampled before; or, once some robot is kMixedAfter instants behind the newest (stopped,
+  /// or descheduled for long), each block's newest state. False until every robot published
+  /// once. `columns[k]` holds robot k's own poses as indices of the global X (r x (d+1)n).
   bool Sample(const std::vector<std::vector<std::size_t>>& columns, int d, Matrix* X, std::uint64_t* updates,
               int* robots_done);
+
+  static constexpr std::uint64_t kMixedAfter = 3;
 
  private:
   std::unique_ptr<mpi::SeqlockWindow> window_;
   bool enabled_ = false;
-  double next_ = 0.0;
+  std::uint64_t published_grid_ = 0;  // owner: the last instant published
+  std::uint64_t sampled_grid_ = 0;    // rank 0: the last instant sampled
   Matrix state_;
   std::vector<unsigned char> out_;
   std::vector<std::vector<unsigned char>> latest_;

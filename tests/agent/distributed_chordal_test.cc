@@ -84,6 +84,29 @@ TEST(DistributedChordal, OneRobotIsTheCentralizedChordalEstimate) {
   ExpectClose(run.estimate, *central, 1e-9, 1e-9);
 }
 
+// Finish ends a robot's initialisation wherever it is: a robot of a team whose neighbours never
+// answer (no Jacobi step can run) finishes with rotations in SO(d).
+TEST(DistributedChordal, FinishEndsWithRotations) {
+  const PoseGraph graph = ReadG2o(testing::DataPath("sim3_small/graph.g2o"));
+  const Partition partition = PartitionGraph(graph, 0);
+  const RobotView view = MakeRobotView(graph, partition, 1);
+  DistributedChordal robot(view, LocalChordalEstimate(view));
+  std::string error;
+  ASSERT_TRUE(robot.Initialize(&error)) << error;
+  robot.Step();
+  ASSERT_FALSE(robot.finished());
+  robot.Finish();
+  EXPECT_TRUE(robot.finished());
+  EXPECT_FALSE(robot.Step());
+  const Poses estimate = robot.Estimate();
+  ASSERT_EQ(estimate.size(), view.own_poses.size());
+  for (const Pose& p : estimate) {
+    EXPECT_LE((p.R.transpose() * p.R - Matrix::Identity(graph.dim(), graph.dim())).norm(), 1e-12);
+    EXPECT_GT(p.R.determinant(), 0.0);
+    EXPECT_TRUE(p.t.allFinite());
+  }
+}
+
 // Through the agents (sim executor, rounds): each robot starts from its spanning-tree estimate,
 // then block Jacobi. The team's initial cost is close to the centralized chordal estimate's and
 // below the spanning tree's. It is not equal: robots project their rotations when their own

@@ -116,7 +116,9 @@ TEST_P(DelaySweep, ConvergesToTheCentralizedOptimum) {
   ::testing::Test::RecordProperty("wall_seconds", std::to_string(r.wall_seconds_optimize));
   ::testing::Test::RecordProperty("updates", std::to_string(r.total_updates));
   EXPECT_EQ(r.step_rule, rule);
-  if (rule == StepRule::kAuto) EXPECT_EQ(r.step, kDefaultPreconditionedStep);
+  if (rule == StepRule::kAuto) {
+    EXPECT_EQ(r.step, kDefaultPreconditionedStep);
+  }
   EXPECT_EQ(TerminationName(r.termination), "converged") << r.message;
   EXPECT_LT(r.seconds_optimize, kSweepHorizonS);
   EXPECT_NEAR(r.lifted_cost, optimum.f_star, kSweepCostRelTolerance * optimum.f_star)

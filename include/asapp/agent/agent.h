@@ -186,6 +186,7 @@ class Agent : public MessageHandler {
   bool tree_aligned_ = false;                    // kChordal: joined the team frame, Jacobi running
   SeparatorMessage lifted_in_;                   // kChordal: a neighbour's [R t] lifted for the cache
   int chordal_iterations_ = 0;
+  std::optional<double> chordal_start_;          // kChordal: time of the first Jacobi step
   bool aligned_ = false;
   std::atomic<bool> done_{false};              // read by the executor's monitor thread
   std::atomic<std::uint64_t> update_count_{0};  // mirror of telemetry_.updates for other threads

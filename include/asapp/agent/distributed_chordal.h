@@ -33,6 +33,7 @@
 #define ASAPP_AGENT_DISTRIBUTED_CHORDAL_H_
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -49,6 +50,11 @@ struct ChordalOptions {
   double translation_tol = 1e-6;  ///< rms change of translations per step, in typical odometry steps
   int stable_checks = 3;          ///< consecutive steps below the tolerance
   int max_iterations = 2000;      ///< per stage: then it moves on anyway
+  /// Seconds from the first Jacobi step (on the caller's clock) after which the robot finishes
+  /// with what it has (Agent::InitStep calls Finish). Each step waits for a neighbour's new
+  /// values, so over a network every step costs a message delay: at 20 ms the stages' 4,000
+  /// steps would take 80 s. Process executors set a share of the time limit (MakeAgentOptions).
+  double max_seconds = std::numeric_limits<double>::infinity();
 };
 
 /// See file comment.
@@ -75,6 +81,9 @@ class DistributedChordal {
   bool Step();
 
   bool finished() const { return stage_ == 3; }
+  /// Ends the initialisation now: rotations still being solved are projected to SO(d) and the
+  /// translations kept as they are (the optimisation starts from that).
+  void Finish();
   /// 1 or 2 while running (the phase of outgoing messages), 3 when finished.
   int stage() const { return stage_; }
   /// Separator values for a message of r rows (see file comment); sets phase, d, r, poses, values.
