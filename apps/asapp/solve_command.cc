@@ -1,4 +1,4 @@
-// `asapp solve GRAPH --robots N [options]`: the distributed ASAPP solve (INTERFACES.md).
+// `asapp solve GRAPH --robots N [options]`: the distributed ASAPP solve (docs/INTERFACES.md "asapp solve options").
 #include <atomic>
 #include <cmath>
 #include <csignal>
@@ -186,8 +186,11 @@ void RegisterSolveCommand(CLI::App& app, const GlobalOptions& /*global*/, Comman
       "only its separator poses. Progress goes to stderr; results to DIR.\n\n"
       "Examples:\n"
       "  asapp solve data/sim5/graph.g2o --robots 5 --reference data/sim5/ground_truth.g2o\n"
+      "  asapp solve $ASAPP_DATASETS/CSAIL.g2o --robots 5 --certify --out csail-out   # defaults, with gaps\n"
+      "  # the paper's Table I setting (virtual time, publish every 0.1 s, its step and start):\n"
       "  asapp solve $ASAPP_DATASETS/CSAIL.g2o --robots 5 --transport sim --comm-period 0.1 --step 0.1 \\\n"
-      "      --f-star 31.703716 --time-limit 60 --out csail-out");
+      "      --init spanning-tree --f-star 31.703716 --time-limit 60 --out csail-paper\n\n"
+      "Defaults (docs/DEFAULTS.md): step auto (0.5, safeguarded), init chordal, rate 0 except sim (1000 Hz).");
   cmd->add_option("GRAPH", o->graph, "Pose graph (g2o, 2D or 3D)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--transport", o->transport, "Executor: sim (virtual time), threads, mpi, lcm")->capture_default_str();
   cmd->add_option("--robots", o->solve.robots, "Team size")->capture_default_str();
