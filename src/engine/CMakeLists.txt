@@ -4,6 +4,7 @@ target_sources(asapp PRIVATE
   sync_executors.cc
   solve.cc
   agent_loop.cc
+  robot_driver.cc
   agent_setup.cc
   solve_options.cc
   team.cc

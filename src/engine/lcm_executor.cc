@@ -339,7 +339,7 @@ LcmRobotOutcome RunLcmRobot(const PoseGraph& graph, const SolveOptions& options,
   lcm->FlushSeparators();  // the newest set, if coalescing still holds it
   result.termination = loop.termination;
   result.message = loop.message;
-  const double opt_start = std::isnan(loop.first_update_time) ? loop.end_time : loop.first_update_time;
+  const double opt_start = loop.first_update_time.value_or(loop.end_time);
   result.seconds_optimize = loop.end_time - opt_start;
   result.wall_seconds_optimize = result.seconds_optimize;
   result.robots = {MakeRobotReport(agent.telemetry(), agent.last_gradnorm())};

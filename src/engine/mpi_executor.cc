@@ -66,8 +66,8 @@ std::vector<double> Record(const Agent& agent, const AgentLoopResult& loop, doub
   f[kFinalGradnorm] = r.final_local_gradnorm;
   f[kTermination] = static_cast<double>(static_cast<int>(loop.termination));
   f[kStart] = loop.start_time;
-  f[kReady] = loop.ready_time;
-  f[kFirstUpdate] = loop.first_update_time;
+  f[kReady] = loop.ready_time.value_or(std::numeric_limits<double>::quiet_NaN());
+  f[kFirstUpdate] = loop.first_update_time.value_or(std::numeric_limits<double>::quiet_NaN());
   f[kEnd] = loop.end_time;
   f[kFactorize] = factorize_s;
   const mpi::SeqlockReadStats& s = transport.separator_read_stats();

@@ -1,19 +1,24 @@
-// The `sim` executor: a discrete-event run of the team in virtual time (see executors.h).
+// The `sim` executor: a discrete-event run of the team in virtual time (see executors.h). Each
+// robot is a RobotDriver (the same schedule the real-time loop runs) whose wake-ups are events;
+// messages become delivery events `latency` later. Updates take no virtual time.
 #include <memory>
+#include <algorithm>
+#include <atomic>
+#include <limits>
 #include <queue>
-#include <random>
 
 #include "asapp/engine/executors_internal.h"
+#include "asapp/engine/robot_driver.h"
 
 namespace asapp {
 namespace {
 
-enum class EventKind { kTick, kPublish, kStatus, kDeliverSeparators, kDeliverStatus, kTrace };
+enum class EventKind { kWake, kDeliverSeparators, kDeliverStatus, kTrace };
 
 struct Event {
   double time = 0.0;
   std::uint64_t order = 0;  // creation order: breaks ties deterministically
-  EventKind kind = EventKind::kTick;
+  EventKind kind = EventKind::kWake;
   int robot = 0;
   std::shared_ptr<const SeparatorMessage> separators;
   std::shared_ptr<const StatusMessage> status;
@@ -89,22 +94,21 @@ class SimWorld {
 void RunSimulated(Team& team, const SolveOptions& options, const ProgressCallback& progress,
                   const std::atomic<bool>* interrupt, SolveResult* result) {
   const int n = team.size();
-  std::mt19937_64 rng(options.seed);
-  std::exponential_distribution<double> interval(options.Rate());
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
   SimWorld world(team.NeighbourLists(), options.latency);
+  std::atomic<std::uint64_t> updates{0};
+  AgentLoopHooks hooks;
+  hooks.team_updates = &updates;
   std::vector<std::unique_ptr<Transport>> endpoints;
-  for (int a = 0; a < n; ++a) endpoints.push_back(std::make_unique<SimWorld::Endpoint>(&world, a));
+  std::vector<std::unique_ptr<RobotDriver>> drivers;
   for (int a = 0; a < n; ++a) {
-    world.Push(Event{interval(rng), 0, EventKind::kTick, a, nullptr, nullptr});
-    if (options.comm_period > 0.0)
-      world.Push(Event{unit(rng) * options.comm_period, 0, EventKind::kPublish, a, nullptr, nullptr});
-    world.Push(Event{unit(rng) * options.status_period, 0, EventKind::kStatus, a, nullptr, nullptr});
+    endpoints.push_back(std::make_unique<SimWorld::Endpoint>(&world, a));
+    drivers.push_back(std::make_unique<RobotDriver>(team.agent(a), *endpoints.back(),
+                                                    LoopOptionsFrom(options, a, /*own_stop=*/false), hooks));
+    world.Push(Event{0.0, 0, EventKind::kWake, a, nullptr, nullptr});
   }
   world.Push(Event{0.0, 0, EventKind::kTrace, 0, nullptr, nullptr});
 
   const WallTimer wall;
-  std::uint64_t updates = 0;
   double next_progress = 0.0;
   result->termination = TerminationReason::kTimeLimit;
   while (!world.Empty()) {
@@ -113,22 +117,14 @@ void RunSimulated(Team& team, const SolveOptions& options, const ProgressCallbac
     world.now = e.time;
     Agent& agent = team.agent(e.robot);
     switch (e.kind) {
-      case EventKind::kTick:
-        if (!agent.done() && (options.max_updates == 0 || agent.updates() < options.max_updates)) {
-          agent.Update(world.now, updates + 1);
-          ++updates;
-          if (options.comm_period == 0.0) agent.PublishSeparators(*endpoints[e.robot], world.now, updates);
-        }
-        world.Push(Event{world.now + interval(rng), 0, EventKind::kTick, e.robot, nullptr, nullptr});
+      case EventKind::kWake: {
+        const double wake = drivers[static_cast<std::size_t>(e.robot)]->Advance(world.now);
+        // Virtual time must move on: a wake-up "at once" (which needs a clock-less robot, and
+        // sim always has a clock) goes after every event already queued for this instant.
+        if (wake < std::numeric_limits<double>::infinity())
+          world.Push(Event{std::max(wake, world.now), 0, EventKind::kWake, e.robot, nullptr, nullptr});
         break;
-      case EventKind::kPublish:
-        agent.PublishSeparators(*endpoints[e.robot], world.now, updates);
-        world.Push(Event{world.now + options.comm_period, 0, EventKind::kPublish, e.robot, nullptr, nullptr});
-        break;
-      case EventKind::kStatus:
-        agent.PublishStatus(*endpoints[e.robot], world.now);
-        world.Push(Event{world.now + options.status_period, 0, EventKind::kStatus, e.robot, nullptr, nullptr});
-        break;
+      }
       case EventKind::kDeliverSeparators:
         agent.OnSeparators(*e.separators);
         break;
@@ -136,7 +132,7 @@ void RunSimulated(Team& team, const SolveOptions& options, const ProgressCallbac
         agent.OnStatus(*e.status);
         break;
       case EventKind::kTrace: {
-        const TraceSample s = team.Evaluate(team.Snapshot(), world.now, updates);
+        const TraceSample s = team.Evaluate(team.Snapshot(), world.now, updates.load());
         result->trace.push_back(s);
         if (progress && options.progress_period > 0.0 && world.now >= next_progress) {
           progress(MakeProgress(team, s));
@@ -155,7 +151,8 @@ void RunSimulated(Team& team, const SolveOptions& options, const ProgressCallbac
   result->seconds_optimize = end;
   result->wall_seconds_optimize = wall.Seconds();
   const Matrix X = team.Snapshot();
-  if (result->trace.empty() || result->trace.back().time_s < end) result->trace.push_back(team.Evaluate(X, end, updates));
+  if (result->trace.empty() || result->trace.back().time_s < end)
+    result->trace.push_back(team.Evaluate(X, end, updates.load()));
 }
 
 }  // namespace asapp

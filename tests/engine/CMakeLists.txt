@@ -5,4 +5,5 @@ target_link_libraries(engine_threads_executor_test PRIVATE nlohmann_json::nlohma
 asapp_add_test(engine_solve_cli_test SOURCES solve_cli_test.cc TIMEOUT 60)
 asapp_add_test(engine_local_rtr_test SOURCES local_rtr_test.cc TIMEOUT 120)
 asapp_add_test(engine_agent_loop_test SOURCES agent_loop_test.cc TIMEOUT 120)
+asapp_add_test(engine_robot_driver_test SOURCES robot_driver_test.cc TIMEOUT 60)
 asapp_add_test(engine_sync_executors_test SOURCES sync_executors_test.cc TIMEOUT 120)

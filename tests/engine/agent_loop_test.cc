@@ -131,7 +131,7 @@ TEST_F(AgentLoopTest, PerRobotGraphsConvergeToTheCertifiedOptimum) {
   const TeamRun run = RunTeam(*graph_, Options(), -1, 0.0);
   ExpectOptimal(run);
   for (const Robot& r : run.robots) {
-    EXPECT_FALSE(std::isnan(r.loop.ready_time)) << "robot " << r.view.robot << " never became ready";
+    EXPECT_TRUE(r.loop.ready_time.has_value()) << "robot " << r.view.robot << " never became ready";
   }
 }
 

@@ -1,6 +1,6 @@
 // The `sim` executor (virtual time): determinism for a seed, convergence to an independently
 // computed optimum under communication delays, the termination reasons, and the output files of
-// `asapp solve` (INTERFACES.md "Outputs of solve").
+// `asapp solve` (docs/INTERFACES.md "Outputs of solve").
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -158,6 +158,25 @@ TEST(SimExecutor, StepShrinksWithTheCommunicationWindow) {
     EXPECT_NEAR(r.step, TheoremOneStep(r.step_inputs), 1e-15);
     previous = r.step;
   }
+}
+
+// --straggle means the same in virtual time as in real time: robot 1's clock runs F times slower.
+TEST(SimExecutor, AStragglerRunsItsClockSlower) {
+  const PoseGraph graph = ReadG2o(Sim3Graph());
+  SolveOptions o;
+  o.executor = ExecutorKind::kSim;
+  o.robots = 3;
+  o.grad_tol = 0.0;
+  o.time_limit = 5.0;
+  o.progress_period = 0.0;
+  o.straggle_robot = 1;
+  o.straggle_factor = 10.0;
+  const SolveResult r = SolveInProcess(graph, o, nullptr);
+  ASSERT_EQ(r.robots.size(), 3u);
+  const double slow = static_cast<double>(r.robots[1].updates);
+  // Poisson(500) against Poisson(5000): the ratio is 10 within a few percent.
+  EXPECT_NEAR(static_cast<double>(r.robots[0].updates) / slow, 10.0, 1.5);
+  EXPECT_NEAR(static_cast<double>(r.robots[2].updates) / slow, 10.0, 1.5);
 }
 
 TEST(SimExecutor, TerminationReasons) {
