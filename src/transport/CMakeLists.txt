@@ -1,5 +1,6 @@
 # transport/: the seam's implementations (in-process network; MPI and LCM when built).
 target_sources(asapp PRIVATE
+  fault_injection.cc
   id_translation.cc
   in_process_network.cc
 )

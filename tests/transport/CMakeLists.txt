@@ -1,5 +1,6 @@
 asapp_add_test(transport_in_process_network_test SOURCES in_process_network_test.cc TIMEOUT 60)
 asapp_add_test(transport_id_translation_test SOURCES id_translation_test.cc TIMEOUT 60)
+asapp_add_test(transport_fault_injection_test SOURCES fault_injection_test.cc TIMEOUT 60)
 
 if(ASAPP_WITH_LCM)
   # LCM: memq unit tests, and multi-process runs inside network namespaces the tests create.
