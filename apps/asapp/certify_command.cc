@@ -1,5 +1,5 @@
 // `asapp certify GRAPH [--rank r0] [--max-rank r] [--out DIR] [--json]`: the centralized
-// certifiably correct solver (Riemannian staircase + optimality certificate), INTERFACES.md.
+// certifiably correct solver (Riemannian staircase + optimality certificate), docs/INTERFACES.md.
 #include <atomic>
 #include <chrono>
 #include <csignal>

@@ -9,7 +9,7 @@
 
 namespace asapp::cli {
 
-/// Exit codes of INTERFACES.md.
+/// Exit codes of docs/INTERFACES.md ("Exit codes").
 enum ExitCode : int {
   kExitSuccess = 0,      ///< success, also a run stopped at its time limit
   kExitSolverFailed = 1, ///< the solver failed or diverged (reported)

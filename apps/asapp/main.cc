@@ -1,4 +1,4 @@
-// asapp: one command-line tool for distributed pose graph optimization (INTERFACES.md).
+// asapp: one command-line tool for distributed pose graph optimization (docs/INTERFACES.md).
 #include <exception>
 #include <iostream>
 

@@ -1,4 +1,4 @@
-// `asapp solve --transport mpi`: one robot per MPI rank (README "MPI", INTERFACES.md).
+// `asapp solve --transport mpi`: one robot per MPI rank (README "MPI", docs/INTERFACES.md).
 #ifndef ASAPP_APPS_SOLVE_MPI_H_
 #define ASAPP_APPS_SOLVE_MPI_H_
 
@@ -29,7 +29,7 @@ struct MpiSolveRequest {
 };
 
 /// Runs the solve on this rank (initialises and finalises MPI); rank 0 writes the outputs. Every
-/// rank returns rank 0's exit code (INTERFACES.md).
+/// rank returns rank 0's exit code (docs/INTERFACES.md "Exit codes").
 int RunSolveMpi(const MpiSolveRequest& request);
 
 }  // namespace asapp::cli

@@ -1,4 +1,4 @@
-// Writing the outputs of `asapp solve` (INTERFACES.md "Outputs of solve").
+// Writing the outputs of `asapp solve` (docs/INTERFACES.md "Outputs of solve").
 #ifndef ASAPP_APPS_SOLVE_OUTPUT_H_
 #define ASAPP_APPS_SOLVE_OUTPUT_H_
 

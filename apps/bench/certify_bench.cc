@@ -38,7 +38,7 @@ using asapp::Median;
 
 const char* const kStages[] = {"parse", "build", "init", "optimise", "verify", "round"};
 
-// SE-Sync single-thread seconds, excluding parsing, from ../shared/datasets/README.md ("Conventions
+// SE-Sync single-thread seconds, excluding parsing, from the benchmark folder's README (ASAPP_DATASETS; "Conventions
 // behind f*"): only these five graphs were timed there.
 const std::map<std::string, double>& SeSyncSeconds() {
   static const std::map<std::string, double> times = {{"CSAIL.g2o", 0.015},

@@ -1,4 +1,4 @@
-// MpiSnapshot: the evaluation window of the mpi executor (INTERFACES.md "Privacy": global
+// MpiSnapshot: the evaluation window of the mpi executor (docs/INTERFACES.md "Privacy": global
 // metrics are an evaluation feature). Each rank's block holds [updates, done, grid, X_a]; the
 // owner refreshes it at the instants of a grid on the system clock (one per trace period, the
 // clock shared by the ranks of one host and NTP-close across hosts) once its robot is ready, and

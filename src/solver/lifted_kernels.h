@@ -36,7 +36,7 @@ double EdgeCost(const Matrix& X, const std::vector<EdgeTerm>& edges, int d, Matr
 /// Frobenius inner product <A, B> = tr(A^T B) of two matrices of the same shape.
 double Inner(const Matrix& A, const Matrix& B);
 
-/// The multiplier blocks of the first-order condition (SE-Sync's Lambda, DESIGN.md):
+/// The multiplier blocks of the first-order condition (SE-Sync's Lambda, docs/DESIGN.md "The certifying solver"):
 /// Lambda_k = sym(Y_k^T (X Q)_{Y_k}), stored side by side in the d x dn matrix `lambda`.
 /// `XQ` is X Q (r x (d+1)n).
 void ComputeLambdaBlocks(const Matrix& X, const Matrix& XQ, int d, Matrix* lambda);

@@ -27,7 +27,7 @@ struct DatasetCounts {
   bool has_vertices;  // whether the file carries an estimate (VERTEX lines)
 };
 
-// ../shared/datasets/README.md.
+// Counts from the benchmark folder's README (ASAPP_DATASETS).
 const std::vector<DatasetCounts> kDatasets = {
     {"CSAIL.g2o", 1045, 1172, false},          {"input_INTEL_g2o.g2o", 1228, 1483, true},
     {"intel.g2o", 1728, 2512, true},           {"manhattan.g2o", 3500, 5453, false},

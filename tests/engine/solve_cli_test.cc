@@ -1,5 +1,5 @@
 // `asapp solve` refuses bad flags and impossible set-ups with exit code 2 and a message that names
-// the cause (INTERFACES.md "Exit codes"), before writing anything.
+// the cause (docs/INTERFACES.md "Exit codes"), before writing anything.
 #include <gtest/gtest.h>
 
 #include <algorithm>

@@ -1,5 +1,5 @@
 // The reader on the public benchmark graphs (ASAPP_DATASETS): dimension, pose and edge counts of
-// ../shared/datasets/README.md, including the files without VERTEX lines and with blank lines.
+// the benchmark folder's README (ASAPP_DATASETS), including the files without VERTEX lines and with blank lines.
 #include <gtest/gtest.h>
 
 #include <filesystem>

@@ -5,7 +5,7 @@
 #   outputs against the sim executor / the certified optimum (mpi_solve_test.cc).
 # Launcher flags come from the environment (ASAPP_MPI_TEST_ENV) or MPIEXEC_PREFLAGS, never from code:
 # as root Open MPI needs OMPI_ALLOW_RUN_AS_ROOT*, on 2 cores the 3- and 5-rank runs need
-# oversubscription, and one-host one-sided traffic should use osc sm (DESIGN.md).
+# oversubscription, and one-host one-sided traffic should use osc sm (docs/DESIGN.md "MPI on one host").
 set(ASAPP_MPI_TEST_ENV
   OMPI_ALLOW_RUN_AS_ROOT=1
   OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1

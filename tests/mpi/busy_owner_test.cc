@@ -1,4 +1,4 @@
-// A read must not wait for a busy owner (DESIGN.md "MPI across hosts"): rank 1 publishes a block
+// A read must not wait for a busy owner (docs/DESIGN.md "MPI across hosts"): rank 1 publishes a block
 // and then computes for 2 s without a single MPI call; rank 0 reads the block meanwhile. With osc
 // sm on one host the Get never involves the owner; across hosts (osc pt2pt / ucx over TCP, see
 // cross_host_test.sh) only the owner's progress thread can serve it. The read must complete in

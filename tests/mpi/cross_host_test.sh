@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# MPI across "hosts": three network namespaces bridged by veth pairs (DESIGN.md "MPI across hosts"),
+# MPI across "hosts": three network namespaces bridged by veth pairs (docs/DESIGN.md "MPI across hosts"),
 # one rank in each, every byte over TCP (btl tcp, osc ucx with UCX_TLS=tcp). Checks that
 #  1. a read of a rank that computes for 2 s without MPI calls completes in milliseconds (the
 #     progress thread), and reports how long it takes without the thread;

@@ -267,7 +267,7 @@ TEST(MpiSolve, CtrlCOnMpiexecStopsEveryRankAndWritesTheSolution) {
 }
 
 // A stop signal that reaches one rank only (kill -TERM / -INT of that process) stops the whole
-// team through the status windows; every rank exits 130 (INTERFACES.md).
+// team through the status windows; every rank exits 130 (docs/INTERFACES.md "Exit codes").
 TEST(MpiSolve, StopSignalOnOneRankStopsEveryRankWithExit130) {
   ASAPP_MPI_OR_SKIP();
   const std::string out = testing::TempDir() + "/out";

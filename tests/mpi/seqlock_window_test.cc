@@ -3,7 +3,7 @@
 // word, so a torn copy is detected word by word. The test also counts reads that overlapped a
 // write (the writer finished a write while the read was under way, or the slot's seq moved):
 // zero would mean the race was never exercised. One plain MPI_Get of the slot being rewritten,
-// without the protocol, is measured for comparison (DESIGN.md reports ~80% torn).
+// without the protocol, is measured for comparison (docs/DESIGN.md "Torn reads and the seqlock": ~80% torn).
 #include <gtest/gtest.h>
 
 #include <chrono>

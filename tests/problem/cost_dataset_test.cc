@@ -1,7 +1,7 @@
 // The MLE cost on every benchmark graph of ASAPP_DATASETS (label `dataset`): asapp's reader and
 // Laplacian-based cost against the independent reader and per-edge loop of
 // tests/testing/reference_cost.h, at a seeded perturbed estimate; plus the vertex and edge counts
-// of ../shared/datasets/README.md.
+// of the benchmark folder's README (ASAPP_DATASETS).
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -35,7 +35,7 @@ struct DatasetCounts {
   std::size_t edges;
 };
 
-// The table of ../shared/datasets/README.md.
+// The table of the benchmark folder's README (ASAPP_DATASETS).
 const std::map<std::string, DatasetCounts>& ExpectedCounts() {
   static const std::map<std::string, DatasetCounts> counts = {
       {"CSAIL.g2o", {2, 1045, 1172}},          {"input_INTEL_g2o.g2o", {2, 1228, 1483}},

@@ -1,5 +1,5 @@
 // The benchmark graphs of ASAPP_DATASETS (label `dataset`): every one is certified, its f* agrees
-// with ../shared/datasets/README.md and with the tests' own evaluation of the written solution.
+// with the benchmark folder's README (ASAPP_DATASETS) and with the tests' own evaluation of the written solution.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -27,7 +27,7 @@ std::string TempDir();
 /// ASAPP_REQUIRE_DATASETS=1, records a test failure; otherwise the caller should GTEST_SKIP().
 std::optional<std::string> DatasetDir();
 
-/// Dataset file names known to the tests (the graphs of ../shared/datasets).
+/// Dataset file names known to the tests (the graphs of the ASAPP_DATASETS folder).
 std::vector<std::string> DatasetNames();
 
 /// Skips (or fails, under ASAPP_REQUIRE_DATASETS=1) the current test when datasets are absent.

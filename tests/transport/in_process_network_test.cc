@@ -1,4 +1,4 @@
-// The transport contract, as one suite instantiated per backend (CONVENTIONS.md §6): separators
+// The transport contract, as one suite instantiated per backend: separators
 // reach the sender's neighbours only, status records reach every other robot, an added latency
 // holds messages back until it has passed, and messages from one sender arrive in order.
 // In-process is the only backend so far; new ones add an instantiation.

@@ -1,4 +1,4 @@
-// Network namespaces and child processes for the multi-process LCM tests (DESIGN.md "LCM": LCM
+// Network namespaces and child processes for the multi-process LCM tests (docs/DESIGN.md "LCM": LCM
 // traffic only inside namespaces the tests create, removed afterwards). Names are unique per run
 // (pid and a counter). Every wait is bounded; a child still running at its deadline is killed.
 #ifndef ASAPP_TESTS_TRANSPORT_NETNS_UTIL_H_

@@ -85,7 +85,7 @@ struct AgentOptions {
 };
 std::ostream& operator<<(std::ostream& os, const AgentOptions& o);
 
-/// Counters of one agent (INTERFACES.md summary.json "robots").
+/// Counters of one agent (docs/INTERFACES.md "Outputs of solve", summary.json "robots").
 struct AgentTelemetry {
   std::uint64_t updates = 0;             ///< Local updates done.
   std::uint64_t messages_sent = 0;       ///< Separator and status messages sent.

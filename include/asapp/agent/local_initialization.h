@@ -4,7 +4,7 @@
 /// - OdometryTreeEstimate: the robot's own trajectory in its own frame (first own pose at the
 ///   identity) by composing its private measurements along a spanning tree that prefers odometry
 ///   edges (k, k+1), so on a plain odometry chain it is dead reckoning.
-/// - Spanning-tree alignment (DESIGN.md, engine issue): a robot joins the team frame through the
+/// - Spanning-tree alignment (docs/DESIGN.md "Initialisation"): a robot joins the team frame through the
 ///   shared loop closures with already aligned neighbours. Each closure (i own, j neighbour) gives
 ///   one candidate T_team_local = T_team_j * T_ji * T_local_i^{-1}; ChooseByAgreement picks the
 ///   candidate that most other candidates agree with, so one bad closure cannot break it.

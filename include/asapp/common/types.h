@@ -2,7 +2,7 @@
 /// Common numeric types of asapp.
 ///
 /// All matrices are dynamic-size Eigen types in double precision, column-major. A lifted iterate
-/// X is stored as one r x (d+1)n matrix [Y_1 p_1 ... Y_n p_n] (DESIGN.md, eq. (5) of the paper):
+/// X is stored as one r x (d+1)n matrix [Y_1 p_1 ... Y_n p_n] (docs/DESIGN.md, eq. (5) of the paper):
 /// columns k(d+1) .. k(d+1)+d-1 hold the Stiefel block Y_k (r x d), column k(d+1)+d holds p_k.
 #ifndef ASAPP_COMMON_TYPES_H_
 #define ASAPP_COMMON_TYPES_H_

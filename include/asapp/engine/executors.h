@@ -1,5 +1,5 @@
 /// \file
-/// The in-process executors of a distributed solve (DESIGN.md "Executors").
+/// The in-process executors of a distributed solve (docs/DESIGN.md "Executors").
 ///
 /// - RunSimulated (`sim`): one thread, virtual time. Each robot's Poisson clock (rate lambda),
 ///   its publications (every comm-period, with a random phase; after every update when the
@@ -9,7 +9,7 @@
 /// - RunThreads (`threads`): one thread per robot with real clocks over an InProcessNetwork; the
 ///   calling thread samples the global metrics every trace period, prints progress, and stops the
 ///   team on convergence, the time limit, the update limit or an interrupt.
-/// Both run the same Agent code; both start with the spanning-tree rounds of Team.
+/// Both run the same Agent code; both initialise in the synchronous rounds of Team (--init).
 #ifndef ASAPP_ENGINE_EXECUTORS_H_
 #define ASAPP_ENGINE_EXECUTORS_H_
 

@@ -1,5 +1,5 @@
 /// \file
-/// SolveOptions: everything `asapp solve` can set (INTERFACES.md "asapp solve options"), with the
+/// SolveOptions: everything `asapp solve` can set (docs/INTERFACES.md "asapp solve options"), with the
 /// same defaults, shared by every executor.
 #ifndef ASAPP_ENGINE_SOLVE_OPTIONS_H_
 #define ASAPP_ENGINE_SOLVE_OPTIONS_H_
@@ -34,9 +34,8 @@ enum class StepRule {
 /// "auto", "theorem1", "given".
 std::string StepRuleName(StepRule rule);
 
-/// The default step of preconditioned, safeguarded updates. Measured (docs/RESULTS.md "Defaults"):
-/// on every benchmark graph, sim and threads, 0.4-0.7 are within noise of each other and of the
-/// best per-graph step, and 0.5 reached every target without tuning.
+/// The default step of preconditioned, safeguarded updates: 1/L for the preconditioned L = 2
+/// (docs/DEFAULTS.md "The step": 0.4, 0.6 and 0.7 were slower on CSAIL or sphere2500).
 constexpr double kDefaultPreconditionedStep = 0.5;
 
 /// The Poisson clock rate an executor uses when --rate is not given: 1000 Hz in virtual time (sim

@@ -1,5 +1,5 @@
 /// \file
-/// SolveResult: what a distributed solve reports (INTERFACES.md "Outputs of solve").
+/// SolveResult: what a distributed solve reports (docs/INTERFACES.md "Outputs of solve").
 #ifndef ASAPP_ENGINE_SOLVE_RESULT_H_
 #define ASAPP_ENGINE_SOLVE_RESULT_H_
 

@@ -1,5 +1,5 @@
 /// \file
-/// Trajectory errors after the best rigid alignment (INTERFACES.md "RMSEs against a reference").
+/// Trajectory errors after the best rigid alignment (docs/INTERFACES.md "RMSEs against a reference").
 ///
 /// The alignment T in SE(d) minimises sum_i ||R t_i + t - t_ref_i||^2 over the positions
 /// (Kabsch/Umeyama without scale, the convention of evo). When the positions do not fix a

@@ -1,5 +1,5 @@
 /// \file
-/// Rounding a lifted iterate X (r x (d+1)n) to SE(d) poses (INTERFACES.md "Rounding").
+/// Rounding a lifted iterate X (r x (d+1)n) to SE(d) poses (docs/INTERFACES.md "Rounding").
 ///
 /// Both methods are exact when X has rank d, i.e. when X = L [R_1 t_1 ... R_n t_n] up to an
 /// orthogonal r x r transform: they then return the poses up to one global SE(d) transform.

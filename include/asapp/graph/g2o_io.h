@@ -2,7 +2,7 @@
 /// Reading and writing g2o pose graphs: 2D (VERTEX_SE2, EDGE_SE2) and 3D (VERTEX_SE3:QUAT,
 /// EDGE_SE3:QUAT).
 ///
-/// Weights from the information matrix (../shared/datasets/README.md):
+/// Weights from the information matrix (docs/DESIGN.md "The cost"):
 /// - 2D, `EDGE_SE2 i j dx dy dth I11 I12 I13 I22 I23 I33`: kappa = I33,
 ///   tau = 2 / tr(inv([[I11, I12], [I12, I22]])).
 /// - 3D, `EDGE_SE3:QUAT i j x y z qx qy qz qw` + the 21 upper-triangle entries of the 6 x 6

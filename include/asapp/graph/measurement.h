@@ -1,7 +1,7 @@
 /// \file
 /// RelativeMeasurement: one edge (i, j) of a pose graph, the noisy relative pose of j in i's frame.
 ///
-/// Cost of the edge (DESIGN.md, (P1), no factor 1/2):
+/// Cost of the edge (docs/DESIGN.md "The cost", (P1), no factor 1/2):
 ///   kappa ||R_j - R_i R_ij||_F^2 + tau ||t_j - t_i - R_i t_ij||^2.
 /// Class invariant: i != j, R is a rotation (d x d), t has d rows, kappa > 0, tau > 0.
 #ifndef ASAPP_GRAPH_MEASUREMENT_H_

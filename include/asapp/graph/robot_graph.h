@@ -1,5 +1,5 @@
 /// \file
-/// Per-robot graphs (INTERFACES.md "Files", `--robot-graph`): what one robot's process needs and
+/// Per-robot graphs (docs/INTERFACES.md "Files", `--robot-graph`): what one robot's process needs and
 /// nothing more, its own measurements and its inter-robot edges, in g2o with symbol keys so that
 /// every pose's owner is known. Robot K owns the poses of letter 'a' + K (the letters a, b, c, ...
 /// of a team's full graph, whose robots are numbered in ascending letter order).

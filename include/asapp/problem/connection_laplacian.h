@@ -1,5 +1,5 @@
 /// \file
-/// The connection Laplacian Q of a set of measurements (DESIGN.md; SE-Sync's "Q").
+/// The connection Laplacian Q of a set of measurements (docs/DESIGN.md "The rank-r relaxation and Q"; SE-Sync's "Q").
 ///
 /// With X_k = [Y_k p_k] (r x (d+1)) and the homogeneous measurement T_ij = [[R_ij, t_ij], [0, 1]],
 /// the residual of an edge is X_j - X_i T_ij and its cost is tr((X_j - X_i T_ij) W (...)^T) with

@@ -1,6 +1,6 @@
 /// \file
 /// Evaluation of SE(d) estimates: MLE cost (P1), its Riemannian gradient norm, and errors
-/// against a reference (INTERFACES.md "Scaling and metrics"; the keys of `asapp eval`).
+/// against a reference (docs/INTERFACES.md "Scaling and metrics"; the keys of `asapp eval`).
 #ifndef ASAPP_PROBLEM_EVALUATION_H_
 #define ASAPP_PROBLEM_EVALUATION_H_
 

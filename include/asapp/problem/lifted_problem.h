@@ -1,7 +1,7 @@
 /// \file
 /// LiftedProblem: the rank-r relaxation (P2) of a whole pose graph, f(X) = tr(X Q X^T).
 ///
-/// X is r x (d+1)n (layout in common/types.h), on (St(d, r) x R^r)^n. Formulas (DESIGN.md):
+/// X is r x (d+1)n (layout in common/types.h), on (St(d, r) x R^r)^n. Formulas (docs/DESIGN.md):
 /// - Euclidean gradient: 2 X Q.
 /// - Riemannian gradient: per Y block G_Y - Y sym(Y^T G_Y); p columns unchanged.
 /// - Riemannian Hessian-vector product at X along the tangent V:

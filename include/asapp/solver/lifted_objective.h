@@ -6,7 +6,7 @@
 /// Riemannian staircase reuses it (and its preconditioner) at every rank. At the current point:
 /// - Euclidean gradient 2 X Q; Riemannian gradient 2 (X Q - X Lambda), with the block-diagonal
 ///   Lambda(X) whose k-th d x d block is Lambda_k = sym(Y_k^T (X Q)_{Y_k}) (zero on the p
-///   entries). This is the tangent projection of 2 X Q, DESIGN.md.
+///   entries). This is the tangent projection of 2 X Q, docs/DESIGN.md.
 /// - Hessian: Hess f(X)[V] = Proj_X(2 V (Q - Lambda(X))) = Proj_X(2 V S(X)), the Euclidean
 ///   Hessian 2 V Q plus the Weingarten correction of the Stiefel factors (Absil, Mahony, Trumpf,
 ///   "An extrinsic look at the Riemannian Hessian", 2013; the same form as SE-Sync, Rosen et al. IJRR 2019).

@@ -1,6 +1,6 @@
 /// \file
 /// LcmTransport: one robot's endpoint over LCM (udpm multicast between processes and hosts,
-/// memq inside one process for tests). DESIGN.md "LCM" has the measured facts it relies on.
+/// memq inside one process for tests). docs/DESIGN.md "LCM" has the measured facts it relies on.
 ///
 /// Channels (prefix = team name, so two teams share a network): `<team>/sep/<robot>` separator
 /// poses, `<team>/status`, `<team>/hello` (who runs, whom it needs), `<team>/team` (robot 0's lift,

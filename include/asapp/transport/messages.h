@@ -1,5 +1,5 @@
 /// \file
-/// What crosses the transport seam (DESIGN.md "Layers"): a robot's separator poses and a small
+/// What crosses the transport seam (docs/DESIGN.md "Layers"): a robot's separator poses and a small
 /// status record. Nothing else leaves a robot while it optimises; in particular private poses never
 /// appear in a SeparatorMessage.
 #ifndef ASAPP_TRANSPORT_MESSAGES_H_

@@ -1,5 +1,5 @@
 /// \file
-/// Transport: the seam between an agent and its peers (DESIGN.md "Layers", CONVENTIONS.md §1).
+/// Transport: the seam between an agent and its peers (docs/DESIGN.md "Layers").
 ///
 /// An agent publishes its separators and its status, and periodically polls for what arrived; it
 /// never knows which transport it runs on (in-process threads, simulated virtual time, MPI RMA,

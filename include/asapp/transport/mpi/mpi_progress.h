@@ -2,7 +2,7 @@
 /// MpiProgressThread: keeps this rank's RMA target progressing while its robot computes.
 ///
 /// Across hosts (osc pt2pt / ucx over TCP) and with MPICH even on one host, nobody serves a Get
-/// of this rank's window until the rank next enters MPI (DESIGN.md "MPI across hosts"), so a
+/// of this rank's window until the rank next enters MPI (docs/DESIGN.md "MPI across hosts"), so a
 /// long local update would stall every reader. The thread enters MPI every `period` seconds
 /// (MPI_Iprobe on a private duplicate of the communicator, which runs the progress engine) and
 /// measures its own CPU time. With osc sm on one host a Get never needs the owner; the thread
