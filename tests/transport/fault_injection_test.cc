@@ -15,6 +15,7 @@
 
 #include "asapp/common/errors.h"
 #include "asapp/transport/fault_injection.h"
+#include "testing/test_messages.h"
 
 namespace asapp {
 namespace {
@@ -25,16 +26,7 @@ const double kAlmostAlways = std::nextafter(1.0, 0.0);
 /// One message as a handler saw it: kind ('s' separators, 't' status), sender, sequence.
 using Entry = std::tuple<char, int, std::uint64_t>;
 
-SeparatorMessage Separators(int robot, std::uint64_t sequence) {
-  SeparatorMessage m;
-  m.robot = robot;
-  m.sequence = sequence;
-  m.d = 2;
-  m.r = 3;
-  m.poses = {static_cast<std::uint64_t>(10 * robot), static_cast<std::uint64_t>(10 * robot + 1)};
-  m.values = Matrix::Constant(3, 6, static_cast<double>(sequence));
-  return m;
-}
+using testing::Separators;
 
 /// Keeps whatever it is handed, in order.
 class Inbox : public MessageHandler {

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "asapp/transport/in_process_network.h"
+#include "testing/test_messages.h"
 
 namespace asapp {
 namespace {
@@ -64,24 +65,9 @@ class Inbox : public MessageHandler {
   std::string order;
 };
 
-SeparatorMessage Separators(int robot, std::uint64_t sequence) {
-  SeparatorMessage m;
-  m.robot = robot;
-  m.sequence = sequence;
-  m.d = 2;
-  m.r = 3;
-  m.poses = {static_cast<std::uint64_t>(10 * robot), static_cast<std::uint64_t>(10 * robot + 1)};
-  m.values = Matrix::Constant(3, 6, static_cast<double>(sequence));
-  return m;
-}
+using testing::Separators;
 
-StatusMessage Status(int robot, std::uint64_t sequence) {
-  StatusMessage s;
-  s.robot = robot;
-  s.sequence = sequence;
-  s.gradnorm = 0.5 * static_cast<double>(sequence);
-  return s;
-}
+using testing::Status;
 
 class TransportContract : public ::testing::TestWithParam<Backend> {
  protected:
