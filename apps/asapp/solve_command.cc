@@ -221,6 +221,9 @@ void RegisterSolveCommand(CLI::App& app, const GlobalOptions& /*global*/, Comman
          "on sim, whose clock is virtual]");
   cmd->add_option("--comm-period", o->solve.comm_period, "Seconds between publications; 0 = every update")->capture_default_str();
   cmd->add_option("--latency", o->solve.latency, "Added in-flight latency of every message, s")->capture_default_str();
+  cmd->add_option("--drop-rate", o->solve.drop_rate,
+                  "Drop this fraction of the messages a robot receives, at random (loss tests; every transport)")
+      ->capture_default_str();
   cmd->add_option("--time-limit", o->solve.time_limit, "Stop after this many seconds (virtual for sim)")->capture_default_str();
   cmd->add_option("--max-updates", o->solve.max_updates, "Stop when every robot did this many updates (0 = no limit)");
   cmd->add_option("--grad-tol", o->solve.grad_tol, "Stop when every robot's local gradnorm is below this")->capture_default_str();

@@ -22,8 +22,6 @@ void AddLcmFlags(CLI::App* cmd, LcmCliFlags* f) {
   cmd->add_option("--lcm-url", f->url, "LCM provider URL (lcm only); udpm needs a multicast route")->capture_default_str();
   cmd->add_option("--team", f->team, "Channel prefix of the team (lcm only): two teams can share a network")
       ->capture_default_str();
-  cmd->add_option("--drop-rate", f->drop_rate, "Drop this fraction of received messages (lcm only; loss tests)")
-      ->capture_default_str();
   cmd->add_option("--lcm-min-interval", f->min_interval,
                   "lcm: seconds between two separator messages of a robot at least; newer sets published sooner "
                   "replace the held one (newest wins), so fast robots do not flood the network; 0 = every publication")
@@ -73,7 +71,7 @@ nlohmann::json OwnSummary(const LcmRobotOutcome& o, const SolveOptions& s, const
   j["lcm"] = CountersJson(o.counters);
   j["lcm"]["url"] = f.url;
   j["lcm"]["team"] = f.team;
-  j["lcm"]["drop_rate"] = f.drop_rate;
+  j["lcm"]["drop_rate"] = s.drop_rate;
   j["lcm"]["min_publish_interval"] = f.min_interval;
   nlohmann::json peers = nlohmann::json::array();
   for (const LcmHello& h : o.peers) peers.push_back({{"robot", h.robot}, {"poses", h.num_poses}, {"neighbours", h.neighbours}});
@@ -102,7 +100,7 @@ int RunSolveLcm(const LcmSolveInputs& in, const SolveOptions& s, const LcmCliFla
   LcmRunOptions lo;
   lo.url = f.url;
   lo.team = f.team;
-  lo.drop_rate = f.drop_rate;
+  lo.drop_rate = options.drop_rate;
   lo.min_publish_interval = f.min_interval;
   lo.gather = f.gather;
   lo.trace_snapshots = f.trace_snapshots;

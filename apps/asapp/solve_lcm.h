@@ -14,13 +14,12 @@ namespace asapp::cli {
 struct LcmCliFlags {
   std::string url = "udpm://239.255.76.67:7667?ttl=0";  ///< --lcm-url
   std::string team = "asapp";                           ///< --team
-  double drop_rate = 0.0;                               ///< --drop-rate
   double min_interval = 0.0005;                         ///< --lcm-min-interval
   bool gather = false;                                  ///< --gather
   bool trace_snapshots = false;                         ///< --trace-snapshots
 };
 
-/// Adds --lcm-url, --team, --drop-rate, --lcm-min-interval, --gather, --trace-snapshots to `cmd`.
+/// Adds --lcm-url, --team, --lcm-min-interval, --gather, --trace-snapshots to `cmd`.
 void AddLcmFlags(CLI::App* cmd, LcmCliFlags* flags);
 
 /// What RunSolveLcm needs of the solve command line besides SolveOptions.

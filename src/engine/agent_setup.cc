@@ -92,6 +92,13 @@ double CoreShare(int robots_on_this_machine) {
   return std::min(1.0, cores / std::max(1, robots_on_this_machine));
 }
 
+FaultInjectionOptions LossOptions(const SolveOptions& options, int robot) {
+  FaultInjectionOptions f;
+  f.drop_rate = options.drop_rate;
+  f.seed = options.seed * 7919ULL + static_cast<std::uint64_t>(robot) + 1;
+  return f;
+}
+
 AgentOptions MakeAgentOptions(const SolveOptions& options, double step, bool warm_start) {
   AgentOptions ao;
   ao.step.step = step;

@@ -1,6 +1,7 @@
 // The `lcm` executor: one robot per process over LCM (see include/asapp/engine/lcm_executor.h).
 #include "asapp/engine/lcm_executor.h"
 
+#include <optional>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -17,6 +18,7 @@
 #include "asapp/geometry/rounding.h"
 #include "asapp/graph/robot_graph.h"
 #include "asapp/problem/lifted_problem.h"
+#include "asapp/transport/fault_injection.h"
 #include "asapp/transport/id_translation.h"
 
 namespace asapp {
@@ -209,7 +211,16 @@ LcmRobotOutcome RunLcmRobot(const PoseGraph& graph, const SolveOptions& options,
     for (int n : view.neighbours) s << ' ' << n;
     return s.str();
   }());
-  IdTranslatingTransport wire(*lcm, graph);
+  // --latency: what this robot receives is held back by a fault injector (loss is LcmTransport's own,
+  // counted with its other receive counters).
+  std::optional<FaultInjectingTransport> delayed;
+  if (options.latency > 0.0) {
+    FaultInjectionOptions f;
+    f.latency = options.latency;
+    f.seed = options.seed * 7919ULL + static_cast<std::uint64_t>(K) + 1;
+    delayed.emplace(*lcm, f);
+  }
+  IdTranslatingTransport wire(delayed ? static_cast<Transport&>(*delayed) : *lcm, graph);
 
   LcmHello hello;
   hello.num_poses = static_cast<int>(view.own_poses.size());

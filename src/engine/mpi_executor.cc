@@ -19,6 +19,7 @@
 #include "asapp/solver/local_gradient_step.h"
 #include "asapp/transport/id_translation.h"
 #include "asapp/transport/mpi/mpi_env.h"
+#include "asapp/transport/fault_injection.h"
 #include "mpi_snapshot.h"
 
 namespace asapp {
@@ -292,7 +293,10 @@ SolveResult SolveMpi(MPI_Comm comm, const MpiSolveInput& input, const SolveOptio
   }
   transport.SetClockOrigin(std::chrono::steady_clock::now());
   {
-    IdTranslatingTransport wire(transport, *own_graph);
+    // --drop-rate: what this rank receives passes a fault injector (--latency is the transport's own).
+    std::optional<FaultInjectingTransport> lossy;
+    if (options.drop_rate > 0.0) lossy.emplace(transport, LossOptions(options, rank));
+    IdTranslatingTransport wire(lossy ? static_cast<Transport&>(*lossy) : transport, *own_graph);
     std::unique_ptr<TraceSampler> sampler;
     if (rank == 0 && tracing)
       sampler = std::make_unique<TraceSampler>(snapshot, *problem, columns, options.rank, d, options, progress, transport);

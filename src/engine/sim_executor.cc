@@ -6,6 +6,7 @@
 #include <atomic>
 #include <limits>
 #include <queue>
+#include <random>
 
 #include "asapp/engine/executors_internal.h"
 #include "asapp/engine/robot_driver.h"
@@ -33,8 +34,11 @@ struct Later {
 /// The event queue plus the endpoints that turn publications into delivery events.
 class SimWorld {
  public:
-  SimWorld(std::vector<std::vector<int>> neighbours, double latency)
-      : neighbours_(std::move(neighbours)), latency_(latency) {}
+  SimWorld(std::vector<std::vector<int>> neighbours, double latency, double drop_rate, std::uint64_t seed)
+      : neighbours_(std::move(neighbours)), latency_(latency), drop_rate_(drop_rate), rng_(seed) {}
+
+  /// --drop-rate: whether one delivery is lost.
+  bool Lost() { return drop_rate_ > 0.0 && std::uniform_real_distribution<double>(0.0, 1.0)(rng_) < drop_rate_; }
 
   void Push(Event e) {
     e.order = next_order_++;
@@ -54,6 +58,7 @@ class SimWorld {
     void PublishSeparators(const SeparatorMessage& m) override {
       auto shared = std::make_shared<const SeparatorMessage>(m);
       for (int to : world_->neighbours_[static_cast<std::size_t>(robot_)]) {
+        if (world_->Lost()) continue;
         Event e;
         e.time = world_->now + world_->latency_;
         e.kind = EventKind::kDeliverSeparators;
@@ -65,7 +70,7 @@ class SimWorld {
     void PublishStatus(const StatusMessage& s) override {
       auto shared = std::make_shared<const StatusMessage>(s);
       for (int to = 0; to < static_cast<int>(world_->neighbours_.size()); ++to) {
-        if (to == robot_) continue;
+        if (to == robot_ || world_->Lost()) continue;
         Event e;
         e.time = world_->now + world_->latency_;
         e.kind = EventKind::kDeliverStatus;
@@ -85,6 +90,8 @@ class SimWorld {
  private:
   std::vector<std::vector<int>> neighbours_;
   double latency_;
+  double drop_rate_;
+  std::mt19937_64 rng_;
   std::uint64_t next_order_ = 0;
   std::priority_queue<Event, std::vector<Event>, Later> queue_;
 };
@@ -94,7 +101,7 @@ class SimWorld {
 void RunSimulated(Team& team, const SolveOptions& options, const ProgressCallback& progress,
                   const std::atomic<bool>* interrupt, SolveResult* result) {
   const int n = team.size();
-  SimWorld world(team.NeighbourLists(), options.latency);
+  SimWorld world(team.NeighbourLists(), options.latency, options.drop_rate, options.seed * 7919ULL);
   std::atomic<std::uint64_t> updates{0};
   AgentLoopHooks hooks;
   hooks.team_updates = &updates;

@@ -67,6 +67,8 @@ bool SolveOptions::IsValid(std::string* error) const {
     return Fail(error, "--rate 0 (as fast as possible) has no meaning in virtual time: give --rate > 0 with --transport sim");
   if (!NonNegativeFinite(comm_period)) return Fail(error, "--comm-period must be >= 0");
   if (!NonNegativeFinite(latency)) return Fail(error, "--latency must be >= 0");
+  if (!(drop_rate >= 0.0 && drop_rate < 1.0))
+    return Fail(error, "expected --drop-rate in [0, 1), found '" + std::to_string(drop_rate) + "'");
   if (!(time_limit > 0.0) || !std::isfinite(time_limit)) return Fail(error, "--time-limit must be > 0");
   if (!NonNegativeFinite(grad_tol)) return Fail(error, "--grad-tol must be >= 0");
   if (convergence_checks < 1) return Fail(error, "convergence checks must be >= 1");
@@ -85,7 +87,7 @@ std::ostream& operator<<(std::ostream& os, const SolveOptions& o) {
      << InitMethodName(o.init) << ", step " << (o.step ? std::to_string(*o.step) : StepRuleName(o.step_rule))
      << (o.precondition ? ", preconditioned" : ", plain gradient") << (o.safeguard ? ", safeguarded" : "")
      << (o.local_solver == LocalSolver::kTrustRegion ? ", local RTR x" + std::to_string(o.rtr_iterations) : std::string()) << ", rate " << o.Rate() << " Hz" << (o.rate_hz ? "" : " (default)") << ", comm-period "
-     << o.comm_period << " s, latency " << o.latency << " s, time-limit " << o.time_limit << " s, grad-tol "
+     << o.comm_period << " s, latency " << o.latency << " s" << (o.drop_rate > 0.0 ? ", drop-rate " + std::to_string(o.drop_rate) : std::string()) << ", time-limit " << o.time_limit << " s, grad-tol "
      << o.grad_tol << ", seed " << o.seed;
   return os;
 }

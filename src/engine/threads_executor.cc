@@ -3,6 +3,8 @@
 #include <thread>
 
 #include "asapp/engine/agent_loop.h"
+#include "asapp/engine/agent_setup.h"
+#include "asapp/transport/fault_injection.h"
 #include "asapp/engine/executors_internal.h"
 #include "asapp/transport/in_process_network.h"
 
@@ -15,8 +17,15 @@ void RunThreads(Team& team, const SolveOptions& options, const ProgressCallback&
   net_options.latency = options.latency;
   net_options.coalesce = true;  // robots read only the newest separators of each neighbour
   InProcessNetwork network(team.NeighbourLists(), net_options);
-  std::vector<std::unique_ptr<Transport>> endpoints;
-  for (int a = 0; a < n; ++a) endpoints.push_back(network.Endpoint(a));
+  std::vector<std::unique_ptr<Transport>> lossy;  // --drop-rate: the network's endpoints, behind ...
+  std::vector<std::unique_ptr<Transport>> endpoints;  // ... a fault injector each
+  for (int a = 0; a < n; ++a) {
+    endpoints.push_back(network.Endpoint(a));
+    if (options.drop_rate > 0.0) {
+      lossy.push_back(std::move(endpoints.back()));
+      endpoints.back() = std::make_unique<FaultInjectingTransport>(*lossy.back(), LossOptions(options, a));
+    }
+  }
   std::atomic<std::uint64_t> team_updates{0};
   std::atomic<bool> stop{false};
   const WallTimer timer;

@@ -71,6 +71,40 @@ TEST(ThreadsExecutor, ConvergesToTheSimulatedResult) {
   EXPECT_FALSE(threads.trace.empty());
 }
 
+// --drop-rate on the in-process executors: a robot loses 30% of what it receives (sim: of the
+// deliveries; threads: through the fault-injecting decorator), the team still converges to the
+// loss-free optimum, and in sim the share of messages that arrive per message sent falls.
+TEST(ThreadsExecutor, ConvergesUnderMessageLoss) {
+  constexpr double kDrop = 0.3;
+  const PoseGraph graph = ReadG2o(testing::DataPath("sim3_small/graph.g2o"));
+  const SolveResult clean = SolveInProcess(graph, Sim3Options(ExecutorKind::kSim), nullptr);
+  ASSERT_EQ(TerminationName(clean.termination), "converged") << clean.message;
+  auto arrival_share = [](const SolveResult& r) {
+    double sent = 0.0, received = 0.0;
+    for (const RobotReport& robot : r.robots) {
+      sent += static_cast<double>(robot.messages_sent);
+      received += static_cast<double>(robot.messages_received);
+    }
+    return received / sent;
+  };
+  for (const ExecutorKind executor : {ExecutorKind::kSim, ExecutorKind::kThreads}) {
+    SCOPED_TRACE(ExecutorName(executor));
+    SolveOptions o = Sim3Options(executor);
+    o.drop_rate = kDrop;
+    const SolveResult lossy = SolveInProcess(graph, o, nullptr);
+    EXPECT_EQ(TerminationName(lossy.termination), "converged") << lossy.message;
+    EXPECT_LT(lossy.gradnorm, kGradnormBound);
+    EXPECT_NEAR(lossy.lifted_cost, clean.lifted_cost, kCostAgreement * clean.lifted_cost);
+    if (executor == ExecutorKind::kSim) {
+      // Below 1 - kDrop exactly would need the same mix of statuses and separators in both runs,
+      // and the initialisation rounds (counted too) are loss-free: measured 0.79.
+      const double ratio = arrival_share(lossy) / arrival_share(clean);
+      EXPECT_GT(ratio, 1.0 - kDrop - 0.1) << "arrivals per message sent, lossy against clean";
+      EXPECT_LT(ratio, 0.85) << "arrivals per message sent, lossy against clean";
+    }
+  }
+}
+
 TEST(ThreadsExecutor, RunsAsFastAsPossibleWithRateZero) {
   const std::string out = testing::TempDir() + "/out";
   const testing::CommandResult r =

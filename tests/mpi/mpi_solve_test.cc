@@ -129,6 +129,21 @@ TEST_P(MpiSolveConverges, ToTheSimOptimum) {
 
 INSTANTIATE_TEST_SUITE_P(Ranks, MpiSolveConverges, ::testing::Values(2, 3, 5));
 
+// --drop-rate on MPI: every rank loses 30% of what it reads (a fault injector in front of its
+// windows); the team still converges to the centralized optimum.
+TEST(MpiSolve, ConvergesUnderMessageLoss) {
+  ASAPP_MPI_OR_SKIP();
+  const std::string graph = testing::DataPath("sim3_small/graph.g2o");
+  const Reference ref = ReferenceFor(graph, 3);
+  const std::string out = testing::TempDir() + "/lossy";
+  std::vector<std::string> args = SolveArgs(graph, 3, out);
+  args.insert(args.end(), {"--f-star", std::to_string(ref.f_star), "--drop-rate", "0.3"});
+  const testing::CommandResult r = testing::RunMpi(3, args, kDeadlineS);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json s = Summary(out);
+  ExpectConverged(s, ref, 3);
+}
+
 TEST(MpiSolve, SummaryHasTheInProcessKeys) {
   ASAPP_MPI_OR_SKIP();
   const std::string graph = testing::DataPath("sim3_small/graph.g2o");

@@ -13,6 +13,7 @@
 #include "asapp/engine/solve_result.h"
 #include "asapp/graph/partition.h"
 #include "asapp/problem/lifted_problem.h"
+#include "asapp/transport/fault_injection.h"
 
 namespace asapp {
 
@@ -45,6 +46,9 @@ double MeasureStepRate(const RobotView& view, const SolveOptions& options, doubl
 
 /// min(1, cores / robots): the share of a core each of that many robot threads or ranks gets.
 double CoreShare(int robots_on_this_machine);
+
+/// The fault injector of robot `robot` for --drop-rate (seeded from --seed and the robot).
+FaultInjectionOptions LossOptions(const SolveOptions& options, int robot);
 
 /// One agent's options for this solve and step. `warm_start`: poses were given (--initial).
 AgentOptions MakeAgentOptions(const SolveOptions& options, double step, bool warm_start);

@@ -60,6 +60,7 @@ struct SolveOptions {
   double Rate() const { return rate_hz ? *rate_hz : DefaultRate(executor); }
   double comm_period = 0.0;       ///< --comm-period: seconds between publications; 0 = every update
   double latency = 0.0;           ///< --latency: added in-flight latency, seconds
+  double drop_rate = 0.0;         ///< --drop-rate: injected loss of received messages, in [0, 1), every executor
   double time_limit = 60.0;       ///< --time-limit: seconds (virtual seconds for sim)
   std::uint64_t max_updates = 0;  ///< --max-updates: per-robot update limit, 0 = none
   double grad_tol = 1e-3;         ///< --grad-tol: distributed stop threshold
