@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "asapp/agent/step_size.h"
+#include "asapp/common/errors.h"
 #include "asapp/geometry/lifted.h"
 #include "asapp/problem/evaluation.h"
 #include "asapp/solver/local_gradient_step.h"
@@ -90,6 +91,12 @@ double MeasureStepRate(const RobotView& view, const SolveOptions& options, doubl
 double CoreShare(int robots_on_this_machine) {
   const double cores = std::max(1u, std::thread::hardware_concurrency());
   return std::min(1.0, cores / std::max(1, robots_on_this_machine));
+}
+
+void RequireRankFits(const SolveOptions& options, int dim) {
+  if (options.rank < dim)
+    throw InvalidInput("expected --rank >= " + std::to_string(dim) + " for a " + std::to_string(dim) + "D graph, found '" +
+                       std::to_string(options.rank) + "'");
 }
 
 FaultInjectionOptions LossOptions(const SolveOptions& options, int robot) {

@@ -170,8 +170,7 @@ LcmRobotOutcome RunLcmRobot(const PoseGraph& graph, const SolveOptions& options,
   if (options.robot < 0 || options.robot >= options.robots)
     throw InvalidInput("expected --robot K with 0 <= K < --robots " + std::to_string(options.robots) + ", found '" +
                        std::to_string(options.robot) + "'");
-  if (options.rank < graph.dim())
-    throw InvalidInput("expected --rank >= " + std::to_string(graph.dim()) + ", found '" + std::to_string(options.rank) + "'");
+  RequireRankFits(options, graph.dim());
   const int K = options.robot, N = options.robots, d = graph.dim(), r = options.rank;
   const Index b = d + 1;
   const Layout layout = MakeLayout(graph, options);

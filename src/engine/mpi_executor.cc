@@ -179,9 +179,7 @@ SolveResult SolveMpi(MPI_Comm comm, const MpiSolveInput& input, const SolveOptio
   if (!ok) error = "missing graph";
   if (ok) {
     try {
-      if (options.rank < own_graph->dim())
-        throw InvalidInput("expected --rank >= " + std::to_string(own_graph->dim()) + ", found '" +
-                           std::to_string(options.rank) + "'");
+      RequireRankFits(options, own_graph->dim());
       if (input.robot_graph != nullptr) {
         view = MakeViewFromRobotGraph(*input.robot_graph, rank, size);
       } else {

@@ -43,9 +43,7 @@ SolveResult SolveInProcess(const PoseGraph& graph, const SolveOptions& options, 
   result.executor = ExecutorName(options.executor);
   std::string error;
   if (!options.IsValid(&error)) throw InvalidInput(error);
-  if (options.rank < graph.dim())
-    throw InvalidInput("expected --rank >= " + std::to_string(graph.dim()) + " for a " + std::to_string(graph.dim()) +
-                       "D graph, found '" + std::to_string(options.rank) + "'");
+  RequireRankFits(options, graph.dim());
   if (options.executor != ExecutorKind::kSim && options.executor != ExecutorKind::kThreads)
     throw InvalidInput("transport '" + ExecutorName(options.executor) + "' does not run in-process");
   const Partition partition = PartitionGraph(graph, graph.HasSymbolKeys() ? 0 : options.robots);

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "asapp/common/errors.h"
+#include "asapp/engine/agent_setup.h"
 #include "asapp/engine/executors_internal.h"
 
 namespace asapp {
@@ -139,8 +140,7 @@ SolveResult SolveSynchronous(const PoseGraph& graph, const SolveOptions& options
   std::string error;
   if (!options.IsValid(&error) || !sync.IsValid(&error)) throw InvalidInput(error);
   if (!(options.Rate() > 0.0)) throw InvalidInput("a synchronous schedule needs --rate > 0 (its round clock)");
-  if (options.rank < graph.dim())
-    throw InvalidInput("expected --rank >= " + std::to_string(graph.dim()) + ", found '" + std::to_string(options.rank) + "'");
+  RequireRankFits(options, graph.dim());
   const Partition partition = PartitionGraph(graph, graph.HasSymbolKeys() ? 0 : options.robots);
   Team team(graph, partition, options, warm_start);
   if (!team.Prepare(false, 0.0, &result)) return result;

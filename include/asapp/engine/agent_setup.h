@@ -47,6 +47,9 @@ double MeasureStepRate(const RobotView& view, const SolveOptions& options, doubl
 /// min(1, cores / robots): the share of a core each of that many robot threads or ranks gets.
 double CoreShare(int robots_on_this_machine);
 
+/// Throws InvalidInput unless options.rank >= dim (the relaxation holds the d x d rotations).
+void RequireRankFits(const SolveOptions& options, int dim);
+
 /// The fault injector of robot `robot` for --drop-rate (seeded from --seed and the robot).
 FaultInjectionOptions LossOptions(const SolveOptions& options, int robot);
 
