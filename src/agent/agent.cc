@@ -158,8 +158,8 @@ void Agent::OnSeparators(const SeparatorMessage& m) {
   const Index b = view_.dim + 1;
   const bool shape_ok = m.d == view_.dim && m.r == lift_.rows() && m.values.rows() == m.r &&
                         m.values.cols() == b * static_cast<Index>(m.poses.size()) && m.values.allFinite();
-  if (m.phase != 0) {  // distributed chordal values [R t], team frame
-    if (!shape_ok || m.phase > 2) {
+  if (m.phase != SeparatorPhase::kLifted) {  // distributed chordal values [R t], team frame
+    if (!shape_ok) {
       ++telemetry_.messages_rejected;
       return;
     }
@@ -168,13 +168,13 @@ void Agent::OnSeparators(const SeparatorMessage& m) {
     // are projected for that), and final (phase 2) values are the first values of a neighbour
     // for the optimisation. A robot whose Jacobi runs needs nothing more from phase 1.
     const bool for_alignment = !aligned_ && !(chordal_ && tree_aligned_);
-    if (m.phase == 1 && !for_alignment) return;
+    if (m.phase == SeparatorPhase::kChordalRotations && !for_alignment) return;
     lifted_in_ = m;
-    lifted_in_.phase = 0;
+    lifted_in_.phase = SeparatorPhase::kLifted;
     lifted_in_.aligned = true;
     for (Index k = 0; k < static_cast<Index>(m.poses.size()); ++k) {
       const auto R = m.values.block(0, k * b, view_.dim, view_.dim);
-      lifted_in_.values.middleCols(k * b, view_.dim) = m.phase == 1 ? Matrix(lift_ * ProjectToSO(R)) : Matrix(lift_ * R);
+      lifted_in_.values.middleCols(k * b, view_.dim) = m.phase == SeparatorPhase::kChordalRotations ? Matrix(lift_ * ProjectToSO(R)) : Matrix(lift_ * R);
       lifted_in_.values.col(k * b + view_.dim) = lift_ * m.values.block(0, k * b + view_.dim, view_.dim, 1);
     }
     const CacheUpdate u = cache_.Apply(lifted_in_);
@@ -189,7 +189,7 @@ void Agent::OnSeparators(const SeparatorMessage& m) {
       values.middleCols(k * b, view_.dim) = ProjectToSO(lift_.transpose() * m.values.middleCols(k * b, view_.dim));
       values.col(k * b + view_.dim) = lift_.transpose() * m.values.col(k * b + view_.dim);
     }
-    chordal_->OnValues(m.robot, m.sequence, 2, m.poses, values);
+    chordal_->OnValues(m.robot, m.sequence, SeparatorPhase::kChordalFinal, m.poses, values);
   }
   const CacheUpdate u = cache_.Apply(m);
   if (u == CacheUpdate::kInvalid) ++telemetry_.messages_rejected;
@@ -227,7 +227,7 @@ void Agent::PublishSeparators(Transport& transport, double now, std::uint64_t gl
     return;
   }
   const Index b = view_.dim + 1;
-  outgoing_.phase = 0;
+  outgoing_.phase = SeparatorPhase::kLifted;
   outgoing_.sequence = ++separator_sequence_;
   outgoing_.send_time = now;
   outgoing_.iteration = telemetry_.updates;

@@ -111,14 +111,14 @@ bool DistributedChordal::Initialize(std::string* error) {
   return true;
 }
 
-void DistributedChordal::OnValues(int robot, std::uint64_t sequence, int phase, const std::vector<std::uint64_t>& poses,
-                                  const Matrix& values) {
+void DistributedChordal::OnValues(int robot, std::uint64_t sequence, SeparatorPhase phase,
+                                  const std::vector<std::uint64_t>& poses, const Matrix& values) {
   if (robot < 0 || robot >= static_cast<int>(neighbour_of_robot_.size())) return;
   const int k = neighbour_of_robot_[static_cast<std::size_t>(robot)];
   if (k < 0 || sequence <= nbr_sequence_[static_cast<std::size_t>(k)]) return;
   if (values.rows() != d_ || values.cols() != (d_ + 1) * static_cast<Index>(poses.size())) return;
   nbr_sequence_[static_cast<std::size_t>(k)] = sequence;
-  nbr_phase_[static_cast<std::size_t>(k)] = phase;
+  nbr_phase_[static_cast<std::size_t>(k)] = SeparatorPhaseCode(phase);  // the stage the neighbour is in
   const Index b = d_ + 1;
   for (std::size_t p = 0; p < poses.size(); ++p) {
     const auto it = std::lower_bound(view_.neighbour_poses.begin(), view_.neighbour_poses.end(), poses[p]);
@@ -231,7 +231,7 @@ void DistributedChordal::Finish() {
 
 void DistributedChordal::FillMessage(int r, SeparatorMessage* m) const {
   const Index b = d_ + 1;
-  m->phase = std::min(stage_, 2);
+  m->phase = stage_ == 1 ? SeparatorPhase::kChordalRotations : SeparatorPhase::kChordalFinal;
   m->d = d_;
   m->r = r;
   m->aligned = false;

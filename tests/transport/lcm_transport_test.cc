@@ -80,7 +80,7 @@ TEST(LcmTransport, RoundTripOfSeparatorsInChunksAndStatus) {
   auto ta = Make(bus, a), tb = Make(bus, b);
   ASSERT_TRUE(ta && tb);
   SeparatorMessage sent = Separators(0, 100, 7, 0.5);
-  sent.phase = 2;
+  sent.phase = SeparatorPhase::kChordalFinal;
   ta->PublishSeparators(sent);
   StatusMessage status;
   status.robot = 0;
@@ -99,7 +99,7 @@ TEST(LcmTransport, RoundTripOfSeparatorsInChunksAndStatus) {
   std::uint64_t last_sequence = 0;
   for (const SeparatorMessage& m : inbox_b.separators) {
     EXPECT_EQ(m.robot, 0);
-    EXPECT_EQ(m.phase, 2);
+    EXPECT_EQ(m.phase, SeparatorPhase::kChordalFinal);
     EXPECT_GT(m.sequence, last_sequence) << "chunks must carry increasing receiver-side sequences";
     last_sequence = m.sequence;
     for (std::size_t k = 0; k < m.poses.size(); ++k) {
@@ -264,7 +264,7 @@ TEST(LcmTransport, RejectsHostileAndInconsistentMessages) {
   auto low_rank = good;
   low_rank.r = 2;
   auto bad_phase = good;
-  bad_phase.phase = 3;
+  bad_phase.phase = 3;  // no such phase: the decoder must refuse it
   for (const auto& m : {nan, bad_d, bad_count, bad_team, low_rank, bad_phase}) bus.publish(channel, &m);
   // 8: a message naming the receiver itself, from another process (impostor).
   auto impostor = lcm_wire::EncodeSeparators(Separators(1, 2, 1, 0.1), 3, 78, 10).front();

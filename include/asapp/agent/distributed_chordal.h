@@ -25,10 +25,10 @@
 /// its rotations converged, uses a neighbour's translations only once that neighbour is in stage 2
 /// too, and is finished when its translations converged (or a stage hit max_iterations).
 ///
-/// Messages: SeparatorMessage with phase 1 (rotations being solved) or 2 (rotations final) and
+/// Messages: SeparatorMessage with phase kChordalRotations or kChordalFinal (rotations final) and
 /// values [R t] per separator in the top d rows of an r-row block (the rest zero), so every
-/// transport moves them like any separator message. A finished robot's lifted (phase 0) values
-/// count as final phase-2 values (through the lift).
+/// transport moves them like any separator message. A finished robot's lifted (kLifted) values
+/// count as final kChordalFinal values (through the lift).
 #ifndef ASAPP_AGENT_DISTRIBUTED_CHORDAL_H_
 #define ASAPP_AGENT_DISTRIBUTED_CHORDAL_H_
 
@@ -72,8 +72,8 @@ class DistributedChordal {
   void Restart(const Poses& start);
 
   /// A neighbour's values: `values` is d x (d+1)k, [R t] per pose of `poses` (view indices);
-  /// `phase` 1 or 2 (>= 2: its rotations are final). Older sequences are ignored.
-  void OnValues(int robot, std::uint64_t sequence, int phase, const std::vector<std::uint64_t>& poses,
+  /// `phase`: kChordalRotations or kChordalFinal (its rotations are final). Older sequences are ignored.
+  void OnValues(int robot, std::uint64_t sequence, SeparatorPhase phase, const std::vector<std::uint64_t>& poses,
                 const Matrix& values);
 
   /// One Jacobi step of the current stage when a neighbour's values changed since the last one (or

@@ -6,11 +6,26 @@
 #define ASAPP_TRANSPORT_MESSAGES_H_
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "asapp/common/types.h"
 
 namespace asapp {
+
+/// What the values of a separator message are.
+enum class SeparatorPhase : std::int8_t {
+  kLifted = 0,            ///< lifted optimisation values [Y p]
+  kChordalRotations = 1,  ///< distributed chordal start, rotations being solved ([R t], top d rows)
+  kChordalFinal = 2,      ///< distributed chordal start, rotations final (translations being solved)
+};
+/// The phase of a wire code (0, 1, 2); nullopt for any other.
+inline std::optional<SeparatorPhase> SeparatorPhaseFromCode(std::int64_t code) {
+  if (code < 0 || code > 2) return std::nullopt;
+  return static_cast<SeparatorPhase>(code);
+}
+/// The wire code of a phase.
+inline int SeparatorPhaseCode(SeparatorPhase phase) { return static_cast<int>(phase); }
 
 /// A robot's public (separator) poses in the lifted space, stamped for staleness bookkeeping.
 struct SeparatorMessage {
@@ -20,8 +35,7 @@ struct SeparatorMessage {
   std::uint64_t iteration = 0;    ///< Sender's update count when the values were taken.
   std::uint64_t global_stamp = 0; ///< In-process executors: team update count at send (else 0).
   bool aligned = true;            ///< Values are in the team frame (initialisation finished).
-  int phase = 0;                  ///< 0: lifted optimisation values; 1, 2: distributed chordal stages
-                                  ///< (agent/distributed_chordal.h: [R t] in the top d rows).
+  SeparatorPhase phase = SeparatorPhase::kLifted;  ///< See SeparatorPhase (agent/distributed_chordal.h).
   int tree_depth = 0;             ///< Spanning tree: hops from robot 0 of the sender's join (0..robots-1).
   int d = 0;                      ///< Pose dimension.
   int r = 0;                      ///< Relaxation rank.

@@ -154,7 +154,7 @@ std::vector<asapp_lcm::separators_t> EncodeSeparators(const SeparatorMessage& m,
     w.send_time = now;
     w.iteration = static_cast<std::int64_t>(m.iteration);
     w.aligned = m.aligned ? 1 : 0;
-    w.phase = static_cast<std::int8_t>(m.phase);
+    w.phase = static_cast<std::int8_t>(SeparatorPhaseCode(m.phase));
     w.tree_depth = static_cast<std::int16_t>(m.tree_depth);
     w.chunk = static_cast<std::int16_t>(c);
     w.chunks = static_cast<std::int16_t>(chunks);
@@ -174,7 +174,8 @@ bool ValidateSeparators(const asapp_lcm::separators_t& w, const Expect& e, Separ
   if (!CheckSender(w.robot, w.num_robots, e, why) || !CheckDims(w.d, w.r, e, why)) return false;
   if (w.chunks < 1 || w.chunk < 0 || w.chunk >= w.chunks) return Fail(why, "chunk " + std::to_string(w.chunk) + " of " + std::to_string(w.chunks));
   if (w.boot <= 0 || w.sequence < 0 || w.iteration < 0) return Fail(why, "negative counters");
-  if (w.phase < 0 || w.phase > 2) return Fail(why, "phase " + std::to_string(w.phase));
+  const std::optional<SeparatorPhase> phase = SeparatorPhaseFromCode(w.phase);
+  if (!phase) return Fail(why, "phase " + std::to_string(w.phase));
   if (w.tree_depth < 0 || w.tree_depth >= w.num_robots) return Fail(why, "tree depth " + std::to_string(w.tree_depth));
   const std::int64_t b = w.d + 1;
   if (w.num_poses < 1 || static_cast<std::size_t>(w.num_poses) != w.pose_ids.size() ||
@@ -188,7 +189,7 @@ bool ValidateSeparators(const asapp_lcm::separators_t& w, const Expect& e, Separ
   out->iteration = static_cast<std::uint64_t>(w.iteration);
   out->global_stamp = 0;
   out->aligned = w.aligned != 0;
-  out->phase = w.phase;
+  out->phase = *phase;
   out->tree_depth = w.tree_depth;
   out->d = w.d;
   out->r = w.r;

@@ -64,9 +64,10 @@ bool DecodeSeparators(const std::vector<unsigned char>& in, int size, SeparatorM
   // bits 8-31 the spanning-tree depth.
   const std::uint64_t flags = r.U();
   m->aligned = (flags & 1) != 0;
-  m->phase = static_cast<int>((flags >> 1) & 0x7f);
+  const std::optional<SeparatorPhase> phase = SeparatorPhaseFromCode(static_cast<std::int64_t>((flags >> 1) & 0x7f));
   const std::uint64_t depth = flags >> 8;
-  if (m->phase > 2 || depth >= static_cast<std::uint64_t>(size)) return false;
+  if (!phase || depth >= static_cast<std::uint64_t>(size)) return false;
+  m->phase = *phase;
   m->tree_depth = static_cast<int>(depth);
   const std::uint64_t d = r.U(), rank = r.U(), k = r.U(), cols = r.U();
   if (robot >= static_cast<std::uint64_t>(size) || d < 1 || d > 3 || rank < d || rank > 1000 || cols != k * (d + 1) ||
@@ -143,7 +144,7 @@ void MpiTransport::PublishSeparators(const SeparatorMessage& m) {
   w.D(m.send_time);
   w.U(m.iteration);
   w.U(m.global_stamp);
-  w.U((m.aligned ? 1u : 0u) | (static_cast<std::uint64_t>(m.phase) << 1) |
+  w.U((m.aligned ? 1u : 0u) | (static_cast<std::uint64_t>(SeparatorPhaseCode(m.phase)) << 1) |
       (static_cast<std::uint64_t>(m.tree_depth) << 8));
   w.U(static_cast<std::uint64_t>(m.d));
   w.U(static_cast<std::uint64_t>(m.r));
