@@ -17,6 +17,18 @@ constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 
 }  // namespace
 
+std::string AgentPhaseName(AgentPhase phase) {
+  switch (phase) {
+    case AgentPhase::kAligning:
+      return "aligning";
+    case AgentPhase::kChordal:
+      return "chordal";
+    case AgentPhase::kOptimising:
+      return "optimising";
+  }
+  return "unknown";
+}
+
 std::string InitMethodName(InitMethod method) {
   switch (method) {
     case InitMethod::kOdometry:
@@ -113,18 +125,19 @@ bool Agent::Initialize(const Poses* global_estimate, std::string* error) {
       return false;
     }
     SetOwnPoses(EstimateFromGlobal(view_, *global_estimate));
-    aligned_ = true;
+    phase_ = AgentPhase::kOptimising;
   } else {
     local_estimate_ = options_.init != InitMethod::kOdometry && options_.local_chordal ? LocalChordalEstimate(view_)
                                                                                          : OdometryTreeEstimate(view_);
     SetOwnPoses(local_estimate_);
     // Robot 0's frame is the team frame; with odometry init every robot keeps its own frame;
     // with chordal every robot (robot 0 too) solves its part of the team's chordal problem first.
-    aligned_ = options_.init == InitMethod::kOdometry || (options_.init == InitMethod::kSpanningTree && view_.robot == 0);
+    const bool own_frame = options_.init == InitMethod::kOdometry || view_.robot == 0;
+    phase_ = own_frame && options_.init != InitMethod::kChordal ? AgentPhase::kOptimising : AgentPhase::kAligning;
     if (options_.init == InitMethod::kChordal) {
       chordal_ = std::make_unique<DistributedChordal>(view_, local_estimate_, options_.chordal);
       if (!chordal_->Initialize(error)) return false;
-      tree_aligned_ = view_.robot == 0;  // robot 0's frame is the team frame: Jacobi starts at once
+      if (view_.robot == 0) phase_ = AgentPhase::kChordal;  // robot 0's frame is the team frame: Jacobi starts at once
     }
   }
   std::string message;
@@ -167,7 +180,7 @@ void Agent::OnSeparators(const SeparatorMessage& m) {
     // Lifted into the cache: they let a robot not yet in the team frame join it (phase 1 rotations
     // are projected for that), and final (phase 2) values are the first values of a neighbour
     // for the optimisation. A robot whose Jacobi runs needs nothing more from phase 1.
-    const bool for_alignment = !aligned_ && !(chordal_ && tree_aligned_);
+    const bool for_alignment = phase_ == AgentPhase::kAligning;
     if (m.phase == SeparatorPhase::kChordalRotations && !for_alignment) return;
     lifted_in_ = m;
     lifted_in_.phase = SeparatorPhase::kLifted;
@@ -212,8 +225,8 @@ void Agent::OnStatus(const StatusMessage& m) {
 void Agent::PublishSeparators(Transport& transport, double now, std::uint64_t global_stamp) {
   clock_ = now;
   if (view_.separators.empty()) return;
-  if (!aligned_) {
-    if (!chordal_ || !tree_aligned_) return;
+  if (phase_ != AgentPhase::kOptimising) {
+    if (phase_ != AgentPhase::kChordal) return;
     chordal_->FillMessage(static_cast<int>(lift_.rows()), &outgoing_);
     outgoing_.sequence = ++separator_sequence_;
     outgoing_.send_time = now;
@@ -248,14 +261,14 @@ void Agent::PublishSeparators(Transport& transport, double now, std::uint64_t gl
 
 void Agent::PublishStatus(Transport& transport, double now) {
   clock_ = now;
-  if (std::isnan(start_time_)) start_time_ = now;
+  if (!start_time_) start_time_ = now;
   // Own gradnorm for the test: fresh_gradnorm() while a neighbour still talks; when every
   // neighbour fell silent its last values are all there is, and the last gradnorm says how well
   // this robot fits them.
   bool neighbour_alive = false;
   for (int b : view_.neighbours) {
     const bool heard = peer_status_[static_cast<std::size_t>(b)].has_value();
-    if (now - (heard ? peer_status_time_[static_cast<std::size_t>(b)] : start_time_) <= options_.peer_timeout)
+    if (now - (heard ? peer_status_time_[static_cast<std::size_t>(b)] : *start_time_) <= options_.peer_timeout)
       neighbour_alive = true;
   }
   const double own_gradnorm = neighbour_alive ? fresh_gradnorm() : last_gradnorm_;
@@ -268,7 +281,7 @@ void Agent::PublishStatus(Transport& transport, double now) {
         done_ = true;
         break;
       }
-      const double heard = s ? peer_status_time_[static_cast<std::size_t>(b)] : start_time_;
+      const double heard = s ? peer_status_time_[static_cast<std::size_t>(b)] : *start_time_;
       if (now - heard > options_.peer_timeout) continue;  // silent peer: left out
       if (!s || !s->ready || !(s->gradnorm < options_.grad_tol)) pass = false;
     }
@@ -290,9 +303,8 @@ void Agent::PublishStatus(Transport& transport, double now) {
 }
 
 bool Agent::InitStep(double now) {
-  if (aligned_) return false;
-  if (!chordal_) return TryAlign(now);
-  if (!tree_aligned_) return TryAlign(now);  // then Jacobi starts from the tree estimate
+  if (phase_ == AgentPhase::kOptimising) return false;
+  if (phase_ == AgentPhase::kAligning) return TryAlign(now);  // with chordal, Jacobi then starts from the tree estimate
   if (!chordal_start_) chordal_start_ = now;
   bool changed = chordal_->Step();
   if (!chordal_->finished() && now - *chordal_start_ >= options_.chordal.max_seconds) {
@@ -303,7 +315,7 @@ bool Agent::InitStep(double now) {
   if (chordal_->finished()) {
     SetOwnPoses(chordal_->Estimate());  // already in the team frame (robot 0's anchor)
     work_ = X_a_;
-    aligned_ = true;
+    phase_ = AgentPhase::kOptimising;
     chordal_.reset();
     return true;
   }
@@ -311,7 +323,7 @@ bool Agent::InitStep(double now) {
 }
 
 bool Agent::TryAlign(double now) {
-  if (aligned_ || (chordal_ && tree_aligned_)) return true;
+  if (phase_ != AgentPhase::kAligning) return true;
   // Candidates T_team_local from every shared edge whose neighbour pose has an aligned value,
   // of the neighbours closest to robot 0 in the tree only (see AgentOptions::alignment_wait).
   Matrix values;
@@ -325,8 +337,8 @@ bool Agent::TryAlign(double now) {
   }
   if (depth == std::numeric_limits<int>::max()) return false;
   if (depth > 0 && !heard_all && std::isfinite(now)) {
-    if (std::isnan(join_possible_since_)) join_possible_since_ = now;
-    if (now - join_possible_since_ < options_.alignment_wait) return false;
+    if (!join_possible_since_) join_possible_since_ = now;
+    if (now - *join_possible_since_ < options_.alignment_wait) return false;
   }
   const int d = view_.dim;
   const Index b = d + 1;
@@ -383,9 +395,9 @@ void Agent::Joined(const Poses& team_poses) {
   work_ = X_a_;
   if (chordal_) {
     chordal_->Restart(team_poses);
-    tree_aligned_ = true;
+    phase_ = AgentPhase::kChordal;
   } else {
-    aligned_ = true;
+    phase_ = AgentPhase::kOptimising;
   }
 }
 
@@ -402,15 +414,15 @@ void Agent::JoinedLifted(const Matrix& F, const Vector& c) {
     stepper_.InvalidateCache();
   }
   work_ = X_a_;
-  aligned_ = true;
+  phase_ = AgentPhase::kOptimising;  // straight into the optimisation its neighbours are in
 }
 
-bool Agent::ready() const { return aligned_ && cache_.Complete(); }
+bool Agent::ready() const { return phase_ == AgentPhase::kOptimising && cache_.Complete(); }
 
 LocalStepResult Agent::Update(double now, std::uint64_t global_updates) {
   ASAPP_DCHECK(ready()) << "Update before the agent is ready";
   clock_ = now;
-  if (std::isnan(first_update_time_)) first_update_time_ = now;
+  if (!first_update_time_) first_update_time_ = now;
   cache_.Read(&Xhat_, &entries_);
   for (const NeighbourEntry& e : entries_) {
     telemetry_.staleness_s.Add(now - e.send_time);

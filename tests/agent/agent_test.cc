@@ -174,6 +174,49 @@ TEST(AgentAlignment, SpanningTreePutsEveryRobotIntoRobotZerosFrame) {
   }
 }
 
+// The phases of --init chordal: robot 0 starts in kChordal (its frame is the team's), the others
+// in kAligning; a robot moves to kChordal when it joins the frame and to kOptimising when its
+// chordal stages end, never back; every robot ends in kOptimising, ready.
+TEST(AgentPhase, ChordalInitWalksAligningChordalOptimising) {
+  const ExactScenario s = MakeExactScenario(3);
+  const Partition partition = PartitionGraph(s.graph, 0);
+  AgentOptions options;
+  options.init = InitMethod::kChordal;
+  HandTeam team(s.graph, partition, options, 11);
+  team.InitializeAll();
+  EXPECT_EQ(team.agent(0).phase(), AgentPhase::kChordal);
+  EXPECT_EQ(team.agent(1).phase(), AgentPhase::kAligning);
+  EXPECT_EQ(team.agent(2).phase(), AgentPhase::kAligning);
+  std::vector<AgentPhase> last(3, AgentPhase::kAligning);
+  std::vector<bool> saw_chordal(3, false);
+  for (int round = 0; round < 5000; ++round) {
+    bool all_ready = true;
+    for (int a = 0; a < 3; ++a) {
+      team.agent(a).InitStep();
+      team.agent(a).PublishSeparators(team.wire(a), 0.0, 0);
+      const AgentPhase p = team.agent(a).phase();
+      EXPECT_GE(static_cast<int>(p), static_cast<int>(last[static_cast<std::size_t>(a)])) << "robot " << a << " went back";
+      last[static_cast<std::size_t>(a)] = p;
+      saw_chordal[static_cast<std::size_t>(a)] = saw_chordal[static_cast<std::size_t>(a)] || p == AgentPhase::kChordal;
+      all_ready = all_ready && team.agent(a).ready();
+    }
+    if (all_ready) break;
+    for (int a = 0; a < 3; ++a) team.Deliver(a);
+  }
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_EQ(team.agent(a).phase(), AgentPhase::kOptimising) << "robot " << a;
+    EXPECT_TRUE(team.agent(a).ready()) << "robot " << a;
+    EXPECT_TRUE(saw_chordal[static_cast<std::size_t>(a)]) << "robot " << a << " skipped the chordal stages";
+  }
+  // The spanning tree and warm starts have no chordal phase.
+  options.init = InitMethod::kSpanningTree;
+  HandTeam tree(s.graph, partition, options, 11);
+  tree.InitializeAll();
+  EXPECT_EQ(tree.agent(0).phase(), AgentPhase::kOptimising);
+  EXPECT_EQ(tree.agent(1).phase(), AgentPhase::kAligning);
+  EXPECT_EQ(AgentPhaseName(AgentPhase::kChordal), "chordal");
+}
+
 TEST(AgentAlignment, JoinsThroughTheShallowestNeighboursAndWaitsBrieflyForThem) {
   // Process executors deliver in any order: a robot that heard only a deeper neighbour waits
   // alignment_wait for a shallower one (as breadth-first rounds would use), then joins anyway.

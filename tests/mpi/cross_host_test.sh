@@ -86,7 +86,10 @@ export ASAPP_MPI_PROGRESS_PERIOD=0.001
 echo "== 3-rank solve across hosts"
 graph="$data/sim3_small/graph.g2o"
 "$asapp" solve "$graph" --robots 3 --transport sim --grad-tol 1e-4 --out "$work/sim" --quiet || fail "sim reference"
-out=$(run 3 "$asapp" solve "$graph" --transport mpi --robots 3 --grad-tol 1e-3 --time-limit 90 --out "$work/mpi" 2>&1); rc=$?
+# --rate 1000: the three "hosts" share this machine's two cores; at the default rate 0 each rank
+# computes without pause and starves the progress threads that serve its neighbours' reads (CI
+# under load: gradnorm 0.03 after 66 s; alone it converges either way).
+out=$(run 3 "$asapp" solve "$graph" --transport mpi --robots 3 --rate 1000 --grad-tol 1e-3 --time-limit 90 --out "$work/mpi" 2>&1); rc=$?
 echo "$out" | grep -E "^mpi:|termination|cost:|seconds_optimize"
 if [ $rc != 0 ]; then echo "$out" | tail -20; echo "FAIL: solve across hosts (exit $rc)"; status=1; fi
 if [ -f "$work/mpi/summary.json" ]; then

@@ -239,16 +239,18 @@ TEST(MpiSolve, CommPeriodAndLatencyDelayTheCopies) {
   constexpr double kLatency = 0.02;
   const std::string out = testing::TempDir() + "/out";
   const testing::CommandResult r = testing::RunMpi(
-      3, {"solve", testing::DataPath("sim3_small/graph.g2o"), "--transport", "mpi", "--robots", "3", "--comm-period",
-          "0.01", "--latency", std::to_string(kLatency), "--time-limit", "3", "--out", out, "--quiet"},
+      3, {"solve", testing::DataPath("sim3_small/graph.g2o"), "--transport", "mpi", "--robots", "3", "--rate", "200",
+          "--comm-period", "0.01", "--latency", std::to_string(kLatency), "--time-limit", "3", "--out", out, "--quiet"},
       kDeadlineS);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json s = Summary(out);
   EXPECT_DOUBLE_EQ(s["options"]["latency"].get<double>(), kLatency);
   for (const auto& robot : s["robots"]) {
     EXPECT_GT(robot["updates"].get<double>(), 0);
-    // Every copy a robot used was at least the latency old when used.
-    EXPECT_GE(robot["staleness_s"]["median"].get<double>(), kLatency) << robot.dump();
+    // Every copy a robot used was the latency old when used, up to the ranks' clock offsets (each
+    // starts its clock at its own exit from a barrier: a few ms apart on a loaded machine; CI
+    // measured a median of 0.0165 s for 0.02 with five ranks spinning at rate 0).
+    EXPECT_GE(robot["staleness_s"]["median"].get<double>(), 0.75 * kLatency) << robot.dump();
   }
   EXPECT_LT(s["gradnorm"].get<double>(), s["initial_gradnorm"].get<double>());
 }

@@ -59,6 +59,18 @@ enum class LocalSolver {
 std::string LocalSolverName(LocalSolver solver);
 std::optional<LocalSolver> ParseLocalSolver(const std::string& name);
 
+/// Where an agent is in its life. Initialisation moves it forward only: kAligning (joining robot
+/// 0's frame through a shared closure) -> kChordal (in the team frame, solving the distributed
+/// chordal start; --init chordal only) -> kOptimising (Update may run once every neighbour's
+/// separators are in: ready()). Convergence is not a phase: done() can be announced by a peer.
+enum class AgentPhase {
+  kAligning,
+  kChordal,
+  kOptimising,
+};
+/// "aligning", "chordal", "optimising".
+std::string AgentPhaseName(AgentPhase phase);
+
 /// Options of one agent.
 struct AgentOptions {
   LocalStepOptions step;                     ///< The local gradient rule (also its preconditioner delta for RTR).
@@ -133,7 +145,9 @@ class Agent : public MessageHandler {
   int tree_depth() const { return tree_depth_; }
   /// Jacobi steps of the distributed chordal initialisation so far (0 for other methods).
   int chordal_iterations() const { return chordal_iterations_; }
-  bool aligned() const { return aligned_; }
+  AgentPhase phase() const { return phase_; }
+  /// In the team frame with its initialisation finished (phase kOptimising).
+  bool aligned() const { return phase_ == AgentPhase::kOptimising; }
   /// Aligned and every neighbour separator received: Update may run.
   bool ready() const;
   /// One Read-Compute-Update step at time `now`; `global_updates`: team count (0 if unknown).
@@ -163,8 +177,8 @@ class Agent : public MessageHandler {
   /// Overwrites X_a (tests, warm restarts). Not for use while Update runs in another thread.
   void SetState(const Matrix& X_a);
   const AgentTelemetry& telemetry() const { return telemetry_; }
-  /// Time of the first update (nan before).
-  double first_update_time() const { return first_update_time_; }
+  /// Time of the first update (none before).
+  std::optional<double> first_update_time() const { return first_update_time_; }
 
  private:
   void SetOwnPoses(const Poses& team_poses);
@@ -183,11 +197,10 @@ class Agent : public MessageHandler {
   NeighbourCache cache_;
   Poses local_estimate_;   // own poses in the robot's own frame (initialisation)
   std::unique_ptr<DistributedChordal> chordal_;  // kChordal, until aligned
-  bool tree_aligned_ = false;                    // kChordal: joined the team frame, Jacobi running
   SeparatorMessage lifted_in_;                   // kChordal: a neighbour's [R t] lifted for the cache
   int chordal_iterations_ = 0;
   std::optional<double> chordal_start_;          // kChordal: time of the first Jacobi step
-  bool aligned_ = false;
+  AgentPhase phase_ = AgentPhase::kAligning;
   std::atomic<bool> done_{false};              // read by the executor's monitor thread
   std::atomic<std::uint64_t> update_count_{0};  // mirror of telemetry_.updates for other threads
   std::vector<Index> separator_columns_;        // local block of each separator (publication)
@@ -196,11 +209,11 @@ class Agent : public MessageHandler {
   double fresh_gradnorm_ = std::numeric_limits<double>::infinity();  // see fresh_gradnorm()
   bool cache_changed_ = true;  // neighbour values applied since the last update (agent thread)
   int tree_depth_ = 0;
-  double join_possible_since_ = std::numeric_limits<double>::quiet_NaN();  // TryAlign's wait
+  std::optional<double> join_possible_since_;  // TryAlign's wait
   int updates_on_same_values_ = 0;
   double clock_ = 0.0;      // latest time the executor gave us
-  double start_time_ = std::numeric_limits<double>::quiet_NaN();
-  double first_update_time_ = std::numeric_limits<double>::quiet_NaN();
+  std::optional<double> start_time_;  // first status
+  std::optional<double> first_update_time_;
   std::uint64_t separator_sequence_ = 0, status_sequence_ = 0;
   std::vector<std::optional<StatusMessage>> peer_status_;  // newest per robot
   std::vector<double> peer_status_time_;                     // local clock at receipt
