@@ -66,9 +66,16 @@ TEST(ThreadsExecutor, ConvergesToTheSimulatedResult) {
   for (const RobotReport& r : threads.robots) {
     EXPECT_GT(r.updates, 0u);
     EXPECT_GT(r.messages_received, 0u);
-    EXPECT_GE(r.staleness_s_p99, r.staleness_s_median);
+    EXPECT_GT(r.staleness_s_p99, 0.0) << "on real clocks a copy is older than zero when used";
+    EXPECT_LT(r.staleness_s_p99, kThreadsTimeLimitS);
   }
-  EXPECT_FALSE(threads.trace.empty());
+  // The trace follows the run: times in order within the run, and the team got better.
+  ASSERT_GE(threads.trace.size(), 2u);
+  for (std::size_t k = 1; k < threads.trace.size(); ++k)
+    EXPECT_GE(threads.trace[k].time_s, threads.trace[k - 1].time_s) << "sample " << k;
+  EXPECT_GT(threads.trace.back().time_s, threads.trace.front().time_s);
+  EXPECT_LE(threads.trace.back().time_s, threads.seconds_optimize + 0.1);
+  EXPECT_LT(threads.trace.back().gradnorm, threads.trace.front().gradnorm);
 }
 
 // --drop-rate on the in-process executors: a robot loses 30% of what it receives (sim: of the
