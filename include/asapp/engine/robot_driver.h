@@ -58,7 +58,7 @@ struct AgentLoopOptions {
   /// many updates on (0 = never), wait idle_sleep once, then update anyway, news or not. With
   /// more robots than cores a robot would otherwise spend its whole time slice solving its own
   /// subproblem against the same stale values while the descheduled neighbours cannot move;
-  /// waiting hands the core to them (measurements: docs/RESULTS.md and the commit history).
+  /// waiting hands the core to them (docs/DEFAULTS.md "The rate").
   int idle_after_same_values = 1;
   double idle_sleep = 100e-6;  ///< Seconds (see idle_after_same_values; also the initialising poll).
   double finished_poll = 1e-3;  ///< Seconds between passes of a robot that is done or at max_updates.
