@@ -6,7 +6,20 @@
 namespace asapp {
 
 namespace {
+
 constexpr double kNever = std::numeric_limits<double>::infinity();
+
+/// The robot's generator, from the solve's seed and the robot id through a seed sequence: seeding
+/// mt19937_64 with consecutive integers (seed * 1000003 + robot) gave first draws that were far
+/// from independent (publication phases of three robots of five within 4 ms of 0.5 s), and
+/// robots that publish almost together behave like Jacobi rounds (Fig. 2 setting: gap after 10 s
+/// 3,967 against 370 with independent phases).
+std::mt19937_64 RobotGenerator(std::uint64_t seed, int robot) {
+  std::seed_seq seq{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32),
+                    static_cast<std::uint32_t>(robot), 0x5eed5u};
+  return std::mt19937_64(seq);
+}
+
 }  // namespace
 
 AgentLoopOptions LoopOptionsFrom(const SolveOptions& o, int robot, bool own_stop) {
@@ -28,7 +41,7 @@ RobotDriver::RobotDriver(Agent& agent, Transport& transport, const AgentLoopOpti
       o_(options),
       hooks_(hooks),
       rate_(options.rate_hz / std::max(1.0, options.straggle)),
-      rng_(options.seed * 1000003ULL + static_cast<std::uint64_t>(agent.robot())),
+      rng_(RobotGenerator(options.seed, agent.robot())),
       interval_(rate_ > 0.0 ? rate_ : 1.0) {}
 
 std::uint64_t RobotDriver::TeamCount() const {
