@@ -214,9 +214,9 @@ LcmRobotOutcome RunLcmRobot(const PoseGraph& graph, const SolveOptions& options,
   // counted with its other receive counters).
   std::optional<FaultInjectingTransport> delayed;
   if (options.latency > 0.0) {
-    FaultInjectionOptions f;
+    FaultInjectionOptions f = LossOptions(options, K);
+    f.drop_rate = 0.0;  // LcmTransport drops
     f.latency = options.latency;
-    f.seed = options.seed * 7919ULL + static_cast<std::uint64_t>(K) + 1;
     delayed.emplace(*lcm, f);
   }
   IdTranslatingTransport wire(delayed ? static_cast<Transport&>(*delayed) : *lcm, graph);
