@@ -9,13 +9,16 @@ target_sources(asapp PRIVATE
   solve_options.cc
   team.cc
   threads_executor.cc
+  process_team.cc
+  robot_report_codec.cc
 )
 if(ASAPP_WITH_MPI)
   target_sources(asapp PRIVATE
     mpi_executor.cc
     mpi_snapshot.cc
+    mpi_team.cc
   )
 endif()
 if(ASAPP_WITH_LCM)
-  target_sources(asapp PRIVATE lcm_executor.cc)
+  target_sources(asapp PRIVATE lcm_executor.cc lcm_team.cc lcm_team_gather.cc)
 endif()

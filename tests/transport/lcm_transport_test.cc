@@ -179,8 +179,7 @@ TEST(LcmTransport, TeamHelloAndPoseSetRoundTrip) {
   set.sequence = 1;
   for (std::uint64_t k = 0; k < 30; ++k) set.pose_ids.push_back(k);
   set.values = Matrix::Random(5, 120);
-  set.summary.updates = 99;
-  set.summary.termination = 0;
+  set.report = {99.0, 0.5, -1.0};
   tb->PublishPoseSet(set);
   tb->Drain(0);
   const auto got = tb->LatestTeam();
@@ -197,7 +196,7 @@ TEST(LcmTransport, TeamHelloAndPoseSetRoundTrip) {
   EXPECT_EQ(sets[0].robot, 1);
   EXPECT_EQ(sets[0].pose_ids, set.pose_ids);
   EXPECT_EQ((sets[0].values - set.values).norm(), 0.0);
-  EXPECT_EQ(sets[0].summary.updates, 99u);
+  EXPECT_EQ(sets[0].report, set.report) << "the record travels as given";
 }
 
 TEST(LcmWire, LayoutCheckAgreesWithTheGeneratedEncoders) {

@@ -34,13 +34,22 @@ struct TraceSample {
   double gradnorm = 0.0;       ///< Global Riemannian gradient norm at X.
 };
 
-/// Per-robot telemetry of summary.json.
+/// One robot's record of a run: summary.json "robots" (the counters) and what a team gathers at
+/// its end (termination and times). The one per-robot type: the process executors send it as
+/// EncodeRobotReport's numbers (engine/robot_report_codec.h), whatever the wire.
 struct RobotReport {
   std::uint64_t updates = 0, messages_sent = 0, messages_received = 0, messages_rejected = 0;
   std::uint64_t bytes_sent = 0, bytes_received = 0, init_messages_sent = 0;
   double staleness_updates_median = 0, staleness_updates_p99 = 0;
   double staleness_s_median = 0, staleness_s_p99 = 0;
   double final_local_gradnorm = 0;
+  TerminationReason termination = TerminationReason::kConverged;  ///< This robot's loop outcome.
+  double seconds_factorize = 0;     ///< Its local factorisation.
+  /// Its loop on the team's clock (process executors; 0 / unset in process-local runs).
+  double start_time = 0, end_time = 0;
+  std::optional<double> ready_time;         ///< End of its initialisation.
+  std::optional<double> first_update_time;  ///< Its first update.
+  std::uint64_t own_poses = 0;              ///< Poses it owns.
 };
 
 /// Everything a solve produced.

@@ -106,19 +106,9 @@ struct LcmHello {
   double received_at = 0.0;       ///< This endpoint's clock at receipt.
 };
 
-/// A robot's counters as sent with its final poses (summary.json "robots").
-struct LcmRobotSummary {
-  std::uint64_t updates = 0, messages_sent = 0, messages_received = 0, messages_rejected = 0;
-  std::uint64_t bytes_sent = 0, bytes_received = 0, init_messages_sent = 0;
-  double staleness_updates_median = 0, staleness_updates_p99 = 0;
-  double staleness_s_median = 0, staleness_s_p99 = 0;
-  double local_gradnorm = 0;
-  double seconds_optimize = 0;
-  int termination = 4;  ///< TerminationReason as an integer (engine/solve_result.h order).
-};
-
 /// A robot's lifted poses for evaluation (final gather, or a trace snapshot).
 struct LcmPoseSet {
+  static constexpr std::size_t kMaxReportValues = 256;
   int robot = -1;
   std::uint64_t boot = 0;
   std::uint64_t sequence = 0;          ///< Sender's gather counter (a re-send repeats it).
@@ -126,7 +116,9 @@ struct LcmPoseSet {
   double send_time = 0.0;              ///< Receiver clock (converted) or sender clock when sending.
   std::vector<std::uint64_t> pose_ids; ///< Vertex ids.
   Matrix values;                       ///< r x (d+1)k lifted blocks, in pose_ids order.
-  LcmRobotSummary summary;             ///< The robot's counters.
+  /// The robot's record, encoded by the engine (at most kMaxReportValues finite numbers; the
+  /// transport checks only that, the engine decodes and validates the rest).
+  std::vector<double> report;
 };
 
 /// See file comment.

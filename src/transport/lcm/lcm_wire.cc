@@ -123,9 +123,9 @@ bool CheckLayout(WireType type, const void* data, std::size_t size) {
     case WireType::kGather:
       if (!HashMatches<asapp_lcm::gather_t>(w)) return false;
       w.Skip(4 + 4 + 8 + 8 + 8 + 1 + 2 + 2 + 1 + 2);
-      w.Array(8);
-      w.Array(8);
-      w.Skip(7 * 8 + 6 * 8 + 1);
+      w.Array(8);  // pose ids
+      w.Array(8);  // values
+      w.Array(8);  // report
       break;
   }
   return w.Done();
@@ -329,21 +329,8 @@ std::vector<asapp_lcm::gather_t> EncodePoseSet(const LcmPoseSet& s, const Expect
                       s.pose_ids.begin() + static_cast<std::ptrdiff_t>(first + count));
     w.values = FromMatrix(s.values.middleCols(static_cast<Index>(first) * b, static_cast<Index>(count) * b));
     w.num_values = static_cast<std::int32_t>(w.values.size());
-    const LcmRobotSummary& t = s.summary;
-    w.updates = static_cast<std::int64_t>(t.updates);
-    w.messages_sent = static_cast<std::int64_t>(t.messages_sent);
-    w.messages_received = static_cast<std::int64_t>(t.messages_received);
-    w.messages_rejected = static_cast<std::int64_t>(t.messages_rejected);
-    w.bytes_sent = static_cast<std::int64_t>(t.bytes_sent);
-    w.bytes_received = static_cast<std::int64_t>(t.bytes_received);
-    w.init_messages_sent = static_cast<std::int64_t>(t.init_messages_sent);
-    w.staleness_updates_median = t.staleness_updates_median;
-    w.staleness_updates_p99 = t.staleness_updates_p99;
-    w.staleness_s_median = t.staleness_s_median;
-    w.staleness_s_p99 = t.staleness_s_p99;
-    w.local_gradnorm = t.local_gradnorm;
-    w.seconds_optimize = t.seconds_optimize;
-    w.termination = static_cast<std::int8_t>(t.termination);
+    w.report = s.report;
+    w.num_report = static_cast<std::int32_t>(w.report.size());
   }
   return out;
 }
@@ -359,7 +346,10 @@ bool ValidatePoseChunk(const asapp_lcm::gather_t& w, const Expect& e, LcmPoseSet
       w.values.size() != static_cast<std::size_t>(w.num_values))
     return Fail(why, "sizes disagree");
   if (!AllFinite(w.values) || !std::isfinite(w.send_time)) return Fail(why, "non-finite values");
-  if (w.termination < 0 || w.termination > 4) return Fail(why, "bad termination code");
+  if (w.num_report < 0 || static_cast<std::size_t>(w.num_report) != w.report.size() ||
+      w.report.size() > LcmPoseSet::kMaxReportValues)
+    return Fail(why, "bad report size");
+  if (!AllFinite(w.report)) return Fail(why, "non-finite report");
   out->robot = w.robot;
   out->boot = static_cast<std::uint64_t>(w.boot);
   out->sequence = static_cast<std::uint64_t>(w.sequence);
@@ -367,22 +357,7 @@ bool ValidatePoseChunk(const asapp_lcm::gather_t& w, const Expect& e, LcmPoseSet
   out->send_time = w.send_time;
   out->pose_ids.assign(w.pose_ids.begin(), w.pose_ids.end());
   out->values = ToMatrix(w.values, w.r, static_cast<int>(b * w.num_poses));
-  LcmRobotSummary& t = out->summary;
-  auto u = [](std::int64_t v) { return static_cast<std::uint64_t>(std::max<std::int64_t>(0, v)); };
-  t.updates = u(w.updates);
-  t.messages_sent = u(w.messages_sent);
-  t.messages_received = u(w.messages_received);
-  t.messages_rejected = u(w.messages_rejected);
-  t.bytes_sent = u(w.bytes_sent);
-  t.bytes_received = u(w.bytes_received);
-  t.init_messages_sent = u(w.init_messages_sent);
-  t.staleness_updates_median = w.staleness_updates_median;
-  t.staleness_updates_p99 = w.staleness_updates_p99;
-  t.staleness_s_median = w.staleness_s_median;
-  t.staleness_s_p99 = w.staleness_s_p99;
-  t.local_gradnorm = w.local_gradnorm;
-  t.seconds_optimize = w.seconds_optimize;
-  t.termination = w.termination;
+  out->report = w.report;
   *chunk = w.chunk;
   *chunks = w.chunks;
   return true;

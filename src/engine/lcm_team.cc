@@ -1,0 +1,137 @@
+// The lcm executor's collectives (see lcm_team.h).
+#include "lcm_team.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <thread>
+
+#include "asapp/common/logging.h"
+#include "lcm_snapshot_trace.h"
+#include "robot_report_codec.h"
+
+namespace asapp {
+namespace {
+
+void Sleep(double seconds) { std::this_thread::sleep_for(std::chrono::duration<double>(std::max(0.0, seconds))); }
+
+std::string Prefix(int robot) { return "[lcm robot " + std::to_string(robot) + "] "; }
+
+}  // namespace
+
+LcmTeam::LcmTeam(std::unique_ptr<LcmTransport> lcm, const PoseGraph& graph, const TeamStepFacts& facts,
+                 const SolveOptions& options, const LcmRunOptions& lcm_options, const LiftedProblem* problem,
+                 const std::atomic<bool>* interrupt)
+    : lcm_(std::move(lcm)), graph_(graph), facts_(facts), options_(options), lo_(lcm_options), problem_(problem),
+      interrupt_(interrupt), robot_(options.robot) {
+  record_.gather = lo_.gather;
+  record_.snapshots = lo_.trace_snapshots;
+  trace_snapshots_ = lo_.trace_snapshots;
+  // --latency: what this robot receives is held back by a fault injector (loss is LcmTransport's
+  // own, counted with its other receive counters).
+  if (options.latency > 0.0) {
+    FaultInjectionOptions f = LossOptions(options, robot_);
+    f.drop_rate = 0.0;
+    f.latency = options.latency;
+    delayed_.emplace(*lcm_, f);
+  }
+  wire_.emplace(delayed_ ? static_cast<Transport&>(*delayed_) : *lcm_, graph);
+}
+
+LcmTeam::~LcmTeam() = default;
+
+void LcmTeam::MaybeHello(double now) {
+  if (now < next_hello_) return;
+  lcm_->PublishHello(hello_);
+  next_hello_ = now + lo_.hello_period;
+}
+
+TeamStepFacts LcmTeam::ShareStepFacts(const RobotView& view, double* measured_rate_hz) {
+  hello_.num_poses = static_cast<int>(view.own_poses.size());
+  hello_.neighbours = view.neighbours;
+  hello_.gershgorin_bound = LocalGershgorinBound(view);
+  *measured_rate_hz = options_.Rate() == 0.0 ? MeasureStepRate(view, options_, 1000.0) : 0.0;
+  return facts_;
+}
+
+bool LcmTeam::ShareLift(int r, int d, Matrix* lift, std::string* error) {
+  if (robot_ == 0) {
+    *lift = DrawTeamLift(options_, r, d);
+    record_.lift = *lift;
+    return true;
+  }
+  const double t_start = lcm_->Now();
+  for (;;) {
+    const double now = lcm_->Now();
+    MaybeHello(now);
+    if (const auto team = lcm_->LatestTeam()) {
+      *lift = team->lift;
+      trace_snapshots_ = trace_snapshots_ || team->snapshots;  // robot 0's choice reaches the others
+      return true;
+    }
+    const bool interrupted = interrupt_ != nullptr && interrupt_->load();
+    if (interrupted || now - t_start >= options_.time_limit) {
+      *error = "robot " + std::to_string(robot_) + " never heard robot 0 (the team's lift) within the time limit on " +
+               lo_.url + ", team '" + lo_.team + "'";
+      return false;
+    }
+    Sleep(0.01);
+  }
+}
+
+bool LcmTeam::AllOk(bool ok, std::string* /*error*/) { return ok; }
+
+Transport* LcmTeam::BeginLoop(Agent& agent, std::string* /*error*/) {
+  t_loop_ = lcm_->Now();
+  clock_offset_ = SystemNow() - t_loop_;
+  if (trace_snapshots_) trace_ = std::make_unique<LcmSnapshotTrace>(graph_, options_.robots, options_.rank, problem_);
+  (void)agent;
+  return &*wire_;
+}
+
+void LcmTeam::EachIteration(double now, Agent& agent, std::atomic<bool>* stop) {
+  if (interrupt_ != nullptr && interrupt_->load()) stop->store(true);
+  MaybeHello(now);
+  if (robot_ == 0 && now >= next_team_) {
+    Matrix X_a;
+    agent.CopyState(&X_a);
+    record_.anchor_valid = true;
+    record_.anchor = X_a.leftCols(graph_.dim() + 1);
+    lcm_->PublishTeam(record_);
+    next_team_ = now + lo_.team_period;
+  }
+  if (trace_ && agent.aligned()) {
+    std::vector<std::uint64_t> ids;
+    for (std::size_t p : agent.view().own_poses) ids.push_back(graph_.id(p));
+    trace_->MaybePublish(*lcm_, robot_, agent, ids, options_.trace_period);
+  }
+  if (trace_ && robot_ == 0) trace_->Collect(*lcm_, options_.trace_period, &early_finals_);
+  if (options_.progress_period > 0.0 && now >= next_progress_) PrintProgress(now, agent);
+}
+
+void LcmTeam::PrintProgress(double now, const Agent& agent) {
+  std::ostringstream line;
+  line << Prefix(robot_) << "t=" << now - t_loop_ << " s updates=" << agent.updates()
+       << " local gradnorm=" << agent.last_gradnorm() << (agent.ready() ? "" : " (waiting for neighbours)")
+       << (agent.done() ? " done" : "");
+  if (trace_ && !trace_->samples().empty()) line << " team gradnorm=" << trace_->samples().back().gradnorm;
+  Log(LogLevel::kSummary, line.str());
+  next_progress_ = now + options_.progress_period;
+}
+
+void LcmTeam::EndLoop(const AgentLoopResult& /*loop*/) { lcm_->FlushSeparators(); }
+
+LcmPoseSet LcmTeam::FinalSet(const RobotFinal& mine) const {
+  LcmPoseSet s = OwnPoseSet(robot_, mine.pose_ids, mine.X, true, (trace_ ? trace_->grid() : 0) + 1);
+  s.report = EncodeRobotReport(mine.report);
+  return s;
+}
+
+std::optional<TeamFinal> LcmTeam::Gather(const RobotFinal& mine) {
+  if (robot_ == 0) return GatherAsRobotZero(mine);
+  WaitForRobotZero(mine);
+  return std::nullopt;
+}
+
+}  // namespace asapp

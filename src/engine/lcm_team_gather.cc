@@ -1,0 +1,117 @@
+// The end of an lcm team's run (see lcm_team.h "gather"): robot 0 collects, the others hand over.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <thread>
+
+#include "asapp/common/logging.h"
+#include "lcm_team.h"
+#include "robot_report_codec.h"
+
+namespace asapp {
+namespace {
+
+void Sleep(double seconds) { std::this_thread::sleep_for(std::chrono::duration<double>(std::max(0.0, seconds))); }
+
+std::string Prefix(int robot) { return "[lcm robot " + std::to_string(robot) + "] "; }
+
+/// A final set robot 0 can use: a record that decodes and poses the graph has.
+std::optional<RobotFinal> AcceptFinal(const LcmPoseSet& s, const PoseGraph& graph, std::string* why) {
+  RobotFinal f;
+  if (!DecodeRobotReport(s.report.data(), s.report.size(), &f.report, why)) return std::nullopt;
+  for (std::uint64_t id : s.pose_ids) {
+    if (graph.IndexOf(id) < 0) {
+      *why = "pose " + std::to_string(id) + " is not in the whole graph";
+      return std::nullopt;
+    }
+  }
+  f.pose_ids = s.pose_ids;
+  f.X = s.values;
+  return f;
+}
+
+}  // namespace
+
+std::optional<TeamFinal> LcmTeam::GatherAsRobotZero(const RobotFinal& mine) {
+  const int robots = options_.robots;
+  record_.anchor_valid = true;
+  record_.anchor_final = true;
+  record_.anchor = mine.X.leftCols(graph_.dim() + 1);
+  anchor_ = record_.anchor;
+  anchor_final_ = true;
+  std::vector<std::optional<RobotFinal>> finals(static_cast<std::size_t>(robots));
+  finals[0] = mine;
+  const double t_end = lcm_->Now();
+  const double deadline = lo_.gather ? lo_.gather_timeout + lo_.final_linger : lo_.final_linger;
+  std::optional<double> complete_at;
+  for (;;) {
+    const double now = lcm_->Now();
+    if (lo_.gather) {
+      std::vector<LcmPoseSet> sets = lcm_->TakePoseSets();
+      sets.insert(sets.end(), early_finals_.begin(), early_finals_.end());
+      early_finals_.clear();
+      for (const LcmPoseSet& s : sets) {
+        if (!s.final || finals[static_cast<std::size_t>(s.robot)]) continue;
+        std::string why;
+        finals[static_cast<std::size_t>(s.robot)] = AcceptFinal(s, graph_, &why);
+        if (finals[static_cast<std::size_t>(s.robot)]) {
+          record_.gathered.push_back(s.robot);
+        } else {
+          Log(LogLevel::kSummary, Prefix(0) + "ignored robot " + std::to_string(s.robot) + "'s final poses: " + why);
+        }
+      }
+      std::sort(record_.gathered.begin(), record_.gathered.end());
+      if (!complete_at && static_cast<int>(record_.gathered.size()) == robots - 1) complete_at = now;
+    } else if (!complete_at) {
+      complete_at = now;
+    }
+    lcm_->PublishTeam(record_);
+    MaybeHello(now);
+    if (complete_at && now - *complete_at >= lo_.final_linger) break;
+    if (now - t_end >= deadline) break;
+    if (interrupt_ != nullptr && interrupt_->load() && now - t_end >= 0.2) break;
+    Sleep(0.05);
+  }
+  if (!lo_.gather) return std::nullopt;
+  for (int a = 1; a < robots; ++a)
+    if (!finals[static_cast<std::size_t>(a)]) missing_.push_back(a);
+  if (!missing_.empty()) {
+    std::ostringstream m;
+    m << "gather incomplete after " << lo_.gather_timeout << " s: no final poses from robot(s)";
+    for (int a : missing_) m << ' ' << a;
+    Log(LogLevel::kSummary, Prefix(0) + m.str());
+    return std::nullopt;
+  }
+  TeamFinal team;
+  for (auto& f : finals) team.robots.push_back(std::move(*f));
+  if (trace_) team.trace = trace_->samples();
+  return team;
+}
+
+void LcmTeam::WaitForRobotZero(const RobotFinal& mine) {
+  const LcmPoseSet own_final = FinalSet(mine);
+  const double t_end = lcm_->Now();
+  std::optional<LcmTeamRecord> team;
+  bool gather = lo_.gather;
+  auto acked = [&] { return team && std::binary_search(team->gathered.begin(), team->gathered.end(), robot_); };
+  for (;;) {
+    const double now = lcm_->Now();
+    team = lcm_->LatestTeam();
+    gather = gather || (team && team->gather);
+    if (team && team->anchor_final && (!gather || acked())) break;
+    if (now - t_end >= std::max(lo_.anchor_wait, gather ? lo_.gather_timeout : 0.0)) break;
+    if (interrupt_ != nullptr && interrupt_->load() && now - t_end >= 0.2) break;
+    if (gather) lcm_->PublishPoseSet(own_final);
+    MaybeHello(now);
+    Sleep(0.1);
+  }
+  if (gather && !acked()) Log(LogLevel::kSummary, Prefix(robot_) + "robot 0 did not acknowledge this robot's final poses");
+  if (team && team->anchor_valid) {
+    anchor_ = team->anchor;
+    anchor_final_ = team->anchor_final;
+    if (!anchor_final_) Log(LogLevel::kSummary, Prefix(robot_) + "no final anchor from robot 0: rounding with its latest");
+  }
+}
+
+}  // namespace asapp

@@ -1,0 +1,73 @@
+/// \file
+/// MpiTeam: the collectives of the mpi executor (process_team.h) as MPI calls on one
+/// communicator, one robot per rank. Start-up and end are collective (Allreduce of the step
+/// inputs, Bcast of the lift, a barrier to a common clock zero, Gather of the records and
+/// Gatherv of the lifted poses); during the loop no collective call is made. While tracing, each
+/// rank refreshes its block of a snapshot window (mpi_snapshot.h) and a sampler thread on rank 0
+/// evaluates the global metrics. Internal to the engine (not installed).
+#ifndef ASAPP_ENGINE_MPI_TEAM_H_
+#define ASAPP_ENGINE_MPI_TEAM_H_
+
+#include <mpi.h>
+
+#include <atomic>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "asapp/engine/executors.h"
+#include "asapp/transport/fault_injection.h"
+#include "asapp/transport/id_translation.h"
+#include "asapp/transport/mpi/mpi_transport.h"
+#include "mpi_snapshot.h"
+#include "process_team.h"
+
+namespace asapp {
+
+class MpiTraceSampler;
+
+class MpiTeam : public TeamCollectives {
+ public:
+  /// `graph` is the whole graph (rank 0 always; may be null elsewhere), `own_graph` the one the
+  /// rank's view was cut from. All outlive the team.
+  MpiTeam(MPI_Comm comm, const PoseGraph* graph, const PoseGraph& own_graph, const SolveOptions& options,
+          const mpi::MpiTransportOptions& transport_options, const ProgressCallback& progress,
+          const std::atomic<bool>* interrupt);
+  ~MpiTeam() override;
+
+  TeamStepFacts ShareStepFacts(const RobotView& view, double* measured_rate_hz) override;
+  bool ShareLift(int r, int d, Matrix* lift, std::string* error) override;
+  bool AllOk(bool ok, std::string* error) override;
+  Transport* BeginLoop(Agent& agent, std::string* error) override;
+  void EachIteration(double now, Agent& agent, std::atomic<bool>* stop) override;
+  void EndLoop(const AgentLoopResult& loop) override;
+  double TeamTime(double local) const override { return local; }  // the barrier set a common zero
+  std::optional<TeamFinal> Gather(const RobotFinal& mine) override;
+
+ private:
+  /// Rank 0: which global columns each rank's poses are (from their vertex ids).
+  bool LearnColumns(const Agent& agent, std::string* error);
+  /// Rank 0: one summary line of the separator reads and the progress threads.
+  void LogTransportStats(const std::vector<double>& extras) const;
+
+  MPI_Comm comm_;
+  int rank_ = 0, size_ = 1;
+  const PoseGraph* graph_;
+  const PoseGraph& own_graph_;
+  const SolveOptions& options_;
+  mpi::MpiTransportOptions transport_options_;
+  const ProgressCallback& progress_;
+  const std::atomic<bool>* interrupt_;
+  std::vector<std::vector<std::size_t>> columns_;  // rank 0
+  std::optional<LiftedProblem> problem_;           // rank 0, tracing
+  std::unique_ptr<mpi::MpiTransport> transport_;
+  std::unique_ptr<MpiSnapshot> snapshot_;
+  std::optional<FaultInjectingTransport> lossy_;
+  std::optional<IdTranslatingTransport> wire_;
+  std::unique_ptr<MpiTraceSampler> sampler_;
+  std::vector<TraceSample> samples_;
+};
+
+}  // namespace asapp
+
+#endif  // ASAPP_ENGINE_MPI_TEAM_H_

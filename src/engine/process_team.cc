@@ -1,0 +1,194 @@
+// One robot's lifecycle in a process executor (see process_team.h).
+#include "process_team.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "asapp/common/logging.h"
+#include "asapp/geometry/lifted.h"
+
+namespace asapp {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double SecondsSince(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+/// This robot's record: the agent's counters plus its loop's outcome on the team clock.
+RobotReport OwnReport(const TeamCollectives& team, const Agent& agent, const AgentLoopResult& loop,
+                      double seconds_factorize) {
+  RobotReport r = MakeRobotReport(agent.telemetry(), agent.last_gradnorm());
+  r.termination = loop.termination;
+  r.seconds_factorize = seconds_factorize;
+  r.start_time = team.TeamTime(loop.start_time);
+  r.end_time = team.TeamTime(loop.end_time);
+  if (loop.ready_time) r.ready_time = team.TeamTime(*loop.ready_time);
+  if (loop.first_update_time) r.first_update_time = team.TeamTime(*loop.first_update_time);
+  r.own_poses = agent.view().own_poses.size();
+  return r;
+}
+
+/// The own run's fields of `result` after the loop.
+void FillOwnResult(const Agent& agent, const AgentLoopResult& loop, const RobotReport& report, SolveResult* result) {
+  result->termination = loop.termination;
+  result->message = loop.message;
+  result->seconds_init = loop.ready_time.value_or(loop.end_time) - loop.start_time;
+  result->seconds_optimize = loop.end_time - loop.first_update_time.value_or(loop.end_time);
+  result->wall_seconds_optimize = result->seconds_optimize;
+  result->seconds_factorize = report.seconds_factorize;
+  result->robots = {report};
+  result->total_updates = agent.updates();
+  result->init_messages = report.init_messages_sent;
+  result->rate_hz =
+      result->seconds_optimize > 0.0 ? static_cast<double>(agent.updates()) / result->seconds_optimize : 0.0;
+}
+
+void Fail(const std::string& message, SolveResult* result) {
+  result->termination = TerminationReason::kFailed;
+  result->message = message;
+}
+
+/// The team's lifted iterate from the robots' blocks (by vertex id); false with *error when a
+/// robot names a pose the graph lacks or some pose has no owner.
+bool AssembleIterate(const PoseGraph& graph, const TeamFinal& team, Index r, Matrix* X, std::string* error) {
+  const Index b = graph.dim() + 1;
+  *X = Matrix::Zero(r, b * static_cast<Index>(graph.num_poses()));
+  std::vector<bool> have(graph.num_poses(), false);
+  for (std::size_t k = 0; k < team.robots.size(); ++k) {
+    const RobotFinal& f = team.robots[k];
+    if (f.X.rows() != r || f.X.cols() != b * static_cast<Index>(f.pose_ids.size())) {
+      *error = "robot " + std::to_string(k) + " sent a lifted block of the wrong size";
+      return false;
+    }
+    for (std::size_t j = 0; j < f.pose_ids.size(); ++j) {
+      const long index = graph.IndexOf(f.pose_ids[j]);
+      if (index < 0) {
+        *error = "robot " + std::to_string(k) + " owns pose " + std::to_string(f.pose_ids[j]) +
+                 ", which is not in the whole graph";
+        return false;
+      }
+      X->middleCols(static_cast<Index>(index) * b, b) = f.X.middleCols(static_cast<Index>(j) * b, b);
+      have[static_cast<std::size_t>(index)] = true;
+    }
+  }
+  const auto owned = static_cast<std::size_t>(std::count(have.begin(), have.end(), true));
+  if (owned != graph.num_poses()) {
+    *error = "the robots own " + std::to_string(owned) + " poses, the whole graph has " +
+             std::to_string(graph.num_poses());
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+Matrix DrawTeamLift(const SolveOptions& options, int r, int d) {
+  std::mt19937 rng(static_cast<std::mt19937::result_type>(options.seed));
+  return RandomLift(r, d, rng);
+}
+
+TerminationReason CombineTerminations(const std::vector<TerminationReason>& t) {
+  const auto any = [&t](TerminationReason r) { return std::find(t.begin(), t.end(), r) != t.end(); };
+  for (TerminationReason r : {TerminationReason::kFailed, TerminationReason::kInterrupted})
+    if (any(r)) return r;
+  if (std::all_of(t.begin(), t.end(), [](TerminationReason r) { return r == TerminationReason::kConverged; }))
+    return TerminationReason::kConverged;
+  if (any(TerminationReason::kTimeLimit)) return TerminationReason::kTimeLimit;
+  return any(TerminationReason::kIterationLimit) ? TerminationReason::kIterationLimit : TerminationReason::kConverged;
+}
+
+ProcessRobotRun RunProcessRobot(TeamCollectives& team, const RobotView& view, const PoseGraph& own_graph, int robot,
+                                const SolveOptions& options, const Poses* warm_start, const TeamEvaluation* evaluation) {
+  ProcessRobotRun run;
+  SolveResult& result = run.result;
+  double measured_rate = 0.0;
+  const TeamStepFacts facts = team.ShareStepFacts(view, &measured_rate);
+  ChooseStep(options, facts, /*concurrent=*/true, measured_rate, &result);
+  const AgentOptions agent_options = MakeAgentOptions(options, result.step, warm_start != nullptr);
+  result.init = InitMethodName(agent_options.init);
+  Matrix lift;
+  std::string error;
+  if (!team.ShareLift(options.rank, own_graph.dim(), &lift, &error)) {
+    Fail(error, &result);
+    return run;
+  }
+
+  const Clock::time_point factorize_start = Clock::now();
+  Agent agent(view, options.robots, agent_options, lift);
+  const bool ok = agent.Initialize(warm_start, &error);
+  const double seconds_factorize = SecondsSince(factorize_start);
+  if (!team.AllOk(ok, &error)) {
+    Fail(error, &result);
+    return run;
+  }
+  Transport* wire = team.BeginLoop(agent, &error);
+  if (wire == nullptr) {
+    Fail(error, &result);
+    return run;
+  }
+
+  std::atomic<bool> stop{false};
+  AgentLoopHooks hooks;
+  hooks.stop = &stop;
+  hooks.each_iteration = [&](double now) { team.EachIteration(now, agent, &stop); };
+  const AgentLoopResult loop = RunAgentLoop(agent, *wire, LoopOptionsFrom(options, robot, /*own_stop=*/true), hooks);
+  team.EndLoop(loop);
+  agent.CopyState(&run.X_a);
+
+  RobotFinal mine;
+  mine.report = OwnReport(team, agent, loop, seconds_factorize);
+  mine.message = loop.message;
+  for (std::size_t p : view.own_poses) mine.pose_ids.push_back(own_graph.id(p));
+  mine.X = run.X_a;
+  FillOwnResult(agent, loop, mine.report, &result);
+  if (!std::isfinite(run.X_a.sum())) Fail("the iterate diverged (non-finite values): try a smaller --step", &result);
+  std::optional<TeamFinal> final_team = team.Gather(mine);
+  if (final_team && evaluation != nullptr) {
+    AssembleTeamResult(*evaluation, *final_team, &result);
+    run.team_result = true;
+  }
+  return run;
+}
+
+void AssembleTeamResult(const TeamEvaluation& evaluation, const TeamFinal& team, SolveResult* result) {
+  std::vector<TerminationReason> terminations;
+  result->robots.clear();
+  result->message.clear();
+  double start_min = std::numeric_limits<double>::infinity(), ready_max = 0.0, end_max = 0.0;
+  result->seconds_factorize = 0.0;
+  for (std::size_t k = 0; k < team.robots.size(); ++k) {
+    const RobotReport& r = team.robots[k].report;
+    result->robots.push_back(r);
+    terminations.push_back(r.termination);
+    if (r.termination == TerminationReason::kFailed && result->message.empty())
+      result->message = team.robots[k].message.empty() ? "robot " + std::to_string(k) + " failed"
+                                                       : team.robots[k].message;
+    start_min = std::min(start_min, r.start_time);
+    ready_max = std::max(ready_max, r.ready_time.value_or(r.end_time));
+    end_max = std::max(end_max, r.end_time);
+    result->seconds_factorize = std::max(result->seconds_factorize, r.seconds_factorize);
+  }
+  result->termination = CombineTerminations(terminations);
+  result->seconds_init = std::isfinite(start_min) ? std::max(0.0, ready_max - start_min) : 0.0;
+  result->seconds_optimize = std::max(0.0, end_max - ready_max);
+  result->wall_seconds_optimize = result->seconds_optimize;
+  result->trace.clear();
+  for (TraceSample s : team.trace) {
+    s.time_s = std::max(0.0, s.time_s - ready_max);
+    result->trace.push_back(s);
+  }
+  Matrix X;
+  std::string error;
+  if (!AssembleIterate(*evaluation.graph, team, result->robots.empty() ? 0 : team.robots.front().X.rows(), &X, &error))
+    return Fail(error, result);
+  FinishResult(*evaluation.graph, *evaluation.partition, *evaluation.problem, X, result);
+  result->trace.push_back(EvaluateLifted(*evaluation.problem, X, result->seconds_optimize, result->total_updates));
+  result->initial_lifted_cost = result->trace.front().lifted_cost;
+  result->initial_gradnorm = result->trace.front().gradnorm;
+  if (!std::isfinite(result->lifted_cost) || !std::isfinite(result->gradnorm))
+    Fail("the iterate diverged (non-finite cost): try a smaller --step", result);
+}
+
+}  // namespace asapp
