@@ -86,9 +86,8 @@ struct AgentOptions {
   /// Spanning tree: a robot joins through the aligned neighbours of least tree depth (hops from
   /// robot 0) it has heard, as breadth-first rounds would. Unless that is robot 0 itself or every
   /// neighbour was heard, it first waits this long (s) from the first possible join for others
-  /// of that depth. Joining through whichever neighbour answered first made the team's start
-  /// depend on message timing in process executors: CSAIL over LCM started at a lifted cost of
-  /// 250-2560 and took 38 s to more than 60 s to gradnorm 1e-2 (threads: 33 s).
+  /// of that depth, so that the join, and with it the team's start, does not depend on which
+  /// message arrived first (docs/DESIGN.md "Initialisation").
   double alignment_wait = 0.1;
   ChordalOptions chordal;                    ///< kChordal: tolerances of the Jacobi stages.
   std::uint64_t seed = 1;                    ///< Telemetry sampling seed.

@@ -4,10 +4,9 @@
 /// iterations, one block per robot, exchanging only separator values.
 ///
 /// Start: the robot's spanning-tree estimate (its own trajectory joined to robot 0's frame through
-/// a shared closure). From arbitrary local frames block Jacobi needs thousands of steps on
-/// chain-like partitions (each block bends towards its neighbours' wrong boundary values); from
-/// the tree it mostly removes the tree's misfit at the closures (measured on CSAIL, garage,
-/// sphere, Intel: docs/ARCHITECTURE.md note in the engine issue).
+/// a shared closure), not its own local frame: from frames that disagree each block bends towards
+/// its neighbours' wrong boundary values, and block Jacobi converges slowly on chain-like
+/// partitions (docs/DESIGN.md "Initialisation").
 ///
 /// Stage 1 (rotations): minimise sum kappa ||R_j - R_i Rtilde_ij||_F^2 over unconstrained d x d
 ///   matrices, robot 0's first pose fixed at the identity (the team frame). Robot a minimises over
@@ -52,8 +51,9 @@ struct ChordalOptions {
   int max_iterations = 2000;      ///< per stage: then it moves on anyway
   /// Seconds from the first Jacobi step (on the caller's clock) after which the robot finishes
   /// with what it has (Agent::InitStep calls Finish). Each step waits for a neighbour's new
-  /// values, so over a network every step costs a message delay: at 20 ms the stages' 4,000
-  /// steps would take 80 s. Process executors set a share of the time limit (MakeAgentOptions).
+  /// values, so over a network every step costs a message delay and the stages need a bound
+  /// (docs/DEFAULTS.md "The initialisation"). Process executors set a share of the time limit
+  /// (MakeAgentOptions).
   double max_seconds = std::numeric_limits<double>::infinity();
 };
 
