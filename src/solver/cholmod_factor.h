@@ -2,9 +2,9 @@
 //
 // Why not SparseCholesky (include/asapp/solver/sparse_cholesky.h)? The certifying solver factors
 // several matrices with one sparsity pattern (the preconditioner Q + delta I, then S + sigma I for
-// each certificate check) and wants the analysis once; and with Debian's reference BLAS the
-// simplicial factorization measured 2-3x faster than CHOLMOD's default supernodal one on the
-// benchmark graphs (city10000: factor 57 ms vs 139 ms, 5-column solve 4.6 ms vs 12.5 ms).
+// each certificate check) and wants the analysis once; and on pose-graph matrices with a
+// reference BLAS the simplicial factorization is faster than CHOLMOD's default supernodal one
+// (docs/DESIGN.md "Numerics of the certifying solver").
 //
 // The fill-reducing ordering is AMD on the block graph (one node per pose, blocks of size b),
 // expanded to the b scalars of each block: the same quality as AMD on the scalar pattern at a

@@ -4,8 +4,8 @@
 // Why: the Kronecker preconditioner V -> Proj(V (Q + delta I)^{-1}) inverts the Euclidean Hessian
 // on all of R^{r x (d+1)n} and then projects. Where soft modes of S = Q - Lambda mix tangent and
 // normal (Y_k Sym) directions, (M^{-1})_TT is much larger than (M_TT)^{-1} (Schur complement), and
-// the preconditioned Hessian is badly conditioned: on parking-garage its Ritz values spanned
-// [0.05, 2.6e4] and tCG needed thousands of iterations per step, with M = Q or M = S alike.
+// the preconditioned Hessian is badly conditioned, with M = Q or M = S alike (docs/DESIGN.md
+// "Numerics of the certifying solver").
 //
 // Here each pose k gets an orthonormal basis of its tangent space (St(d, r) x R^r at (Y_k, p_k)):
 //   Y_k (E_ab - E_ba)/sqrt(2) for a < b,   Yperp_k e_i e_a^T (Yperp_k: orthonormal complement of Y_k),

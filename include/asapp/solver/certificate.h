@@ -23,9 +23,9 @@
 /// (S + sigma I)^{-1} (Spectra's SymEigsSolver, one CHOLMOD solve per operation) gives
 /// lambda_min = 1/mu - sigma. The shifts tried are sigma_L = 1e-3 eta, then eta, then eta 10^k.
 /// At a certified optimum sigma_L succeeds; its tiny value maps the null space of S to 1/sigma_L,
-/// far above the images 1/(lambda + sigma_L) of the small positive eigenvalues (with sigma = eta
-/// those crowd next to 1/eta on long chains such as kitti_00, and Lanczos needed ~600 solves), so a
-/// few dozen solves suffice even on 10^4 poses. When S + eta I is not definite, the first shift
+/// far above the images 1/(lambda + sigma_L) of the small positive eigenvalues, which with
+/// sigma = eta would crowd next to 1/eta and slow Lanczos down on long chains (docs/DESIGN.md
+/// "Numerics of the certifying solver"). When S + eta I is not definite, the first shift
 /// that works gives lambda_min < -eta and its eigenvector, the escape direction of the staircase.
 /// Should Lanczos not converge after a successful factorization with sigma <= eta, the test still
 /// certifies (the factorization proves lambda_min > -sigma) and reports lambda_min = -sigma.

@@ -33,7 +33,7 @@
 ///   suboptimality_bound = f(rounded) - f_relax >= f(rounded) - f* >= 0
 /// (clamped at 0: at the optimum the two costs agree to round-off, which can make it negative).
 /// With the tolerances the first inequality holds up to eta tr(Z) and the second up to the final
-/// gradient norm; both are orders of magnitude below the bounds reported for the benchmarks.
+/// gradient norm.
 /// When X has rank d (exact relaxation) rounding returns the optimum and the bound is ~0.
 #ifndef ASAPP_SOLVER_CERTIFYING_SOLVER_H_
 #define ASAPP_SOLVER_CERTIFYING_SOLVER_H_

@@ -19,8 +19,8 @@
 ///   * kTangentHessian: the exact Hessian in tangent coordinates, H = 2 B^T (S(X) + delta I) B,
 ///     factorized at every new point (src/solver/tangent_hessian.h), so tCG takes Newton steps in a
 ///     few iterations even where the Kronecker form preconditions badly (the projection discards
-///     normal components that soft modes of S couple to; on parking-garage tCG needed thousands of
-///     iterations with kDataMatrix). Where H + 2 delta_t I is not definite it retries with the
+///     normal components that soft modes of S couple to; docs/DESIGN.md "Numerics of the
+///     certifying solver"). Where H + 2 delta_t I is not definite it retries with the
 ///     data-matrix delta, then falls back to kDataMatrix for that point.
 ///   * kAdaptive (default): kDataMatrix until one point's tCG has cost more than
 ///     adaptive_switch_ratio (2) tangent factorizations (costs counted in flops, so runs are deterministic), then kTangentHessian;
@@ -28,12 +28,12 @@
 ///   delta = preconditioner_shift * max_i Q_ii for Q + delta I (1e-6: P stays close to the
 ///   pseudo-inverse on the directions that matter, the factorization stays stable), and
 ///   tangent_shift * max_i Q_ii for the tangent Hessian (1e-10: it must stay below the soft modes of
-///   the Hessian, ~1e-8 relative on kitti_00, or Newton steps degrade to CG on them; it only has to
-///   make the gauge directions, exact zeros of the Hessian, definite). With P ~ Hess^{-1},
+///   the Hessian, or Newton steps degrade to CG on them; it only has to make the gauge directions,
+///   exact zeros of the Hessian, definite). With P ~ Hess^{-1},
 ///   <g, P g>/2 estimates the remaining decrease (RTR's stopping test).
 /// - Cost and X Q are summed edge by edge from the residuals X_j - X_i T_ij: tr(X Q X^T) formed
-///   from the product X Q loses ~|p|^2 max(tau) eps to cancellation (kitti_00: gradients stalled
-///   at 1e-4), the residual form does not.
+///   from the product X Q loses ~|p|^2 max(tau) eps to cancellation, enough to stall the gradient
+///   norm where the translations are large; the residual form does not.
 /// - Retraction: polar on each Y block, p + v on the translations.
 #ifndef ASAPP_SOLVER_LIFTED_OBJECTIVE_H_
 #define ASAPP_SOLVER_LIFTED_OBJECTIVE_H_

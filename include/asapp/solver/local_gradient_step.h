@@ -6,31 +6,29 @@
 /// right, then projected onto the tangent space. Proj P Proj is symmetric positive definite on the
 /// tangent space, so eta is a descent direction: <grad, eta> = tr(grad P grad^T) > 0. (Applying P
 /// to the Euclidean gradient G instead is not: its normal component, which the projection removes
-/// only afterwards, is scaled by P too; on data/tiny_2d.g2o that variant raised the cost from 87 to
-/// 980 in five steps.) The factor of Q_aa + delta I is computed once with CHOLMOD.
+/// only afterwards, is scaled by P too.) The factor of Q_aa + delta I is computed once with CHOLMOD.
 ///
 /// Safeguard (on by default, `safeguard = false` gives the paper's plain rule): the robot can
 /// evaluate its own local cost g_a with its current cache, so it backtracks (halves gamma) until
 /// g_a(X') <= g_a(X) - c gamma <grad, eta> (Armijo). This is purely local (no message, no
 /// waiting) and keeps a constant step whenever the step is safe; it is what lets one default step
-/// work across graphs: on data/sim5 the plain rule diverged for gamma >= 0.1 with delta = 1e-6.
+/// work across graphs, where the plain rule can diverge.
 /// Preconditioned, the first trial is min(gamma, gamma*), gamma* the minimiser of the local
 /// cost's exact quadratic along the straight line X - gamma eta (one more pass over Q_aa, no
 /// product stored), except right after an update that took gamma at its first trial (then gamma
 /// again, with no extra pass). The projection onto the tangent space spoils the preconditioner's
-/// Newton scaling: on sphere2500 (5 robots, gamma 0.5) almost every update was accepted only at
-/// gamma/4 or gamma/8, after two to three failed trials of a retraction and a sparse product
-/// each (sim, to gradnorm 1e-2: 15,555 trials for 4,879 updates); with gamma* 4,879 trials for
-/// 4,879 updates. CSAIL keeps taking gamma whole (the same 43,534 updates to 1e-3).
+/// Newton scaling, so gamma itself can fail several trials in a row, each costing a retraction
+/// and a sparse product, where gamma* mostly passes at once (docs/DESIGN.md "One robot's local
+/// problem").
 ///
 /// delta = precond_delta_relative * max diag(Q_aa): Q_aa is positive definite whenever the robot has
 /// a shared edge (the neighbours' poses anchor it). A robot without neighbours (a team of one)
 /// has the whole problem, whose cost is invariant under a global rotation and translation: Q_aa
 /// is singular along the translation and nearly so along the rotation gauge, and the
-/// preconditioned direction is dominated by those directions (on data/tiny_2d.g2o the iterate
-/// stalled at gradnorm 2 after 5,000 updates). Such a robot, preconditioned, keeps its first
-/// pose fixed: that pose's gradient columns are dropped and its rows and columns of
-/// Q_aa + delta I keep only their diagonal. The anchored problem has the same critical points up
+/// preconditioned direction is dominated by those directions, so the safeguard shrinks the step
+/// until the iterate stalls. Such a robot, preconditioned, keeps its first pose fixed: that
+/// pose's gradient columns are dropped and its rows and columns of Q_aa + delta I keep only their
+/// diagonal. The anchored problem has the same critical points up
 /// to the gauge: its gradient with respect to the fixed pose vanishes wherever the others'
 /// does (the cost's invariance under the gauge), so the reported gradnorm is the full one.
 ///
