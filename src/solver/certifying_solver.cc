@@ -85,6 +85,167 @@ bool EscapeSaddle(LiftedObjective& objective, const CertifyOptions& o, const Vec
   return false;
 }
 
+// The summary before any work: problem size, the initial rank and zeroed stage times.
+CertifySummary EmptySummary(int d, std::size_t n, const Measurements& ms, const CertifyOptions& o) {
+  CertifySummary s;
+  s.dim = d;
+  s.num_poses = n;
+  s.num_measurements = ms.size();
+  s.initial_rank = o.initial_rank;
+  s.final_rank = o.initial_rank;
+  s.lambda_min = std::numeric_limits<double>::quiet_NaN();
+  s.suboptimality_bound = std::numeric_limits<double>::quiet_NaN();
+  for (const char* name : {"build", "init", "optimise", "verify", "round"}) s.stages[name] = 0.0;
+  return s;
+}
+
+// The start of the staircase: `initial` when given, else the chordal estimate. False (with the
+// termination and message in `s`) when the chordal initialization fails; `why` is its reason.
+bool StartingPoses(int d, std::size_t n, const Measurements& ms, const Poses* initial, std::string* why,
+                   CertifySummary* s, Poses* poses) {
+  if (initial != nullptr) {
+    *poses = *initial;
+    s->initialization = "given";
+    return true;
+  }
+  std::optional<Poses> chordal = ChordalInitialization(d, n, ms, why);
+  s->initialization = "chordal";
+  if (!chordal) {
+    s->termination = CertifyTerminationReason::kInitializationFailed;
+    s->message = *why;
+    return false;
+  }
+  *poses = std::move(*chordal);
+  return true;
+}
+
+// RTR at one staircase rank from X, within what is left of the time limit; the caller's progress
+// callback sees every iteration and can stop the solve.
+RtrSummary MinimizeAtRank(LiftedObjective& objective, const CertifyOptions& o, int rank, Clock::time_point start,
+                          Matrix* X, Matrix* gradient) {
+  RtrOptions rtr = o.rtr;
+  rtr.time_limit_s = std::max(o.time_limit_s - Since(start), 1e-9);
+  bool user_stop = false;
+  if (o.callback) {
+    rtr.callback = [&o, &user_stop, rank, start](const RtrIterationSummary& it) {
+      CertifyProgress p;
+      p.rank = rank;
+      p.rtr = it;
+      p.elapsed_s = Since(start);
+      if (!o.callback(p)) user_stop = true;
+      return !user_stop;
+    };
+  }
+  return MinimizeTrustRegion(objective, rtr, X, gradient);
+}
+
+// True (with the termination in `s`) when the staircase ends with this RTR run: it was stopped
+// (time limit, user) or did not reach a critical point, and the certificate speaks of those only.
+bool RtrEndsStaircase(const RtrSummary& rtr, int rank, CertifySummary* s) {
+  if (rtr.termination == RtrTerminationReason::kTimeLimit || rtr.termination == RtrTerminationReason::kUserStopped) {
+    s->termination = rtr.termination == RtrTerminationReason::kTimeLimit ? CertifyTerminationReason::kTimeLimit
+                                                                         : CertifyTerminationReason::kUserStopped;
+    return true;
+  }
+  if (rtr.termination == RtrTerminationReason::kMaxIterations ||
+      rtr.termination == RtrTerminationReason::kNonFiniteCost) {
+    s->termination = CertifyTerminationReason::kNotConverged;
+    s->message = "RTR stopped by " + RtrTerminationName(rtr.termination) + " at rank " + std::to_string(rank);
+    return true;
+  }
+  return false;
+}
+
+// After the certificate test at `rank`: true when the staircase should escape the saddle to the
+// next rank, false (with the termination in `s`) when it ends here.
+bool EscapeWanted(const CertificateResult& certificate, int rank, const CertifyOptions& o, Clock::time_point start,
+                  CertifySummary* s) {
+  if (certificate.converged) s->lambda_min = certificate.lambda_min;
+  if (!certificate.converged) {
+    s->termination = CertifyTerminationReason::kEigensolverFailed;
+    s->message = certificate.message;
+  } else if (certificate.certified) {
+    s->termination = CertifyTerminationReason::kCertified;
+    s->certified = true;
+  } else if (rank >= o.max_rank) {
+    s->termination = CertifyTerminationReason::kMaxRankReached;
+  } else if (Since(start) >= o.time_limit_s) {
+    s->termination = CertifyTerminationReason::kTimeLimit;
+  } else {
+    return true;
+  }
+  return false;
+}
+
+// The Riemannian staircase from X at the initial rank: RTR, the certificate test and, at a saddle,
+// the escape to the next rank, until a termination reason is set in `s`. X ends at the last point.
+void RunStaircase(LiftedObjective& objective, CertificateVerifier& verifier, const CertifyOptions& o,
+                  Clock::time_point start, Matrix* X, Matrix* gradient, CertifySummary* s) {
+  for (int rank = o.initial_rank;; ++rank) {
+    s->final_rank = rank;
+    StaircaseStep step;
+    step.rank = rank;
+    step.stored_rows = static_cast<int>(X->rows());
+    Clock::time_point t = Clock::now();
+    step.rtr = MinimizeAtRank(objective, o, rank, start, X, gradient);
+    s->gradient_norm = step.rtr.final_gradient_norm;
+    s->lifted_cost = step.rtr.final_cost;
+    s->stages["optimise"] += Since(t);
+    if (RtrEndsStaircase(step.rtr, rank, s)) {
+      s->staircase.push_back(step);
+      return;
+    }
+    t = Clock::now();
+    const CertificateResult last = verifier.VerifyLambda(objective.lambda_blocks());
+    s->stages["verify"] += Since(t);
+    step.certificate = last;
+    step.certificate.eigenvector = Vector();
+    if (!EscapeWanted(last, rank, o, start, s)) {
+      s->staircase.push_back(step);
+      return;
+    }
+    t = Clock::now();
+    const bool escaped = EscapeSaddle(objective, o, last.eigenvector, last.lambda_min, step.rtr.final_cost, X,
+                                      &step.escape_step, &step.escape_cost);
+    s->stages["optimise"] += Since(t);
+    s->staircase.push_back(step);
+    if (!escaped) {
+      s->termination = CertifyTerminationReason::kEscapeFailed;
+      // X is unchanged; the objective was moved to the lifted point, put it back.
+      objective.Linearize(*X, gradient);
+      return;
+    }
+  }
+}
+
+// round: top-d subspace, then (when certified and polish is on) RTR at rank d from the rounded
+// poses; f*, the suboptimality bound and the factorization count go into `s`.
+void RoundAndPolish(LiftedObjective& objective, const CertifyOptions& o, Clock::time_point start, const Matrix& X,
+                    Matrix* gradient, CertifySummary* s) {
+  const int d = objective.dim();
+  const Clock::time_point t = Clock::now();
+  s->poses = RoundLifted(X, d);
+  s->X = X;
+  s->rounded_cost = objective.Cost(PosesToMatrix(s->poses));
+  s->f_star = s->rounded_cost;
+  if (o.polish && s->certified && X.rows() > d) {
+    Matrix T = PosesToMatrix(s->poses);
+    RtrOptions rtr = o.rtr;
+    rtr.time_limit_s = std::max(o.time_limit_s - Since(start), 1e-9);
+    const RtrSummary polish = MinimizeTrustRegion(objective, rtr, &T, gradient);
+    if (polish.final_cost < s->rounded_cost) {
+      s->poses = MatrixToPoses(T, d);
+      for (Pose& p : s->poses) p.R = internal::NearestRotation(p.R);
+      AnchorAtFirst(&s->poses);
+      s->f_star = objective.Cost(PosesToMatrix(s->poses));
+    }
+  }
+  // f_relax <= f* <= f_star (header comment); a negative difference is round-off, reported as 0.
+  if (s->certified) s->suboptimality_bound = std::max(0.0, s->f_star - s->lifted_cost);
+  s->factorizations = objective.factorizations();
+  s->stages["round"] = Since(t);
+}
+
 std::string Num(double x, int precision = 10) {
   std::ostringstream os;
   os << std::setprecision(precision) << x;
@@ -213,15 +374,7 @@ CertifySummary SolveCertified(int d, std::size_t n, const Measurements& ms, cons
   ASAPP_CHECK(n >= 1) << "no poses";
   ASAPP_CHECK(initial == nullptr || initial->size() == n) << "initial estimate has the wrong size";
   const Clock::time_point start = Clock::now();
-  CertifySummary s;
-  s.dim = d;
-  s.num_poses = n;
-  s.num_measurements = ms.size();
-  s.initial_rank = o.initial_rank;
-  s.final_rank = o.initial_rank;
-  s.lambda_min = std::numeric_limits<double>::quiet_NaN();
-  s.suboptimality_bound = std::numeric_limits<double>::quiet_NaN();
-  for (const char* name : {"build", "init", "optimise", "verify", "round"}) s.stages[name] = 0.0;
+  CertifySummary s = EmptySummary(d, n, ms, o);
 
   // build: Q and the preconditioner factor of Q + delta I.
   Clock::time_point t = Clock::now();
@@ -239,121 +392,17 @@ CertifySummary SolveCertified(int d, std::size_t n, const Measurements& ms, cons
   // init: chordal, or the given estimate.
   t = Clock::now();
   Poses start_poses;
-  if (initial != nullptr) {
-    start_poses = *initial;
-    s.initialization = "given";
-  } else {
-    std::optional<Poses> chordal = ChordalInitialization(d, n, ms, &why);
-    s.initialization = "chordal";
-    if (!chordal) {
-      s.termination = CertifyTerminationReason::kInitializationFailed;
-      s.message = why;
-      s.seconds = Since(start);
-      return s;
-    }
-    start_poses = std::move(*chordal);
+  if (!StartingPoses(d, n, ms, initial, &why, &s, &start_poses)) {
+    s.seconds = Since(start);
+    return s;
   }
   Matrix X = PosesToMatrix(start_poses);  // [T; 0] at rank r0, zero rows not stored
   s.initial_cost = objective.Cost(X);
   s.stages["init"] = Since(t);
 
-  // The staircase.
   Matrix gradient;
-  CertificateResult last;
-  for (int rank = o.initial_rank;; ++rank) {
-    s.final_rank = rank;
-    StaircaseStep step;
-    step.rank = rank;
-    step.stored_rows = static_cast<int>(X.rows());
-    t = Clock::now();
-    RtrOptions rtr = o.rtr;
-    rtr.time_limit_s = std::max(o.time_limit_s - Since(start), 1e-9);
-    bool user_stop = false;
-    if (o.callback) {
-      rtr.callback = [&o, &user_stop, rank, start](const RtrIterationSummary& it) {
-        CertifyProgress p;
-        p.rank = rank;
-        p.rtr = it;
-        p.elapsed_s = Since(start);
-        if (!o.callback(p)) user_stop = true;
-        return !user_stop;
-      };
-    }
-    step.rtr = MinimizeTrustRegion(objective, rtr, &X, &gradient);
-    s.gradient_norm = step.rtr.final_gradient_norm;
-    s.lifted_cost = step.rtr.final_cost;
-    s.stages["optimise"] += Since(t);
-    if (step.rtr.termination == RtrTerminationReason::kTimeLimit ||
-        step.rtr.termination == RtrTerminationReason::kUserStopped) {
-      s.termination = step.rtr.termination == RtrTerminationReason::kTimeLimit ? CertifyTerminationReason::kTimeLimit
-                                                                               : CertifyTerminationReason::kUserStopped;
-      s.staircase.push_back(step);
-      break;
-    }
-    // The certificate speaks of critical points only.
-    if (step.rtr.termination == RtrTerminationReason::kMaxIterations ||
-        step.rtr.termination == RtrTerminationReason::kNonFiniteCost) {
-      s.termination = CertifyTerminationReason::kNotConverged;
-      s.message = "RTR stopped by " + RtrTerminationName(step.rtr.termination) + " at rank " + std::to_string(rank);
-      s.staircase.push_back(step);
-      break;
-    }
-    t = Clock::now();
-    last = verifier.VerifyLambda(objective.lambda_blocks());
-    s.stages["verify"] += Since(t);
-    step.certificate = last;
-    step.certificate.eigenvector = Vector();
-    if (last.converged) s.lambda_min = last.lambda_min;
-    if (!last.converged) {
-      s.termination = CertifyTerminationReason::kEigensolverFailed;
-      s.message = last.message;
-    } else if (last.certified) {
-      s.termination = CertifyTerminationReason::kCertified;
-      s.certified = true;
-    } else if (rank >= o.max_rank) {
-      s.termination = CertifyTerminationReason::kMaxRankReached;
-    } else if (Since(start) >= o.time_limit_s) {
-      s.termination = CertifyTerminationReason::kTimeLimit;
-    } else {
-      t = Clock::now();
-      const bool escaped = EscapeSaddle(objective, o, last.eigenvector, last.lambda_min, step.rtr.final_cost, &X,
-                                        &step.escape_step, &step.escape_cost);
-      s.stages["optimise"] += Since(t);
-      s.staircase.push_back(step);
-      if (!escaped) {
-        s.termination = CertifyTerminationReason::kEscapeFailed;
-        // X is unchanged; the objective was moved to the lifted point, put it back.
-        objective.Linearize(X, &gradient);
-        break;
-      }
-      continue;
-    }
-    s.staircase.push_back(step);
-    break;
-  }
-
-  // round: top-d subspace, then (optionally) RTR at rank d from the rounded poses.
-  t = Clock::now();
-  s.poses = RoundLifted(X, d);
-  s.X = X;
-  s.rounded_cost = objective.Cost(PosesToMatrix(s.poses));
-  s.f_star = s.rounded_cost;
-  if (o.polish && s.certified && X.rows() > d) {
-    Matrix T = PosesToMatrix(s.poses);
-    RtrOptions rtr = o.rtr;
-    rtr.time_limit_s = std::max(o.time_limit_s - Since(start), 1e-9);
-    const RtrSummary polish = MinimizeTrustRegion(objective, rtr, &T, &gradient);
-    if (polish.final_cost < s.rounded_cost) {
-      s.poses = MatrixToPoses(T, d);
-      for (Pose& p : s.poses) p.R = internal::NearestRotation(p.R);
-      AnchorAtFirst(&s.poses);
-      s.f_star = objective.Cost(PosesToMatrix(s.poses));
-    }
-  }
-  // f_relax <= f* <= f_star (header comment); a negative difference is round-off, reported as 0.
-  if (s.certified) s.suboptimality_bound = std::max(0.0, s.f_star - s.lifted_cost);
-  s.factorizations = objective.factorizations();
-  s.stages["round"] = Since(t);
+  RunStaircase(objective, verifier, o, start, &X, &gradient, &s);
+  RoundAndPolish(objective, o, start, X, &gradient, &s);
   s.seconds = Since(start);
   return s;
 }
