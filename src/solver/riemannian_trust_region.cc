@@ -85,6 +85,44 @@ TcgResult TruncatedCg(RiemannianObjective& objective, const RtrOptions& o, const
   return result;
 }
 
+// rho = actual / predicted decrease of the step in w.eta from f to f_new, both regularised so
+// that round-off near convergence does not reject good steps; -inf for a non-finite trial cost
+// or a model that predicts no decrease.
+double StepQuality(double f, double f_new, const Matrix& g, const TcgWork& w) {
+  const double model_decrease = -(Dot(g, w.eta) + 0.5 * Dot(w.eta, w.Heta));
+  const double reg = 1e3 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(f));
+  double rho = (f - f_new + reg) / (model_decrease + reg);
+  if (!std::isfinite(f_new) || !(model_decrease + reg > 0.0)) rho = -std::numeric_limits<double>::infinity();
+  return rho;
+}
+
+// The radius after a step of quality rho: shrunk by 4 for a poor step, doubled (up to
+// max_radius) for a good one that tCG ended on the boundary or at negative curvature.
+double UpdatedRadius(double radius, double rho, TcgStopReason stop, double max_radius) {
+  if (rho < 0.25) {
+    radius *= 0.25;
+  } else if (rho > 0.75 && stop != TcgStopReason::kResidualTolerance && stop != TcgStopReason::kMaxIterations) {
+    radius = std::min(2.0 * radius, max_radius);
+  }
+  return radius;
+}
+
+// What the progress callback sees after outer iteration `iter`.
+RtrIterationSummary IterationSummary(int iter, double f, double gnorm, double radius, double rho, bool accepted,
+                                     const TcgResult& tcg, Clock::time_point start) {
+  RtrIterationSummary it;
+  it.iteration = iter;
+  it.cost = f;
+  it.gradient_norm = gnorm;
+  it.radius = radius;
+  it.rho = rho;
+  it.accepted = accepted;
+  it.inner_iterations = tcg.iterations;
+  it.tcg_stop = tcg.stop;
+  it.elapsed_s = Seconds(start);
+  return it;
+}
+
 }  // namespace
 
 std::string RtrTerminationName(RtrTerminationReason reason) {
@@ -202,15 +240,8 @@ RtrSummary MinimizeTrustRegion(RiemannianObjective& objective, const RtrOptions&
       s.iterations = iter;
       objective.Retract(w.eta, &X_new);
       const double f_new = objective.Cost(X_new);
-      const double model_decrease = -(Dot(g, w.eta) + 0.5 * Dot(w.eta, w.Heta));
-      const double reg = 1e3 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(f));
-      double rho = (f - f_new + reg) / (model_decrease + reg);
-      if (!std::isfinite(f_new) || !(model_decrease + reg > 0.0)) rho = -std::numeric_limits<double>::infinity();
-      if (rho < 0.25) {
-        radius *= 0.25;
-      } else if (rho > 0.75 && tcg.stop != TcgStopReason::kResidualTolerance && tcg.stop != TcgStopReason::kMaxIterations) {
-        radius = std::min(2.0 * radius, max_radius);
-      }
+      const double rho = StepQuality(f, f_new, g, w);
+      radius = UpdatedRadius(radius, rho, tcg.stop, max_radius);
       const bool accepted = rho > o.acceptance_ratio;
       if (accepted) {
         const double decrease = f - f_new;
@@ -226,21 +257,9 @@ RtrSummary MinimizeTrustRegion(RiemannianObjective& objective, const RtrOptions&
         s.termination = RtrTerminationReason::kTrustRegionTooSmall;
         stop = true;
       }
-      if (o.callback) {
-        RtrIterationSummary it;
-        it.iteration = iter;
-        it.cost = f;
-        it.gradient_norm = gnorm;
-        it.radius = radius;
-        it.rho = rho;
-        it.accepted = accepted;
-        it.inner_iterations = tcg.iterations;
-        it.tcg_stop = tcg.stop;
-        it.elapsed_s = Seconds(start);
-        if (!o.callback(it) && !stop) {
-          s.termination = RtrTerminationReason::kUserStopped;
-          stop = true;
-        }
+      if (o.callback && !o.callback(IterationSummary(iter, f, gnorm, radius, rho, accepted, tcg, start)) && !stop) {
+        s.termination = RtrTerminationReason::kUserStopped;
+        stop = true;
       }
     }
   }
