@@ -36,12 +36,23 @@ target_include_directories(asapp PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# Internal headers (MPI transport, executor glue) live beside their sources under src/ and are
+# never installed; no installed header includes <mpi.h> or an LCM header (tests/install checks).
+target_include_directories(asapp PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(asapp PUBLIC Eigen3::Eigen PRIVATE SuiteSparse::CHOLMOD)
 if(ASAPP_WITH_MPI)
-  target_link_libraries(asapp PUBLIC MPI::MPI_CXX)
+  target_link_libraries(asapp PRIVATE MPI::MPI_CXX)
 endif()
 if(ASAPP_WITH_LCM)
   target_link_libraries(asapp PRIVATE LCM::lcm)
+endif()
+
+# The project's own programs (CLI, benchmarks, tests) may use the internal headers.
+add_library(asapp_internal INTERFACE)
+target_include_directories(asapp_internal INTERFACE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(asapp_internal INTERFACE asapp)
+if(ASAPP_WITH_MPI)
+  target_link_libraries(asapp_internal INTERFACE MPI::MPI_CXX)
 endif()
 
 include(AsappWarnings)

@@ -4,7 +4,7 @@ include(AsappTesting)
 
 add_library(asapp_testing STATIC testing/test_util.cc testing/reference_cost.cc)
 target_include_directories(asapp_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(asapp_testing PUBLIC asapp::asapp GTest::gtest GTest::gmock)
+target_link_libraries(asapp_testing PUBLIC asapp_internal GTest::gtest GTest::gmock)
 target_compile_definitions(asapp_testing PUBLIC
   ASAPP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   ASAPP_CLI_PATH="$<TARGET_FILE:asapp_cli>")

@@ -10,7 +10,7 @@
 #include "asapp/common/errors.h"
 #include "asapp/common/logging.h"
 #include "asapp/config.h"
-#include "asapp/engine/agent_setup.h"
+#include "engine/agent_setup.h"
 #include "asapp/engine/executors.h"
 #include "asapp/graph/g2o_io.h"
 #include "asapp/solver/certifying_solver.h"

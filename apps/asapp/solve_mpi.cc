@@ -10,14 +10,14 @@
 #include "asapp/common/errors.h"
 #include "asapp/common/logging.h"
 #include "asapp/config.h"
-#include "asapp/engine/agent_setup.h"
+#include "engine/agent_setup.h"
 #include "asapp/graph/g2o_io.h"
 #include "asapp/solver/certifying_solver.h"
 #include "cli_common.h"
 #include "solve_output.h"
 #if ASAPP_WITH_MPI
-#include "asapp/engine/mpi_executor.h"
-#include "asapp/transport/mpi/mpi_env.h"
+#include "engine/mpi_executor.h"
+#include "transport/mpi/mpi_env.h"
 #endif
 
 namespace asapp::cli {

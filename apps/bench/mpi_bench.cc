@@ -20,9 +20,9 @@
 
 #include "asapp/graph/g2o_io.h"
 #include "asapp/graph/partition.h"
-#include "asapp/transport/mpi/mpi_env.h"
-#include "asapp/transport/mpi/mpi_transport.h"
-#include "asapp/transport/mpi/seqlock_window.h"
+#include "transport/mpi/mpi_env.h"
+#include "transport/mpi/mpi_transport.h"
+#include "transport/mpi/seqlock_window.h"
 
 namespace {
 

@@ -1,4 +1,4 @@
-#include "asapp/engine/agent_setup.h"
+#include "engine/agent_setup.h"
 
 #include <algorithm>
 #include <chrono>

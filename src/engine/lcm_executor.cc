@@ -7,7 +7,7 @@
 
 #include "asapp/common/errors.h"
 #include "asapp/common/logging.h"
-#include "asapp/engine/agent_setup.h"
+#include "engine/agent_setup.h"
 #include "asapp/geometry/rounding.h"
 #include "asapp/graph/robot_graph.h"
 #include "asapp/problem/lifted_problem.h"

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "asapp/agent/agent.h"
-#include "asapp/engine/agent_setup.h"
+#include "engine/agent_setup.h"
 #include "asapp/problem/lifted_problem.h"
 #include "asapp/transport/lcm_transport.h"
 

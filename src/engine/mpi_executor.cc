@@ -1,13 +1,13 @@
-// The `mpi` executor (see asapp/engine/mpi_executor.h): this rank's view, then the process
+// The `mpi` executor (see engine/mpi_executor.h): this rank's view, then the process
 // lifecycle (process_team.h) on MpiTeam's collectives.
-#include "asapp/engine/mpi_executor.h"
+#include "engine/mpi_executor.h"
 
 #include <optional>
 
 #include "asapp/common/errors.h"
-#include "asapp/engine/agent_setup.h"
+#include "engine/agent_setup.h"
 #include "asapp/graph/robot_graph.h"
-#include "asapp/transport/mpi/mpi_env.h"
+#include "transport/mpi/mpi_env.h"
 #include "mpi_team.h"
 #include "process_team.h"
 

@@ -3,8 +3,8 @@
 // owner refreshes it at the instants of a grid on the system clock (one per trace period, the
 // clock shared by the ranks of one host and NTP-close across hosts) once its robot is ready, and
 // rank 0 assembles one global X for trace.csv and progress lines from the blocks of one instant.
-// Mixing states taken up to a period apart (each rank on its own phase) inflated the team
-// gradnorm: CSAIL over 5 ranks "reached" 1e-2 at 2.3 s with a 20 ms period, 1.5 s with 2 ms.
+// Mixing states taken up to a period apart (each rank on its own phase) would inflate the team
+// gradnorm of a moving team.
 // Uses the same seqlock window as the separators, so each block is consistent.
 #ifndef ASAPP_SRC_ENGINE_MPI_SNAPSHOT_H_
 #define ASAPP_SRC_ENGINE_MPI_SNAPSHOT_H_
@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "asapp/agent/agent.h"
-#include "asapp/transport/mpi/seqlock_window.h"
+#include "transport/mpi/seqlock_window.h"
 
 namespace asapp {
 

@@ -7,7 +7,7 @@
 #include <thread>
 
 #include "asapp/common/logging.h"
-#include "asapp/transport/mpi/mpi_env.h"
+#include "transport/mpi/mpi_env.h"
 #include "robot_report_codec.h"
 
 namespace asapp {

@@ -18,7 +18,7 @@
 #include "asapp/engine/executors.h"
 #include "asapp/transport/fault_injection.h"
 #include "asapp/transport/id_translation.h"
-#include "asapp/transport/mpi/mpi_transport.h"
+#include "transport/mpi/mpi_transport.h"
 #include "mpi_snapshot.h"
 #include "process_team.h"
 

@@ -23,7 +23,7 @@
 
 #include "asapp/agent/agent.h"
 #include "asapp/engine/agent_loop.h"
-#include "asapp/engine/agent_setup.h"
+#include "engine/agent_setup.h"
 #include "asapp/engine/solve_options.h"
 #include "asapp/engine/solve_result.h"
 #include "asapp/graph/partition.h"

@@ -9,11 +9,9 @@ namespace {
 
 constexpr double kNever = std::numeric_limits<double>::infinity();
 
-/// The robot's generator, from the solve's seed and the robot id through a seed sequence: seeding
-/// mt19937_64 with consecutive integers (seed * 1000003 + robot) gave first draws that were far
-/// from independent (publication phases of three robots of five within 4 ms of 0.5 s), and
-/// robots that publish almost together behave like Jacobi rounds (Fig. 2 setting: gap after 10 s
-/// 3,967 against 370 with independent phases).
+/// The robot's generator, from the solve's seed and the robot id through a seed sequence: nearby
+/// integer seeds give correlated first draws, and robots whose publication phases nearly
+/// coincide behave like Jacobi rounds (docs/DESIGN.md "Randomness").
 std::mt19937_64 RobotGenerator(std::uint64_t seed, int robot) {
   std::seed_seq seq{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32),
                     static_cast<std::uint32_t>(robot), 0x5eed5u};

@@ -8,7 +8,7 @@
 #include <queue>
 #include <random>
 
-#include "asapp/engine/executors_internal.h"
+#include "engine/executors_internal.h"
 #include "asapp/engine/robot_driver.h"
 
 namespace asapp {

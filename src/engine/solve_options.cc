@@ -34,9 +34,7 @@ double DefaultRate(ExecutorKind executor) {
   // Virtual time needs a clock (the paper's 1000 Hz). Real-time executors update as fast as they
   // can: a clock only idles a core between updates. LCM too: what reaches the network is bounded
   // by --lcm-min-interval (a robot's separator sets leave at most every 0.5 ms, a newer set
-  // replacing the held one), not by the update rate (docs/DEFAULTS.md "The rate": CSAIL over 5
-  // processes to gradnorm 1e-2, 7.7 s at rate 0 against 18.1 s at 1000 Hz; 5.3 MB/s sent per robot
-  // against 2.3 MB/s).
+  // replacing the held one), not by the update rate (docs/DEFAULTS.md "The rate").
   return executor == ExecutorKind::kSim ? 1000.0 : 0.0;
 }
 

@@ -5,8 +5,8 @@
 #include <cmath>
 
 #include "asapp/common/errors.h"
-#include "asapp/engine/agent_setup.h"
-#include "asapp/engine/executors_internal.h"
+#include "engine/agent_setup.h"
+#include "engine/executors_internal.h"
 
 namespace asapp {
 namespace {

@@ -1,10 +1,10 @@
-#include "asapp/engine/team.h"
+#include "engine/team.h"
 
 #include <algorithm>
 #include <chrono>
 #include <random>
 
-#include "asapp/engine/agent_setup.h"
+#include "engine/agent_setup.h"
 #include "asapp/common/check.h"
 #include "asapp/geometry/lifted.h"
 #include "asapp/problem/evaluation.h"

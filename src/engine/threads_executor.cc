@@ -3,9 +3,9 @@
 #include <thread>
 
 #include "asapp/engine/agent_loop.h"
-#include "asapp/engine/agent_setup.h"
+#include "engine/agent_setup.h"
 #include "asapp/transport/fault_injection.h"
-#include "asapp/engine/executors_internal.h"
+#include "engine/executors_internal.h"
 #include "asapp/transport/in_process_network.h"
 
 namespace asapp {

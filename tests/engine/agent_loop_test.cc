@@ -11,7 +11,7 @@
 #include <thread>
 
 #include "asapp/engine/agent_loop.h"
-#include "asapp/engine/agent_setup.h"
+#include "engine/agent_setup.h"
 #include "asapp/geometry/lifted.h"
 #include "asapp/graph/g2o_io.h"
 #include "asapp/graph/robot_graph.h"

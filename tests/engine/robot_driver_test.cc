@@ -13,7 +13,7 @@
 #include <random>
 #include <vector>
 
-#include "asapp/engine/agent_setup.h"
+#include "engine/agent_setup.h"
 #include "asapp/engine/robot_driver.h"
 #include "asapp/geometry/lifted.h"
 #include "asapp/graph/g2o_io.h"

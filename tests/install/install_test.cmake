@@ -29,9 +29,27 @@ file(GLOB_RECURSE config_files ${prefix}/*/asappConfig.cmake)
 if(NOT config_files)
   message(FATAL_ERROR "install test: no asappConfig.cmake under ${prefix}")
 endif()
-foreach(header asapp/config.h asapp/graph/g2o_io.h asapp/common/errors.h)
+foreach(header asapp/config.h asapp/graph/g2o_io.h asapp/common/errors.h asapp/engine/executors.h
+               asapp/engine/solve_options.h asapp/engine/solve_result.h asapp/solver/certifying_solver.h
+               asapp/transport/transport.h)
   if(NOT EXISTS ${prefix}/include/${header})
     message(FATAL_ERROR "install test: ${prefix}/include/${header} was not installed")
+  endif()
+endforeach()
+
+# Installed headers are the public API only: no MPI or LCM header is included by any of them, and
+# the internal headers (MPI transport, executor glue under src/) are not installed.
+file(GLOB_RECURSE installed_headers ${prefix}/include/asapp/*.h)
+foreach(header IN LISTS installed_headers)
+  file(STRINGS ${header} bad_includes REGEX "^[ \t]*#[ \t]*include[ \t]*[<\"](mpi\\.h|lcm/)")
+  if(bad_includes)
+    message(FATAL_ERROR "install test: ${header} includes ${bad_includes}")
+  endif()
+endforeach()
+foreach(internal asapp/transport/mpi asapp/engine/mpi_executor.h asapp/engine/executors_internal.h
+                 asapp/engine/agent_setup.h asapp/engine/team.h)
+  if(EXISTS ${prefix}/include/${internal})
+    message(FATAL_ERROR "install test: internal ${internal} was installed")
   endif()
 endforeach()
 

@@ -13,9 +13,9 @@
 #include <thread>
 #include <vector>
 
-#include "asapp/transport/mpi/mpi_env.h"
-#include "asapp/transport/mpi/mpi_progress.h"
-#include "asapp/transport/mpi/seqlock_window.h"
+#include "transport/mpi/mpi_env.h"
+#include "transport/mpi/mpi_progress.h"
+#include "transport/mpi/seqlock_window.h"
 
 namespace asapp::mpi {
 namespace {

@@ -7,7 +7,7 @@
 #include <iostream>
 #include <string>
 
-#include "asapp/transport/mpi/mpi_env.h"
+#include "transport/mpi/mpi_env.h"
 
 int main(int argc, char** argv) {
   ::testing::InitGoogleTest(&argc, argv);

@@ -11,7 +11,7 @@
 #include <chrono>
 
 #include "asapp/agent/agent.h"
-#include "asapp/engine/agent_setup.h"
+#include "engine/agent_setup.h"
 #include "asapp/geometry/lifted.h"
 #include "asapp/geometry/rounding.h"
 #include "asapp/graph/g2o_io.h"

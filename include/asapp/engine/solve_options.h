@@ -35,7 +35,7 @@ enum class StepRule {
 std::string StepRuleName(StepRule rule);
 
 /// The default step of preconditioned, safeguarded updates: 1/L for the preconditioned L = 2
-/// (docs/DEFAULTS.md "The step": 0.4, 0.6 and 0.7 were slower on CSAIL or sphere2500).
+/// (docs/DEFAULTS.md "The step" has the runs that chose it).
 constexpr double kDefaultPreconditionedStep = 0.5;
 
 /// The Poisson clock rate an executor uses when --rate is not given: 1000 Hz in virtual time (sim

@@ -1,4 +1,4 @@
-#include "asapp/transport/mpi/mpi_env.h"
+#include "transport/mpi/mpi_env.h"
 
 #include <atomic>
 #include <cstdlib>

@@ -1,10 +1,10 @@
-#include "asapp/transport/mpi/mpi_progress.h"
+#include "transport/mpi/mpi_progress.h"
 
 #include <time.h>
 
 #include <chrono>
 
-#include "asapp/transport/mpi/mpi_env.h"
+#include "transport/mpi/mpi_env.h"
 
 namespace asapp::mpi {
 namespace {

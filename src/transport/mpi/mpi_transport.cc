@@ -1,8 +1,8 @@
-#include "asapp/transport/mpi/mpi_transport.h"
+#include "transport/mpi/mpi_transport.h"
 
 #include <cstring>
 
-#include "asapp/transport/mpi/mpi_env.h"
+#include "transport/mpi/mpi_env.h"
 
 namespace asapp::mpi {
 namespace {

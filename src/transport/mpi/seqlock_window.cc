@@ -1,4 +1,4 @@
-#include "asapp/transport/mpi/seqlock_window.h"
+#include "transport/mpi/seqlock_window.h"
 
 #include <atomic>
 #include <cstdlib>
@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "asapp/transport/mpi/mpi_env.h"
+#include "transport/mpi/mpi_env.h"
 
 namespace asapp::mpi {
 namespace {

@@ -2,8 +2,8 @@
 /// MpiTransport: a robot's Transport when each robot is one MPI rank (rank == robot).
 ///
 /// Pull, not push: each rank owns two SeqlockWindow blocks, its latest separators and its latest
-/// status. PublishSeparators / PublishStatus only write the rank's own memory (a ~1 us local copy
-/// that costs the same for any number of neighbours and can never wait on a busy peer). Poll
+/// status. PublishSeparators / PublishStatus only write the rank's own memory (a local copy that
+/// costs the same for any number of neighbours and can never wait on a busy peer). Poll
 /// reads each neighbour's separator block when the neighbour's version moved (one round trip when
 /// it did not) and, every status_poll_period, every peer's status block; a read that keeps
 /// overlapping writes gives up after max_read_attempts and the receiver keeps its stale copy,
@@ -23,8 +23,8 @@
 #include <memory>
 #include <vector>
 
-#include "asapp/transport/mpi/mpi_progress.h"
-#include "asapp/transport/mpi/seqlock_window.h"
+#include "transport/mpi/mpi_progress.h"
+#include "transport/mpi/seqlock_window.h"
 #include "asapp/transport/transport.h"
 
 namespace asapp::mpi {
@@ -33,8 +33,9 @@ struct MpiTransportOptions {
   double latency = 0.0;             ///< Added in-flight latency of every message, seconds.
   int max_read_attempts = 8;        ///< Slot reads per poll before keeping the stale copy.
   double status_poll_period = 0.01;  ///< Seconds between reads of the peers' status blocks (statuses change every 0.02 s).
-  /// Seconds between the progress thread's MPI calls; 0 = no thread. 1 ms: ~2% of a core,
-  /// reads of a busy owner across hosts in ~1-2 ms (README "MPI", measured).
+  /// Seconds between the progress thread's MPI calls; 0 = no thread. The thread lets a busy
+  /// owner's window be read across hosts without waiting for its next MPI call (cost and
+  /// latency: docs/DESIGN.md "MPI across hosts").
   double progress_period = 1e-3;
   /// Run the progress thread even when every window is shared memory (one node), where reads
   /// are plain loads and need no progress; off by default.

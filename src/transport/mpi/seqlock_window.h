@@ -3,8 +3,8 @@
 /// into its own memory) and read by any rank with MPI_Get inside one passive-target epoch
 /// (MPI_Win_lock_all with MPI_MODE_NOCHECK, opened at construction, closed at destruction).
 ///
-/// A Get of memory its owner is rewriting can return torn bytes (docs/DESIGN.md "Torn reads and the seqlock":
-/// measured ~80% torn reads), so each block is a double-buffered seqlock:
+/// A Get of memory its owner is rewriting can return torn bytes (docs/DESIGN.md "Torn reads and
+/// the seqlock"), so each block is a double-buffered seqlock:
 ///
 ///   slot 0  [seq (u64) | size (u64) | payload capacity]   written by even-numbered writes
 ///   slot 1  [seq (u64) | size (u64) | payload capacity]   written by odd-numbered writes

@@ -7,7 +7,7 @@
 #include <optional>
 
 #include "asapp/engine/executors.h"
-#include "asapp/engine/team.h"
+#include "engine/team.h"
 
 namespace asapp {
 

@@ -19,7 +19,7 @@
 #include <string>
 
 #include "asapp/engine/executors.h"
-#include "asapp/transport/mpi/mpi_transport.h"
+#include "transport/mpi/mpi_transport.h"
 
 namespace asapp {
 
