@@ -1,6 +1,7 @@
 // gtest main for programs that mpiexec launches on several ranks: MPI is initialised at the
-// transport's thread level, every rank runs every test, only rank 0 prints, and the exit code is
-// the logical OR over ranks (MPI_Allreduce), so a failure on any rank fails the ctest test.
+// transport's thread level, every rank runs every test, only rank 0 prints the run (the other
+// ranks print just their failed assertions, prefixed by their rank), and the exit code is the
+// logical OR over ranks (MPI_Allreduce), so a failure on any rank fails the ctest test.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -8,6 +9,29 @@
 #include <string>
 
 #include "asapp/transport/mpi/mpi_env.h"
+
+namespace {
+
+/// On ranks other than 0: each failed assertion, with the rank and the test it failed in.
+/// (The test's name is kept from OnTestStart: gtest holds its lock while it reports a result.)
+class FailurePrinter : public ::testing::EmptyTestEventListener {
+ public:
+  explicit FailurePrinter(int rank) : rank_(rank) {}
+  void OnTestStart(const ::testing::TestInfo& test) override {
+    test_ = std::string(test.test_suite_name()) + "." + test.name();
+  }
+  void OnTestPartResult(const ::testing::TestPartResult& result) override {
+    if (!result.failed()) return;
+    std::cerr << "[rank " << rank_ << "] " << test_ << " " << (result.file_name() ? result.file_name() : "?") << ":"
+              << result.line_number() << ": " << result.message() << std::endl;
+  }
+
+ private:
+  int rank_;
+  std::string test_;
+};
+
+}  // namespace
 
 int main(int argc, char** argv) {
   ::testing::InitGoogleTest(&argc, argv);
@@ -22,6 +46,7 @@ int main(int argc, char** argv) {
   if (rank != 0) {
     auto& listeners = ::testing::UnitTest::GetInstance()->listeners();
     delete listeners.Release(listeners.default_result_printer());
+    listeners.Append(new FailurePrinter(rank));
   }
   const int mine = RUN_ALL_TESTS() != 0 ? 1 : 0;
   int any = 0;
