@@ -1,3 +1,18 @@
+# The transport contract (transport_contract.h): its checks are compiled once into an object
+# library, so that the TEST_P registrations reach every program that links it although nothing
+# names them. This directory's program instantiates them on the in-process network and LCM over
+# memq://, tests/mpi's mpi_transport_contract_test on MpiTransport.
+add_library(asapp_transport_contract OBJECT transport_contract.cc)
+target_link_libraries(asapp_transport_contract PUBLIC asapp_testing GTest::gtest)
+asapp_target_warnings(asapp_transport_contract)
+
+asapp_add_test(transport_contract_test SOURCES transport_contract_test.cc TIMEOUT 60)
+target_link_libraries(transport_contract_test PRIVATE asapp_transport_contract)
+if(ASAPP_WITH_LCM)
+  target_link_libraries(transport_contract_test PRIVATE LCM::lcm)
+  set_tests_properties(transport_contract_test PROPERTIES LABELS lcm)
+endif()
+
 asapp_add_test(transport_in_process_network_test SOURCES in_process_network_test.cc TIMEOUT 60)
 asapp_add_test(transport_id_translation_test SOURCES id_translation_test.cc TIMEOUT 60)
 asapp_add_test(transport_fault_injection_test SOURCES fault_injection_test.cc TIMEOUT 60)
