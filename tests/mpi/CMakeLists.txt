@@ -37,6 +37,9 @@ endfunction()
 
 asapp_add_mpi_test(mpi_seqlock_window_test NP 2 SOURCES seqlock_window_test.cc TIMEOUT 120)
 asapp_add_mpi_test(mpi_busy_owner_test NP 2 SOURCES busy_owner_test.cc TIMEOUT 60)
+# The transport contract of tests/transport/transport_contract.h, one robot per rank.
+asapp_add_mpi_test(mpi_transport_contract_test NP 3 SOURCES transport_contract_test.cc TIMEOUT 60)
+target_link_libraries(mpi_transport_contract_test PRIVATE asapp_transport_contract)
 
 add_library(asapp_mpi_test_util STATIC mpi_test_util.cc)
 target_link_libraries(asapp_mpi_test_util PUBLIC asapp_testing)
