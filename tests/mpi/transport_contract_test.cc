@@ -7,8 +7,8 @@
 #include <chrono>
 #include <string>
 
-#include "asapp/transport/mpi/mpi_env.h"
-#include "asapp/transport/mpi/mpi_transport.h"
+#include "transport/mpi/mpi_env.h"
+#include "transport/mpi/mpi_transport.h"
 #include "transport/transport_contract.h"
 
 namespace asapp::contract {
