@@ -106,6 +106,11 @@ FaultInjectionOptions LossOptions(const SolveOptions& options, int robot) {
   return f;
 }
 
+Matrix DrawTeamLift(const SolveOptions& options, int r, int d) {
+  std::mt19937 rng(static_cast<std::mt19937::result_type>(options.seed));
+  return RandomLift(r, d, rng);
+}
+
 AgentOptions MakeAgentOptions(const SolveOptions& options, double step, bool warm_start) {
   AgentOptions ao;
   ao.step.step = step;

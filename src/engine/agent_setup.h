@@ -53,6 +53,10 @@ void RequireRankFits(const SolveOptions& options, int dim);
 /// The fault injector of robot `robot` for --drop-rate (seeded from --seed and the robot).
 FaultInjectionOptions LossOptions(const SolveOptions& options, int robot);
 
+/// The team's lift (r x d, orthonormal columns): RandomLift from --seed, the same on every
+/// executor (robot 0 draws it in the process executors and shares it).
+Matrix DrawTeamLift(const SolveOptions& options, int r, int d);
+
 /// One agent's options for this solve and step. `warm_start`: poses were given (--initial).
 AgentOptions MakeAgentOptions(const SolveOptions& options, double step, bool warm_start);
 

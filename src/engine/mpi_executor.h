@@ -1,15 +1,10 @@
 /// \file
-/// SolveMpi: the `mpi` executor, one robot per MPI rank (rank K runs robot K).
-///
-/// Start-up (collective): check ranks == robots, build this rank's RobotView (from the whole graph,
-/// or from its per-robot graph), share the step inputs (MPI_Allreduce max), broadcast the lift
-/// from rank 0, initialise the agent, open the RMA windows (MpiTransport, snapshot window), and
-/// barrier to a common clock zero. Then every rank runs RunAgentLoop in process mode with no
-/// collective call until its loop ends (convergence, limits, a stop request from any rank).
-/// End (collective): rank 0 gathers every robot's lifted poses (by vertex id), telemetry and
-/// loop outcome and fills the SolveResult exactly like the in-process executors (FinishResult).
-/// While tracing, each rank refreshes its block of a snapshot window every trace period and a
-/// sampler thread on rank 0 reads all blocks and evaluates the global metrics.
+/// SolveMpi: the `mpi` executor, one robot per MPI rank (rank K runs robot K). Checks ranks ==
+/// robots, builds this rank's RobotView (from the whole graph, or from its per-robot graph), then
+/// runs the process lifecycle (process_team.h) on MpiTeam's collectives (mpi_team.h): start-up
+/// and end are collective, the loop makes no collective call. Rank 0 gathers the team and fills
+/// the SolveResult exactly like the in-process executors. Internal (includes <mpi.h>; the CLI's
+/// `--transport mpi` is the public way in).
 #ifndef ASAPP_ENGINE_MPI_EXECUTOR_H_
 #define ASAPP_ENGINE_MPI_EXECUTOR_H_
 

@@ -84,11 +84,6 @@ bool AssembleIterate(const PoseGraph& graph, const TeamFinal& team, Index r, Mat
 
 }  // namespace
 
-Matrix DrawTeamLift(const SolveOptions& options, int r, int d) {
-  std::mt19937 rng(static_cast<std::mt19937::result_type>(options.seed));
-  return RandomLift(r, d, rng);
-}
-
 TerminationReason CombineTerminations(const std::vector<TerminationReason>& t) {
   const auto any = [&t](TerminationReason r) { return std::find(t.begin(), t.end(), r) != t.end(); };
   for (TerminationReason r : {TerminationReason::kFailed, TerminationReason::kInterrupted})

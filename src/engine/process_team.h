@@ -70,9 +70,6 @@ class TeamCollectives {
   virtual std::optional<TeamFinal> Gather(const RobotFinal& mine) = 0;
 };
 
-/// Robot 0's lift of the team: RandomLift(r, d) from --seed (the in-process team draws the same).
-Matrix DrawTeamLift(const SolveOptions& options, int r, int d);
-
 /// What robot 0 needs to evaluate the team's estimate (the whole graph).
 struct TeamEvaluation {
   const PoseGraph* graph = nullptr;

@@ -48,8 +48,7 @@ Team::Team(const PoseGraph& graph, const Partition& partition, const SolveOption
     : graph_(graph), partition_(partition), options_(options), warm_start_(warm_start), problem_(graph) {
   ASAPP_CHECK(options.rank >= graph.dim()) << "rank below dimension";
   for (int a = 0; a < partition.num_robots; ++a) views_.push_back(MakeRobotView(graph, partition, a));
-  std::mt19937 rng(static_cast<std::mt19937::result_type>(options.seed));
-  lift_ = RandomLift(options.rank, graph.dim(), rng);
+  lift_ = DrawTeamLift(options, options.rank, graph.dim());
 }
 
 std::vector<std::vector<int>> Team::NeighbourLists() const {

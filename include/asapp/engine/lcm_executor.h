@@ -1,22 +1,24 @@
 /// \file
 /// The `lcm` executor: this process runs one robot of a team whose other robots run in other
 /// processes, on this host or others, over LCM (transport/lcm_transport.h). No central process and
-/// no synchronisation:
+/// no synchronisation. It runs the process executors' lifecycle with LCM messages as collectives
+/// (docs/ARCHITECTURE.md "The team lifecycle of the process executors"):
 ///
 ///   start-up   every robot publishes a hello now and then (who it is, whom it needs); robot 0
 ///              publishes the team record (the lift, its anchor pose) every team_period; the others
 ///              wait for the lift, bounded by --time-limit, then build their agent
-///   run        RunAgentLoop in process mode on IdTranslatingTransport(LcmTransport) (poses are
-///              named by vertex id on the wire, so --robot-graph files may index differently)
+///   run        the robot driver in process mode on vertex-id poses (--robot-graph files may
+///              index differently)
 ///   end        robot 0 publishes its final anchor for final_linger seconds; every robot rounds
 ///              its own poses with robot 0's anchor (the final one when it arrives within
 ///              anchor_wait, else the latest); with --gather every robot re-sends its final lifted
-///              poses until robot 0 acknowledges them (bounded by gather_timeout), and robot 0
-///              evaluates and rounds the whole team's estimate
+///              poses and record until robot 0 acknowledges them (bounded by gather_timeout), and
+///              robot 0 evaluates and rounds the whole team's estimate
 ///
 /// Evaluation (--trace-snapshots, which shares lifted snapshots, i.e. private poses, for
-/// measurement only): every robot publishes its lifted poses every --trace-period and robot 0
-/// evaluates the global metrics on the newest snapshot of each robot.
+/// measurement only): every robot publishes its lifted poses at the instants of a grid of
+/// --trace-period on the system clock and robot 0 evaluates the global metrics at each instant
+/// every robot's snapshot arrived for.
 #ifndef ASAPP_ENGINE_LCM_EXECUTOR_H_
 #define ASAPP_ENGINE_LCM_EXECUTOR_H_
 
