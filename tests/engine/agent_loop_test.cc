@@ -51,8 +51,7 @@ TeamRun RunTeam(const PoseGraph& graph, SolveOptions options, int late, double l
   for (int a = 0; a < n; ++a) full_views.push_back(MakeRobotView(graph, partition, a));
   SolveResult step;
   ChooseStep(options, ComputeTeamStepFacts(full_views), /*concurrent=*/true, 0.0, &step);
-  std::mt19937 rng(static_cast<std::mt19937::result_type>(options.seed));
-  const Matrix lift = RandomLift(options.rank, graph.dim(), rng);
+  const Matrix lift = DrawTeamLift(options, options.rank, graph.dim());
 
   TeamRun run;
   run.robots.resize(static_cast<std::size_t>(n));
@@ -139,9 +138,16 @@ TEST_F(AgentLoopTest, ALateRobotJoinsAndTheTeamStillConverges) {
   const int late = 2;
   const TeamRun run = RunTeam(*graph_, Options(), late, kLateJoinS);
   ExpectOptimal(run);
-  // The others had to wait for the late robot's separators before they could start.
-  const Robot& r = run.robots[static_cast<std::size_t>(late)];
-  EXPECT_GE(r.loop.start_time, kLateJoinS * 0.9);
+  // Its neighbours could not optimise before its separators arrived (one network clock), and
+  // it joined the frame the others had built (above: the team still reached f*).
+  const Robot& joiner = run.robots[static_cast<std::size_t>(late)];
+  ASSERT_FALSE(joiner.view.neighbours.empty());
+  for (int n : joiner.view.neighbours) {
+    const Robot& r = run.robots[static_cast<std::size_t>(n)];
+    ASSERT_TRUE(r.loop.first_update_time.has_value()) << "robot " << n;
+    EXPECT_GE(*r.loop.first_update_time, joiner.loop.start_time)
+        << "robot " << n << " updated before its neighbour " << late << " had published anything";
+  }
 }
 
 // A synchronous scheme would make everyone wait for the slowest robot (ratio 1); here the others
