@@ -85,8 +85,8 @@ bool LcmTeam::AllOk(bool ok, std::string* /*error*/) { return ok; }
 Transport* LcmTeam::BeginLoop(Agent& agent, std::string* /*error*/) {
   t_loop_ = lcm_->Now();
   clock_offset_ = SystemNow() - t_loop_;
+  for (std::size_t p : agent.view().own_poses) own_ids_.push_back(graph_.id(p));
   if (trace_snapshots_) trace_ = std::make_unique<LcmSnapshotTrace>(graph_, options_.robots, options_.rank, problem_);
-  (void)agent;
   return &*wire_;
 }
 
@@ -101,11 +101,7 @@ void LcmTeam::EachIteration(double now, Agent& agent, std::atomic<bool>* stop) {
     lcm_->PublishTeam(record_);
     next_team_ = now + lo_.team_period;
   }
-  if (trace_ && agent.aligned()) {
-    std::vector<std::uint64_t> ids;
-    for (std::size_t p : agent.view().own_poses) ids.push_back(graph_.id(p));
-    trace_->MaybePublish(*lcm_, robot_, agent, ids, options_.trace_period);
-  }
+  if (trace_ && agent.aligned()) trace_->MaybePublish(*lcm_, robot_, agent, own_ids_, options_.trace_period);
   if (trace_ && robot_ == 0) trace_->Collect(*lcm_, options_.trace_period, &early_finals_);
   if (options_.progress_period > 0.0 && now >= next_progress_) PrintProgress(now, agent);
 }

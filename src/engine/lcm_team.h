@@ -79,6 +79,7 @@ class LcmTeam : public TeamCollectives {
   std::unique_ptr<LcmSnapshotTrace> trace_;
   std::vector<LcmPoseSet> early_finals_;  // robot 0: finals that arrived while it still traced
   double clock_offset_ = 0.0, t_loop_ = 0.0;
+  std::vector<std::uint64_t> own_ids_;  // vertex ids of this robot's poses
   Matrix anchor_;
   bool anchor_final_ = false;
   std::vector<int> missing_;
