@@ -30,6 +30,7 @@ struct SolveCliOptions {
   std::string graph;
   std::string transport = "threads";
   std::string init = "chordal";
+  std::string chordal_solver = "krylov";
   std::string initial;
   std::string step = "auto";
   std::string local_solver = "gradient";
@@ -77,6 +78,9 @@ SolveOptions Resolve(SolveCliOptions& o) {
   if (!init || *init == InitMethod::kWarmStart)
     throw InvalidInput("expected --init odometry, spanning-tree or chordal, found '" + o.init + "'");
   s.init = *init;
+  const auto chordal_solver = ParseChordalSolver(o.chordal_solver);
+  if (!chordal_solver) throw InvalidInput("expected --chordal-solver krylov or jacobi, found '" + o.chordal_solver + "'");
+  s.chordal_solver = *chordal_solver;
   if (o.step == "auto") {
     s.step_rule = StepRule::kAuto;
   } else if (o.step == "theorem1") {
@@ -202,6 +206,10 @@ void RegisterSolveCommand(CLI::App& app, const GlobalOptions& /*global*/, Comman
   cmd->add_option("--rank", o->solve.rank, "Relaxation rank r")->capture_default_str();
   cmd->add_option("--init", o->init,
                   "Initialisation: chordal (spanning tree, then the team's chordal relaxation), spanning-tree, odometry")
+      ->capture_default_str();
+  cmd->add_option("--chordal-solver", o->chordal_solver,
+                  "How the team solves the chordal relaxation (--init chordal): krylov (conjugate gradients in "
+                  "rounds, sim and threads; mpi and lcm use jacobi) or jacobi (asynchronous block Jacobi steps)")
       ->capture_default_str();
   cmd->add_option("--initial", o->initial, "Warm start from an estimate (g2o VERTEX lines)")->check(CLI::ExistingFile);
   cmd->add_option("--step", o->step,

@@ -2,6 +2,7 @@
 target_sources(asapp PRIVATE
   agent.cc
   distributed_chordal.cc
+  chordal_krylov.cc
   local_initialization.cc
   neighbour_cache.cc
   sample_reservoir.cc

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "asapp/agent/local_initialization.h"
 #include "asapp/geometry/rotation.h"
@@ -96,11 +97,12 @@ bool DistributedChordal::Initialize(std::string* error) {
       l.emplace_back(j, i, -tau);
     }
   }
-  SparseMatrix H(d_ * u, d_ * u), L(u, u);
-  H.setFromTriplets(h.begin(), h.end());
-  L.setFromTriplets(l.begin(), l.end());
+  H_.resize(d_ * u, d_ * u);
+  L_.resize(u, u);
+  H_.setFromTriplets(h.begin(), h.end());
+  L_.setFromTriplets(l.begin(), l.end());
   std::string message;
-  if (!rotation_factor_.Factorize(H, &message) || !translation_factor_.Factorize(L, &message)) {
+  if (!rotation_factor_.Factorize(H_, &message) || !translation_factor_.Factorize(L_, &message)) {
     if (error) {
       *error = "robot " + std::to_string(view_.robot) +
                ": distributed chordal: the local system is singular (is every part of the robot's trajectory "
@@ -155,37 +157,55 @@ Matrix DistributedChordal::RotationOf(const End& e) const {
   return FixedRotation(e);
 }
 
-void DistributedChordal::RotationStep() {
-  B_.setZero(d_, W_.cols());
+Matrix DistributedChordal::RotationAffine(const Matrix& nbr, bool with_constants) const {
+  Matrix B = Matrix::Zero(d_, W_.cols());
+  auto fixed = [&](const End& e) -> std::optional<Matrix> {
+    if (e.neighbour >= 0) return Matrix(nbr.middleCols(static_cast<Index>(e.neighbour) * d_, d_));
+    if (with_constants) return Matrix::Identity(d_, d_);  // the anchor
+    return std::nullopt;
+  };
   for (const Edge& e : edges_) {
     const int i = e.i.unknown, j = e.j.unknown;
     if ((i >= 0) == (j >= 0)) continue;  // both unknown: in H; both fixed: a constant
     if (i >= 0) {
-      B_.middleCols(static_cast<Index>(i) * d_, d_) -= e.m->kappa * FixedRotation(e.j) * e.m->R.transpose();
+      if (const auto R_j = fixed(e.j)) B.middleCols(static_cast<Index>(i) * d_, d_) -= e.m->kappa * *R_j * e.m->R.transpose();
     } else {
-      B_.middleCols(static_cast<Index>(j) * d_, d_) -= e.m->kappa * FixedRotation(e.i) * e.m->R;
+      if (const auto R_i = fixed(e.i)) B.middleCols(static_cast<Index>(j) * d_, d_) -= e.m->kappa * *R_i * e.m->R;
     }
   }
+  return B;
+}
+
+Matrix DistributedChordal::TranslationAffine(const Matrix& nbr, bool with_constants) const {
+  Matrix C = Matrix::Zero(d_, T_.cols());
+  auto fixed = [&](const End& e) -> Vector {
+    return e.neighbour >= 0 ? Vector(nbr.col(e.neighbour)) : Vector(Vector::Zero(d_));  // anchor: 0
+  };
+  for (const Edge& e : edges_) {
+    const int i = e.i.unknown, j = e.j.unknown;
+    if (i < 0 && j < 0) continue;
+    const double tau = e.m->tau;
+    const Vector v = with_constants ? Vector(RotationOf(e.i) * e.m->t) : Vector(Vector::Zero(d_));
+    if (i >= 0 && j >= 0) {
+      C.col(j) -= tau * v;
+      C.col(i) += tau * v;
+    } else if (i >= 0) {
+      C.col(i) -= tau * (fixed(e.j) - v);
+    } else {
+      C.col(j) -= tau * (fixed(e.i) + v);
+    }
+  }
+  return C;
+}
+
+void DistributedChordal::RotationStep() {
+  B_ = RotationAffine(nbr_R_, /*with_constants=*/true);
   rotation_factor_.SolveRight(B_, &W_new_);
   W_new_ *= -1.0;
 }
 
 void DistributedChordal::TranslationStep() {
-  C_.setZero(d_, T_.cols());
-  for (const Edge& e : edges_) {
-    const int i = e.i.unknown, j = e.j.unknown;
-    if (i < 0 && j < 0) continue;
-    const Vector v = RotationOf(e.i) * e.m->t;
-    const double tau = e.m->tau;
-    if (i >= 0 && j >= 0) {
-      C_.col(j) -= tau * v;
-      C_.col(i) += tau * v;
-    } else if (i >= 0) {
-      C_.col(i) -= tau * (FixedTranslation(e.j) - v);
-    } else {
-      C_.col(j) -= tau * (FixedTranslation(e.i) + v);
-    }
-  }
+  C_ = TranslationAffine(nbr_t_, /*with_constants=*/true);
   translation_factor_.SolveRight(C_, &T_new_);
   T_new_ *= -1.0;
 }
@@ -262,6 +282,99 @@ Poses DistributedChordal::Estimate() const {
     }
   }
   return out;
+}
+
+}  // namespace asapp
+
+namespace asapp {
+
+Matrix DistributedChordal::KrylovSeparators(KrylovVector which) const {
+  const Index b = d_ + 1;
+  Matrix values = Matrix::Zero(d_, b * static_cast<Index>(view_.separators.size()));
+  const bool direction = which == KrylovVector::kDirection;
+  for (std::size_t k = 0; k < view_.separators.size(); ++k) {
+    const Index own = static_cast<Index>(
+        std::lower_bound(view_.own_poses.begin(), view_.own_poses.end(), view_.separators[k]) - view_.own_poses.begin());
+    const int s = unknown_of_own_[static_cast<std::size_t>(own)];
+    const Index c = static_cast<Index>(k) * b;
+    if (s < 0) {  // the anchor: fixed at the identity, so it never moves along a direction
+      if (!direction) values.middleCols(c, d_).setIdentity();
+    } else if (direction && stage_ == 1) {
+      values.middleCols(c, d_) = kp_.middleCols(static_cast<Index>(s) * d_, d_);
+    } else if (direction) {
+      values.col(c + d_) = kp_.col(s);
+    } else {
+      values.middleCols(c, d_) = W_.middleCols(static_cast<Index>(s) * d_, d_);
+      values.col(c + d_) = T_.col(s);
+    }
+  }
+  return values;
+}
+
+void DistributedChordal::KrylovNeighbour(int robot, const std::vector<std::uint64_t>& poses, const Matrix& values,
+                                         KrylovVector which) {
+  const Index b = d_ + 1;
+  if (kp_nbr_.cols() != (stage_ == 1 ? nbr_R_.cols() : nbr_t_.cols()))
+    kp_nbr_ = Matrix::Zero(d_, stage_ == 1 ? nbr_R_.cols() : nbr_t_.cols());
+  for (std::size_t p = 0; p < poses.size(); ++p) {
+    const auto it = std::lower_bound(view_.neighbour_poses.begin(), view_.neighbour_poses.end(), poses[p]);
+    if (it == view_.neighbour_poses.end() || *it != poses[p]) continue;
+    const std::size_t slot = static_cast<std::size_t>(it - view_.neighbour_poses.begin());
+    if (view_.neighbour_pose_owner[slot] != robot) continue;
+    const Index c = static_cast<Index>(p) * b, m = static_cast<Index>(slot);
+    if (which == KrylovVector::kValues) {
+      nbr_R_.middleCols(m * d_, d_) = values.middleCols(c, d_);
+      nbr_t_.col(m) = values.col(c + d_);
+      nbr_have_[slot] = 1;
+    } else if (stage_ == 1) {
+      kp_nbr_.middleCols(m * d_, d_) = values.middleCols(c, d_);
+    } else {
+      kp_nbr_.col(m) = values.col(c + d_);
+    }
+  }
+}
+
+DistributedChordal::KrylovSums DistributedChordal::KrylovStart() {
+  if (finished() || own_of_unknown_.empty()) return {};
+  const Matrix& x = StageValues();
+  const Matrix b = stage_ == 1 ? RotationAffine(nbr_R_, true) : TranslationAffine(nbr_t_, true);
+  kr_ = -(x * StageMatrix()) - b;
+  StageFactor().SolveRight(kr_, &kz_);
+  kp_ = kz_;
+  kp_nbr_ = Matrix::Zero(d_, stage_ == 1 ? nbr_R_.cols() : nbr_t_.cols());
+  return {kr_.cwiseProduct(kz_).sum(), kr_.squaredNorm()};
+}
+
+double DistributedChordal::KrylovProduct() {
+  if (finished() || own_of_unknown_.empty()) return 0.0;
+  kq_ = kp_ * StageMatrix() + (stage_ == 1 ? RotationAffine(kp_nbr_, false) : TranslationAffine(kp_nbr_, false));
+  return kp_.cwiseProduct(kq_).sum();
+}
+
+DistributedChordal::KrylovSums DistributedChordal::KrylovUpdate(double alpha) {
+  if (finished() || own_of_unknown_.empty()) return {};
+  StageValues() += alpha * kp_;
+  kr_ -= alpha * kq_;
+  StageFactor().SolveRight(kr_, &kz_);
+  ++iterations_;
+  return {kr_.cwiseProduct(kz_).sum(), kr_.squaredNorm()};
+}
+
+void DistributedChordal::KrylovDirection(double beta) {
+  if (finished() || own_of_unknown_.empty()) return;
+  kp_ = kz_ + beta * kp_;
+}
+
+void DistributedChordal::KrylovEndStage() {
+  if (finished()) return;
+  if (stage_ == 1) {
+    for (Index s = 0; s < W_.cols() / d_; ++s) W_.middleCols(s * d_, d_) = ProjectToSO(W_.middleCols(s * d_, d_));
+    stage_ = 2;
+  } else {
+    stage_ = 3;
+  }
+  stable_ = stage_steps_ = 0;
+  fresh_input_ = true;
 }
 
 }  // namespace asapp

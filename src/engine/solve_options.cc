@@ -30,6 +30,16 @@ std::string StepRuleName(StepRule rule) {
   return "unknown";
 }
 
+std::string ChordalSolverName(ChordalSolver solver) {
+  return solver == ChordalSolver::kKrylov ? "krylov" : "jacobi";
+}
+
+std::optional<ChordalSolver> ParseChordalSolver(const std::string& name) {
+  for (ChordalSolver s : {ChordalSolver::kKrylov, ChordalSolver::kJacobi})
+    if (ChordalSolverName(s) == name) return s;
+  return std::nullopt;
+}
+
 double DefaultRate(ExecutorKind executor) {
   // Virtual time needs a clock (the paper's 1000 Hz). Real-time executors update as fast as they
   // can: a clock only idles a core between updates. LCM too: what reaches the network is bounded

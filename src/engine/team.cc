@@ -5,6 +5,7 @@
 #include <random>
 
 #include "engine/agent_setup.h"
+#include "asapp/agent/chordal_krylov.h"
 #include "asapp/common/check.h"
 #include "asapp/geometry/lifted.h"
 #include "asapp/problem/evaluation.h"
@@ -84,11 +85,19 @@ bool Team::InitialiseByRounds(SolveResult* result) {
   const int max_rounds = options_.init == InitMethod::kChordal && warm_start_ == nullptr
                              ? 2 * ChordalOptions{}.max_iterations + 2 * n + 2
                              : 2 * n + 2;
+  // Krylov mode: the spanning-tree rounds bring every robot into the team frame, then the team
+  // solves the chordal relaxation by conjugate gradients (agent/chordal_krylov.h).
+  bool krylov_pending = options_.init == InitMethod::kChordal && warm_start_ == nullptr &&
+                        options_.chordal_solver == ChordalSolver::kKrylov;
   int rounds = 0;
   for (; rounds <= max_rounds; ++rounds) {
     bool all_ready = true;
     for (int a = 0; a < n; ++a) all_ready = all_ready && agent(a).ready();
     if (all_ready) break;
+    if (krylov_pending && AllInTeamFrame()) {
+      rounds += RunChordalKrylov();
+      krylov_pending = false;
+    }
     CollectingTransport wire;
     std::vector<int> senders;
     for (int a = 0; a < n; ++a) {
@@ -99,7 +108,8 @@ bool Team::InitialiseByRounds(SolveResult* result) {
     for (std::size_t k = 0; k < wire.separators.size(); ++k) {
       for (int to : views_[static_cast<std::size_t>(senders[k])].neighbours) agent(to).OnSeparators(wire.separators[k]);
     }
-    for (int a = 0; a < n; ++a) agent(a).InitStep();
+    for (int a = 0; a < n; ++a)
+      if (!krylov_pending || agent(a).phase() == AgentPhase::kAligning) agent(a).InitStep();
   }
   result->init_rounds = rounds;
   result->seconds_init = Seconds(start);
@@ -115,6 +125,33 @@ bool Team::InitialiseByRounds(SolveResult* result) {
   result->initial_lifted_cost = s.lifted_cost;
   result->initial_gradnorm = s.gradnorm;
   return true;
+}
+
+bool Team::AllInTeamFrame() {
+  for (int a = 0; a < size(); ++a)
+    if (agent(a).phase() == AgentPhase::kAligning) return false;
+  return true;
+}
+
+int Team::RunChordalKrylov() {
+  std::vector<DistributedChordal*> parts;
+  std::vector<const RobotView*> views;
+  for (int a = 0; a < size(); ++a) {
+    parts.push_back(agent(a).chordal_part());
+    views.push_back(&views_[static_cast<std::size_t>(a)]);
+    if (parts.back() == nullptr) return 0;  // a robot left the chordal phase: nothing to solve together
+  }
+  krylov_ = SolveChordalByKrylov(parts, views);
+  // Each round every robot sent one message per neighbour: count them as its init traffic.
+  const int exchanges = krylov_.iterations[0] + krylov_.iterations[1] + 2;
+  for (int a = 0; a < size(); ++a) {
+    const RobotView& v = views_[static_cast<std::size_t>(a)];
+    const auto messages = static_cast<std::uint64_t>(exchanges) * v.neighbours.size();
+    const auto per_message = static_cast<std::uint64_t>(v.separators.size()) * static_cast<std::uint64_t>(v.dim) *
+                             static_cast<std::uint64_t>(v.dim + 1) * sizeof(double);
+    agent(a).CountInitTraffic(messages, messages * per_message);
+  }
+  return exchanges;
 }
 
 Matrix Team::Snapshot() const {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "asapp/agent/agent.h"
+#include "asapp/agent/chordal_krylov.h"
 #include "asapp/engine/solve_options.h"
 #include "asapp/engine/solve_result.h"
 #include "asapp/graph/partition.h"
@@ -30,6 +31,8 @@ class Team {
   /// Spanning-tree rounds: aligned robots publish, the others align, until all are ready.
   /// Returns false (with a message) if some robot can never align.
   bool InitialiseByRounds(SolveResult* result);
+  /// The Krylov chordal solve of the last InitialiseByRounds (zeros when it did not run).
+  const ChordalKrylovStats& chordal_krylov() const { return krylov_; }
 
   int size() const { return static_cast<int>(agents_.size()); }
   Agent& agent(int a) { return *agents_[static_cast<std::size_t>(a)]; }
@@ -55,6 +58,11 @@ class Team {
   LiftedProblem problem_;
   Matrix lift_;
   std::vector<std::unique_ptr<Agent>> agents_;
+  ChordalKrylovStats krylov_;
+
+  bool AllInTeamFrame();
+  /// Runs the Krylov chordal solve on every agent's part; returns the exchanges it took.
+  int RunChordalKrylov();
 };
 
 }  // namespace asapp

@@ -3,3 +3,4 @@ asapp_add_test(agent_neighbour_cache_test SOURCES neighbour_cache_test.cc TIMEOU
 asapp_add_test(agent_step_size_test SOURCES step_size_test.cc TIMEOUT 60)
 asapp_add_test(agent_agent_test SOURCES agent_test.cc TIMEOUT 60)
 asapp_add_test(agent_distributed_chordal_test SOURCES distributed_chordal_test.cc)
+asapp_add_test(agent_chordal_krylov_test SOURCES chordal_krylov_test.cc TIMEOUT 60)

@@ -145,6 +145,16 @@ class Agent : public MessageHandler {
   /// Jacobi steps of the distributed chordal initialisation so far (0 for other methods).
   int chordal_iterations() const { return chordal_iterations_; }
   AgentPhase phase() const { return phase_; }
+  /// In phase kChordal: the robot's part of the distributed chordal solve, for a driver that
+  /// runs it in Krylov mode (agent/chordal_krylov.h; the next InitStep then takes its estimate).
+  /// Null in every other phase.
+  DistributedChordal* chordal_part() { return phase_ == AgentPhase::kChordal ? chordal_.get() : nullptr; }
+  /// Counts initialisation traffic that a driver exchanged on the robot's behalf.
+  void CountInitTraffic(std::uint64_t messages, std::uint64_t bytes) {
+    telemetry_.messages_sent += messages;
+    telemetry_.init_messages_sent += messages;
+    telemetry_.bytes_sent += bytes;
+  }
   /// In the team frame with its initialisation finished (phase kOptimising).
   bool aligned() const { return phase_ == AgentPhase::kOptimising; }
   /// Aligned and every neighbour separator received: Update may run.

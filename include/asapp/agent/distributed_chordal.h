@@ -24,6 +24,13 @@
 /// its rotations converged, uses a neighbour's translations only once that neighbour is in stage 2
 /// too, and is finished when its translations converged (or a stage hit max_iterations).
 ///
+/// Krylov mode (executors that can sum scalars over the team, e.g. the in-process rounds): the
+/// same two systems, each solved by conjugate gradients with this block-Jacobi preconditioner
+/// (M = the robots' own blocks, the factor above). Per iteration a robot needs its neighbours'
+/// separator values of the search direction (one exchange) and the team's sums of two local
+/// inner products (two reductions); it stops on the relative residual, not on a round cap
+/// (agent/chordal_krylov.h drives it; docs/DESIGN.md "Initialisation").
+///
 /// Messages: SeparatorMessage with phase kChordalRotations or kChordalFinal (rotations final) and
 /// values [R t] per separator in the top d rows of an r-row block (the rest zero), so every
 /// transport moves them like any separator message. A finished robot's lifted (kLifted) values
@@ -92,6 +99,29 @@ class DistributedChordal {
   Poses Estimate() const;
   int iterations() const { return iterations_; }
 
+  /// Krylov mode (see file comment). The current stage's vectors: kValues the estimate x,
+  /// kDirection the search direction p. KrylovSeparators gives this robot's separator values
+  /// (d x (d+1)k, [R t] per separator as in FillMessage; the anchor's direction is zero);
+  /// KrylovNeighbour takes a neighbour's (poses: view indices).
+  enum class KrylovVector { kValues, kDirection };
+  Matrix KrylovSeparators(KrylovVector which) const;
+  void KrylovNeighbour(int robot, const std::vector<std::uint64_t>& poses, const Matrix& values, KrylovVector which);
+  /// Local parts of the team's sums: <r, z> (z = M^-1 r) and <r, r>.
+  struct KrylovSums {
+    double rz = 0.0, rr = 0.0;
+  };
+  /// Starts the stage: r = b - A x (neighbours' values needed), z = M^-1 r, p = z.
+  KrylovSums KrylovStart();
+  /// q = A p (neighbours' directions needed); returns the local <p, q>.
+  double KrylovProduct();
+  /// x += alpha p, r -= alpha q, z = M^-1 r.
+  KrylovSums KrylovUpdate(double alpha);
+  /// p = z + beta p.
+  void KrylovDirection(double beta);
+  /// Ends the stage: after the rotations they are projected to SO(d) and the translations start;
+  /// after the translations the robot is finished.
+  void KrylovEndStage();
+
  private:
   struct End {         // one end of a measurement
     int unknown = -1;  // slot among the unknowns, or
@@ -105,8 +135,18 @@ class DistributedChordal {
   Matrix FixedRotation(const End& e) const;
   Vector FixedTranslation(const End& e) const;
   Matrix RotationOf(const End& e) const;
+  /// B of the rotation stage for neighbour rotations `nbr` (d x dm); with_constants adds the
+  /// anchor's terms (else only the part linear in `nbr`).
+  Matrix RotationAffine(const Matrix& nbr, bool with_constants) const;
+  /// C of the translation stage for neighbour translations `nbr` (d x m); with_constants adds the
+  /// rotation and anchor terms.
+  Matrix TranslationAffine(const Matrix& nbr, bool with_constants) const;
   void RotationStep();
   void TranslationStep();
+  /// The stage's unknowns (W_ or T_), matrix (H_ or L_) and factor.
+  Matrix& StageValues() { return stage_ == 1 ? W_ : T_; }
+  const SparseMatrix& StageMatrix() const { return stage_ == 1 ? H_ : L_; }
+  const SparseCholesky& StageFactor() const { return stage_ == 1 ? rotation_factor_ : translation_factor_; }
 
   RobotView view_;
   ChordalOptions options_;
@@ -116,6 +156,8 @@ class DistributedChordal {
   std::vector<int> own_of_unknown_;
   std::vector<Edge> edges_;
   SparseCholesky rotation_factor_, translation_factor_;
+  SparseMatrix H_, L_;        // the two local blocks (Krylov mode multiplies by them)
+  Matrix kr_, kz_, kp_, kq_, kp_nbr_;  // Krylov: residual, preconditioned residual, direction, A p, neighbours' p
   Matrix W_, T_;              // d x d u (rotations), d x u (translations)
   Matrix B_, C_, W_new_, T_new_;
   Matrix nbr_R_;              // d x d m: neighbour rotations

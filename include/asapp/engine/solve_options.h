@@ -43,12 +43,22 @@ constexpr double kDefaultPreconditionedStep = 0.5;
 /// comment in solve_options.cc).
 double DefaultRate(ExecutorKind executor);
 
+/// How the team solves the chordal relaxation of --init chordal (docs/DESIGN.md "Initialisation").
+enum class ChordalSolver {
+  kKrylov,  ///< conjugate gradients with a block-Jacobi preconditioner, in rounds (sim, threads)
+  kJacobi,  ///< asynchronous block Jacobi steps (every executor; the only one on mpi and lcm)
+};
+/// "krylov", "jacobi"; and back (nullopt for an unknown name).
+std::string ChordalSolverName(ChordalSolver solver);
+std::optional<ChordalSolver> ParseChordalSolver(const std::string& name);
+
 /// Options of one distributed solve.
 struct SolveOptions {
   ExecutorKind executor = ExecutorKind::kThreads;  ///< --transport
   int robots = 5;                 ///< --robots: team size
   int rank = 5;                   ///< --rank: relaxation rank r >= d
   InitMethod init = InitMethod::kChordal;  ///< --init (kWarmStart with --initial)
+  ChordalSolver chordal_solver = ChordalSolver::kKrylov;  ///< --chordal-solver (in-process executors)
   std::optional<double> step;     ///< --step X; nullopt = step_rule
   StepRule step_rule = StepRule::kAuto;  ///< --step auto|theorem1 when no number is given
   bool precondition = true;       ///< false with --no-precond

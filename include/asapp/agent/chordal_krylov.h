@@ -1,0 +1,42 @@
+/// \file
+/// SolveChordalByKrylov: the team's distributed chordal initialisation in Krylov mode
+/// (agent/distributed_chordal.h): each stage's system solved by block-Jacobi-preconditioned
+/// conjugate gradients in synchronous rounds. Per iteration every robot sends its neighbours the
+/// separator values of the search direction and contributes two local inner products to sums over
+/// the team; nothing else leaves a robot. The in-process executors run it with the robots side by
+/// side (the sums are plain additions); an executor with collectives could run the same calls.
+#ifndef ASAPP_AGENT_CHORDAL_KRYLOV_H_
+#define ASAPP_AGENT_CHORDAL_KRYLOV_H_
+
+#include <cstdint>
+#include <vector>
+
+#include "asapp/agent/distributed_chordal.h"
+#include "asapp/graph/partition.h"
+
+namespace asapp {
+
+/// When a stage stops.
+struct ChordalKrylovOptions {
+  /// ||r|| <= relative_tol ||r_0|| over the team (r = b - A x, the stage's residual).
+  double relative_tol = 1e-8;
+  int max_iterations = 10000;  ///< Per stage, a safety bound (CG needs far fewer in exact arithmetic).
+};
+
+/// What it did.
+struct ChordalKrylovStats {
+  int iterations[2] = {0, 0};              ///< Per stage (rotations, translations).
+  double relative_residual[2] = {0.0, 0.0};  ///< ||r|| / ||r_0|| at the end of each stage.
+  std::uint64_t messages = 0;              ///< Separator messages exchanged (one per robot and neighbour per round).
+  std::uint64_t bytes = 0;                 ///< Their payload (d x (d+1) doubles per separator pose).
+};
+
+/// Runs both stages on `parts` (robot a's part is parts[a], cut from views[a]; all in stage 1 and
+/// started from the team frame). Afterwards every part is finished.
+ChordalKrylovStats SolveChordalByKrylov(const std::vector<DistributedChordal*>& parts,
+                                        const std::vector<const RobotView*>& views,
+                                        const ChordalKrylovOptions& options = {});
+
+}  // namespace asapp
+
+#endif  // ASAPP_AGENT_CHORDAL_KRYLOV_H_
