@@ -30,7 +30,7 @@ struct SolveCliOptions {
   std::string graph;
   std::string transport = "threads";
   std::string init = "chordal";
-  std::string chordal_solver = "krylov";
+  std::string chordal_solver = "auto";
   std::string initial;
   std::string step = "auto";
   std::string local_solver = "gradient";
@@ -79,7 +79,7 @@ SolveOptions Resolve(SolveCliOptions& o) {
     throw InvalidInput("expected --init odometry, spanning-tree or chordal, found '" + o.init + "'");
   s.init = *init;
   const auto chordal_solver = ParseChordalSolver(o.chordal_solver);
-  if (!chordal_solver) throw InvalidInput("expected --chordal-solver krylov or jacobi, found '" + o.chordal_solver + "'");
+  if (!chordal_solver) throw InvalidInput("expected --chordal-solver auto, krylov or jacobi, found '" + o.chordal_solver + "'");
   s.chordal_solver = *chordal_solver;
   if (o.step == "auto") {
     s.step_rule = StepRule::kAuto;
@@ -209,7 +209,8 @@ void RegisterSolveCommand(CLI::App& app, const GlobalOptions& /*global*/, Comman
       ->capture_default_str();
   cmd->add_option("--chordal-solver", o->chordal_solver,
                   "How the team solves the chordal relaxation (--init chordal): krylov (conjugate gradients in "
-                  "rounds, sim and threads; mpi and lcm use jacobi) or jacobi (asynchronous block Jacobi steps)")
+                  "rounds with team sums; sim and threads), jacobi (asynchronous block Jacobi steps; any "
+                  "transport), auto (krylov where it runs, else jacobi)")
       ->capture_default_str();
   cmd->add_option("--initial", o->initial, "Warm start from an estimate (g2o VERTEX lines)")->check(CLI::ExistingFile);
   cmd->add_option("--step", o->step,
@@ -234,7 +235,8 @@ void RegisterSolveCommand(CLI::App& app, const GlobalOptions& /*global*/, Comman
       ->capture_default_str();
   cmd->add_option("--time-limit", o->solve.time_limit, "Stop after this many seconds (virtual for sim)")->capture_default_str();
   cmd->add_option("--max-updates", o->solve.max_updates, "Stop when every robot did this many updates (0 = no limit)");
-  cmd->add_option("--grad-tol", o->solve.grad_tol, "Stop when every robot's local gradnorm is below this")->capture_default_str();
+  cmd->add_option("--grad-tol", o->solve.grad_tol, "Stop when the team's gradnorm is below this (each robot tests its local gradnorm against it / "
+                  "sqrt(robots))")->capture_default_str();
   cmd->add_option("--f-star", o->f_star, "Reference optimum f* for optimality gaps")->each([o](const std::string&) { o->have_f_star = true; });
   cmd->add_flag("--certify", o->certify, "Compute f* (and the reference poses) with the certifying solver first");
   cmd->add_option("--reference", o->reference, "Reference poses (g2o VERTEX lines) for RMSEs")->check(CLI::ExistingFile);

@@ -96,7 +96,7 @@ nlohmann::json SolveSummaryJson(const PoseGraph& graph, const SolveOptions& opti
   j["edges"] = graph.num_measurements();
   j["options"] = {{"robots", options.robots}, {"rank", options.rank}, {"rate_hz", options.Rate()},
                   {"comm_period", options.comm_period}, {"latency", options.latency}, {"time_limit", options.time_limit},
-                  {"grad_tol", options.grad_tol}, {"precondition", options.precondition}, {"seed", options.seed}};
+                  {"grad_tol", options.grad_tol}, {"local_grad_tol", options.LocalGradTol()}, {"precondition", options.precondition}, {"seed", options.seed}};
   nlohmann::json robots = nlohmann::json::array();
   for (std::size_t a = 0; a < r.robots.size(); ++a) {
     const RobotReport& t = r.robots[a];

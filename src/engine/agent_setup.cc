@@ -119,7 +119,7 @@ AgentOptions MakeAgentOptions(const SolveOptions& options, double step, bool war
   ao.local_solver = options.local_solver;
   ao.rtr_iterations = options.rtr_iterations;
   ao.init = warm_start ? InitMethod::kWarmStart : options.init;
-  ao.grad_tol = options.grad_tol;
+  ao.grad_tol = options.LocalGradTol();
   ao.convergence_checks = options.convergence_checks;
   ao.peer_timeout = std::max(5.0, 50.0 * options.status_period);
   ao.seed = options.seed;

@@ -1,5 +1,6 @@
 #include "asapp/engine/solve_options.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace asapp {
@@ -31,14 +32,24 @@ std::string StepRuleName(StepRule rule) {
 }
 
 std::string ChordalSolverName(ChordalSolver solver) {
-  return solver == ChordalSolver::kKrylov ? "krylov" : "jacobi";
+  switch (solver) {
+    case ChordalSolver::kAuto:
+      return "auto";
+    case ChordalSolver::kKrylov:
+      return "krylov";
+    case ChordalSolver::kJacobi:
+      break;
+  }
+  return "jacobi";
 }
 
 std::optional<ChordalSolver> ParseChordalSolver(const std::string& name) {
-  for (ChordalSolver s : {ChordalSolver::kKrylov, ChordalSolver::kJacobi})
+  for (ChordalSolver s : {ChordalSolver::kAuto, ChordalSolver::kKrylov, ChordalSolver::kJacobi})
     if (ChordalSolverName(s) == name) return s;
   return std::nullopt;
 }
+
+double SolveOptions::LocalGradTol() const { return grad_tol / std::sqrt(static_cast<double>(std::max(1, robots))); }
 
 double DefaultRate(ExecutorKind executor) {
   // Virtual time needs a clock (the paper's 1000 Hz). Real-time executors update as fast as they
@@ -79,6 +90,9 @@ bool SolveOptions::IsValid(std::string* error) const {
     return Fail(error, "expected --drop-rate in [0, 1), found '" + std::to_string(drop_rate) + "'");
   if (!(time_limit > 0.0) || !std::isfinite(time_limit)) return Fail(error, "--time-limit must be > 0");
   if (!NonNegativeFinite(grad_tol)) return Fail(error, "--grad-tol must be >= 0");
+  if (chordal_solver == ChordalSolver::kKrylov && (executor == ExecutorKind::kMpi || executor == ExecutorKind::kLcm))
+    return Fail(error, "--chordal-solver krylov runs in rounds with team sums: sim or threads only (mpi and lcm use "
+                       "jacobi; leave it at auto)");
   if (convergence_checks < 1) return Fail(error, "convergence checks must be >= 1");
   if (!(status_period > 0.0)) return Fail(error, "status period must be > 0");
   if (!(trace_period > 0.0) || !std::isfinite(trace_period)) return Fail(error, "--trace-period must be > 0");

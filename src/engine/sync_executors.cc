@@ -80,7 +80,7 @@ void RunRounds(Team& team, const SolveOptions& options, const SyncOptions& sync,
     for (int a = first; a < last; ++a) wire.Publish(team, a, now, updates);
     wire.Deliver(team);
     sample(false);
-    if (AllBelow(team, options.grad_tol)) {
+    if (AllBelow(team, options.LocalGradTol())) {
       result->termination = TerminationReason::kConverged;
       break;
     }

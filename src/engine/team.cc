@@ -88,7 +88,7 @@ bool Team::InitialiseByRounds(SolveResult* result) {
   // Krylov mode: the spanning-tree rounds bring every robot into the team frame, then the team
   // solves the chordal relaxation by conjugate gradients (agent/chordal_krylov.h).
   bool krylov_pending = options_.init == InitMethod::kChordal && warm_start_ == nullptr &&
-                        options_.chordal_solver == ChordalSolver::kKrylov;
+                        options_.chordal_solver != ChordalSolver::kJacobi;
   int rounds = 0;
   for (; rounds <= max_rounds; ++rounds) {
     bool all_ready = true;

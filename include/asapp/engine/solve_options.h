@@ -45,10 +45,11 @@ double DefaultRate(ExecutorKind executor);
 
 /// How the team solves the chordal relaxation of --init chordal (docs/DESIGN.md "Initialisation").
 enum class ChordalSolver {
+  kAuto,    ///< krylov on sim and threads, jacobi on mpi and lcm
   kKrylov,  ///< conjugate gradients with a block-Jacobi preconditioner, in rounds (sim, threads)
   kJacobi,  ///< asynchronous block Jacobi steps (every executor; the only one on mpi and lcm)
 };
-/// "krylov", "jacobi"; and back (nullopt for an unknown name).
+/// "auto", "krylov", "jacobi"; and back (nullopt for an unknown name).
 std::string ChordalSolverName(ChordalSolver solver);
 std::optional<ChordalSolver> ParseChordalSolver(const std::string& name);
 
@@ -58,7 +59,7 @@ struct SolveOptions {
   int robots = 5;                 ///< --robots: team size
   int rank = 5;                   ///< --rank: relaxation rank r >= d
   InitMethod init = InitMethod::kChordal;  ///< --init (kWarmStart with --initial)
-  ChordalSolver chordal_solver = ChordalSolver::kKrylov;  ///< --chordal-solver (in-process executors)
+  ChordalSolver chordal_solver = ChordalSolver::kAuto;  ///< --chordal-solver
   std::optional<double> step;     ///< --step X; nullopt = step_rule
   StepRule step_rule = StepRule::kAuto;  ///< --step auto|theorem1 when no number is given
   bool precondition = true;       ///< false with --no-precond
@@ -73,7 +74,12 @@ struct SolveOptions {
   double drop_rate = 0.0;         ///< --drop-rate: injected loss of received messages, in [0, 1), every executor
   double time_limit = 60.0;       ///< --time-limit: seconds (virtual seconds for sim)
   std::uint64_t max_updates = 0;  ///< --max-updates: per-robot update limit, 0 = none
-  double grad_tol = 1e-3;         ///< --grad-tol: distributed stop threshold
+  /// --grad-tol: the team's (global) gradnorm to reach. Each robot tests its own local gradnorm
+  /// against LocalGradTol() = grad_tol / sqrt(robots): the global gradient's squared norm is the
+  /// sum of the robots' squared local ones (each robot's block, at the neighbours' values), so
+  /// every robot below it means the team is below grad_tol (docs/DESIGN.md "Termination").
+  double grad_tol = 1e-3;
+  double LocalGradTol() const;
   int convergence_checks = 3;     ///< consecutive passing termination checks
   double status_period = 0.02;    ///< seconds between status records (termination checks)
   std::optional<double> f_star;   ///< --f-star: reference optimum for gaps
