@@ -55,13 +55,15 @@ struct TableOptions {
 };
 
 /// The paper's setting (section VI-B): 5 robots, r = 5, preconditioned, 1000 Hz, comm-period
-/// 0.1 s, latency 0, spanning-tree init (distributed chordal for Sphere, as the paper).
+/// 0.1 s, latency 0, spanning-tree init (distributed chordal for Sphere, as the paper: by block
+/// Jacobi, the iterative scheme of the paper's reference, not the Krylov solver asapp defaults to).
 SolveOptions PaperSetting(const TableOptions& o, const TableDataset& d, double f_star) {
   SolveOptions s;
   s.executor = ExecutorKind::kSim;
   s.robots = 5;
   s.rank = 5;
   s.init = d.paper_chordal ? InitMethod::kChordal : InitMethod::kSpanningTree;
+  s.chordal_solver = ChordalSolver::kJacobi;
   s.step = d.paper_step;
   s.precondition = true;
   s.rate_hz = 1000.0;
