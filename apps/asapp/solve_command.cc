@@ -31,6 +31,7 @@ struct SolveCliOptions {
   std::string transport = "threads";
   std::string init = "chordal";
   std::string chordal_solver = "auto";
+  std::string accel = "none";
   std::string initial;
   std::string step = "auto";
   std::string local_solver = "gradient";
@@ -81,6 +82,9 @@ SolveOptions Resolve(SolveCliOptions& o) {
   const auto chordal_solver = ParseChordalSolver(o.chordal_solver);
   if (!chordal_solver) throw InvalidInput("expected --chordal-solver auto, krylov or jacobi, found '" + o.chordal_solver + "'");
   s.chordal_solver = *chordal_solver;
+  if (o.accel != "none" && o.accel != "momentum")
+    throw InvalidInput("expected --accel none or momentum, found '" + o.accel + "'");
+  s.momentum = o.accel == "momentum";
   if (o.step == "auto") {
     s.step_rule = StepRule::kAuto;
   } else if (o.step == "theorem1") {
@@ -206,6 +210,10 @@ void RegisterSolveCommand(CLI::App& app, const GlobalOptions& /*global*/, Comman
   cmd->add_option("--rank", o->solve.rank, "Relaxation rank r")->capture_default_str();
   cmd->add_option("--init", o->init,
                   "Initialisation: chordal (spanning tree, then the team's chordal relaxation), spanning-tree, odometry")
+      ->capture_default_str();
+  cmd->add_option("--accel", o->accel,
+                  "Acceleration of each robot's update: none (the paper's ASAPP step) or momentum (along the "
+                  "robot's last change, restarted when its local cost would rise; needs the safeguard)")
       ->capture_default_str();
   cmd->add_option("--chordal-solver", o->chordal_solver,
                   "How the team solves the chordal relaxation (--init chordal): krylov (conjugate gradients in "

@@ -116,6 +116,7 @@ AgentOptions MakeAgentOptions(const SolveOptions& options, double step, bool war
   ao.step.step = step;
   ao.step.precondition = options.precondition;
   ao.step.safeguard = options.safeguard;
+  ao.step.momentum = options.momentum;
   ao.local_solver = options.local_solver;
   ao.rtr_iterations = options.rtr_iterations;
   ao.init = warm_start ? InitMethod::kWarmStart : options.init;

@@ -90,6 +90,8 @@ bool SolveOptions::IsValid(std::string* error) const {
     return Fail(error, "expected --drop-rate in [0, 1), found '" + std::to_string(drop_rate) + "'");
   if (!(time_limit > 0.0) || !std::isfinite(time_limit)) return Fail(error, "--time-limit must be > 0");
   if (!NonNegativeFinite(grad_tol)) return Fail(error, "--grad-tol must be >= 0");
+  if (momentum && !safeguard)
+    return Fail(error, "--accel momentum needs the safeguard (its restart compares local costs): drop --no-safeguard");
   if (chordal_solver == ChordalSolver::kKrylov && (executor == ExecutorKind::kMpi || executor == ExecutorKind::kLcm))
     return Fail(error, "--chordal-solver krylov runs in rounds with team sums: sim or threads only (mpi and lcm use "
                        "jacobi; leave it at auto)");

@@ -78,10 +78,14 @@ double LocalGradientStepper::LocalCostChange(const Matrix& X, const Matrix& X_ne
   return (X_new - X).cwiseProduct(X_new_Q + AX_ + 2.0 * BX_).sum();
 }
 
-void LocalGradientStepper::InvalidateCache() { product_valid_ = false; }
+void LocalGradientStepper::InvalidateCache() {
+  product_valid_ = false;
+  have_previous_ = false;  // X_a moved by something else: its last change is no direction
+  momentum_k_ = 0;
+}
 
 double LocalGradientStepper::GradientNorm(const Matrix& X_a, const Matrix& Xhat_s) {
-  InvalidateCache();
+  product_valid_ = false;
   return ProjectedGradientNorm(X_a, Xhat_s);
 }
 
@@ -92,6 +96,48 @@ double LocalGradientStepper::ProjectedGradientNorm(const Matrix& X_a, const Matr
 }
 
 LocalStepResult LocalGradientStepper::Step(const Matrix& Xhat_s, Matrix* X_a) {
+  if (options_.momentum && options_.safeguard) return MomentumStep(Xhat_s, X_a);
+  return StepFrom(Xhat_s, X_a);
+}
+
+LocalStepResult LocalGradientStepper::MomentumStep(const Matrix& Xhat_s, Matrix* X_a) {
+  const int d = problem_->dim();
+  start_ = *X_a;
+  if (product_valid_) {
+    start_Q_ = AX_;
+  } else {
+    MultiplyRight(start_, problem_->Q_aa(), &start_Q_);
+  }
+  const double beta = static_cast<double>(momentum_k_) / (momentum_k_ + 3.0);
+  if (have_previous_ && beta > 0.0) {
+    LiftedTangentProjectionInPlace(*X_a, &velocity_, d);
+    LiftedRetractionInPlace(X_a, velocity_, beta, d);
+    product_valid_ = false;
+  }
+  LocalStepResult result = StepFrom(Xhat_s, X_a);
+  // Restart when the result is worse than where this update started (same separators: BX_).
+  // LocalCostChange needs the product of its base in AX_: swap the start's in for the test.
+  if (have_previous_ && beta > 0.0) {
+    if (!product_valid_) MultiplyRight(*X_a, problem_->Q_aa(), &AX_);
+    trial_Q_ = AX_;
+    AX_.swap(start_Q_);
+    const bool worse = LocalCostChange(start_, *X_a, trial_Q_) > 0.0;
+    AX_.swap(start_Q_);
+    product_valid_ = true;
+    if (worse) {
+      *X_a = start_;
+      AX_ = start_Q_;
+      momentum_k_ = 0;
+      result = StepFrom(Xhat_s, X_a);
+    }
+  }
+  velocity_ = *X_a - start_;
+  have_previous_ = true;
+  ++momentum_k_;
+  return result;
+}
+
+LocalStepResult LocalGradientStepper::StepFrom(const Matrix& Xhat_s, Matrix* X_a) {
   const int d = problem_->dim();
   LocalStepResult result;
   result.gradnorm = ProjectedGradientNorm(*X_a, Xhat_s);

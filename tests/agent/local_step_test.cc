@@ -162,6 +162,48 @@ TEST_P(LocalStepTest, DecreasesTheCostFromTheInitialEstimate) {
   EXPECT_LT(previous, initial - 1e-6 * std::abs(initial)) << "no progress from " << initial;
 }
 
+// Momentum never costs more than the plain safeguarded step promises: the local cost never
+// rises (a worse extrapolated result restarts from X_a), the iterate stays on the manifold, and
+// on a fixed local problem it reaches a lower cost than plain steps in the same number of
+// updates (the local problem is a smooth quadratic on a product of Stiefel manifolds).
+TEST(LocalStepMomentum, KeepsTheCostFallingAndOnTheManifold) {
+  for (const char* file : {"tiny_2d.g2o", "tiny_3d.g2o"}) {
+    SCOPED_TRACE(file);
+    const PoseGraph graph = ReadG2o(testing::DataPath(file));
+    const RobotView view = MakeRobotView(graph, PartitionContiguous(graph.num_poses(), 2), 0);
+    const LocalProblem local(view);
+    std::mt19937 rng(9);
+    const Matrix lift = RandomStiefel(5, graph.dim(), rng);
+    Poses own, neighbours;
+    for (std::size_t i : view.own_poses) own.push_back(graph.initial_estimate()[i]);
+    for (std::size_t i : view.neighbour_poses) neighbours.push_back(graph.initial_estimate()[i]);
+    const Matrix Xhat = LiftPoses(neighbours, lift);
+    double final_cost[2] = {0.0, 0.0};
+    for (int with_momentum = 0; with_momentum < 2; ++with_momentum) {
+      LocalStepOptions options;
+      options.step = 0.05;  // short: plain steps crawl, momentum has room to help
+      options.momentum = with_momentum == 1;
+      LocalGradientStepper stepper;
+      ASSERT_TRUE(stepper.Initialize(local, options, nullptr));
+      Matrix X = LiftPoses(own, lift);
+      double previous = local.Cost(X, Xhat);
+      for (int k = 0; k < kSteps; ++k) {
+        stepper.Step(Xhat, &X);
+        const double cost = local.Cost(X, Xhat);
+        EXPECT_LE(cost, previous + 1e-12 * std::abs(previous)) << "momentum " << with_momentum << ", step " << k;
+        previous = cost;
+      }
+      const int d = graph.dim();
+      for (Index c = 0; c < X.cols(); c += d + 1) {
+        const Matrix Y = X.middleCols(c, d);
+        EXPECT_LT((Y.transpose() * Y - Matrix::Identity(d, d)).norm(), 1e-10);
+      }
+      final_cost[with_momentum] = previous;
+    }
+    EXPECT_LT(final_cost[1], final_cost[0]) << "momentum made no progress over plain steps";
+  }
+}
+
 // The safeguard's first trial: the constant step for plain gradient steps; for preconditioned
 // ones min(step, gamma*), gamma* = <grad, eta> / (2 <eta, eta Q_aa>) minimising the cost along
 // the straight line (here from the test's own dense products), except right after an update

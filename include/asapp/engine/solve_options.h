@@ -64,6 +64,7 @@ struct SolveOptions {
   StepRule step_rule = StepRule::kAuto;  ///< --step auto|theorem1 when no number is given
   bool precondition = true;       ///< false with --no-precond
   bool safeguard = true;          ///< false with --no-safeguard: the paper's plain constant step
+  bool momentum = false;          ///< --accel momentum (needs the safeguard): see solver/local_gradient_step.h
   LocalSolver local_solver = LocalSolver::kGradient;  ///< --local-solver gradient|rtr: update rule per tick
   int rtr_iterations = 10;        ///< --rtr-iterations: RTR outer iterations per tick (rtr only, >= 1)
   std::optional<double> rate_hz;  ///< --rate: Poisson clock rate, 0 = as fast as possible (not sim); nullopt = DefaultRate

@@ -32,6 +32,13 @@
 /// to the gauge: its gradient with respect to the fixed pose vanishes wherever the others'
 /// does (the cost's invariance under the gauge), so the reported gradnorm is the full one.
 ///
+/// Momentum (optional): the slow modes of a team are collective (a corridor bending as a whole),
+/// so each robot's successive changes keep a direction that plain steps follow slowly. With
+/// momentum, Step extrapolates Y = Retr_{X_a}(beta_k Proj_{X_a}(X_a - X_prev)) and takes the
+/// safeguarded step from Y; when the local cost at the result (with the same separators) is above
+/// g_a(X_a), it restarts: beta back to 0 and a plain step from X_a (adaptive restart, as for
+/// Nesterov's method). No message and no waiting: it is local like the rest.
+///
 /// After Initialize, Step performs no heap allocation (buffers are kept between calls).
 #ifndef ASAPP_SOLVER_LOCAL_GRADIENT_STEP_H_
 #define ASAPP_SOLVER_LOCAL_GRADIENT_STEP_H_
@@ -53,6 +60,10 @@ struct LocalStepOptions {
   bool safeguard = true;                   ///< Backtrack when the local cost would rise (see above).
   double armijo = 1e-4;                    ///< Sufficient-decrease constant of the safeguard.
   int max_backtracks = 10;                 ///< Halvings before an update is skipped.
+  /// Momentum on the robot's own block (see "Momentum" above; needs the safeguard): each update
+  /// starts from X_a moved along its last change, by beta_k = k / (k + 3), and restarts (k = 0,
+  /// a plain step from X_a) when the local cost at the result is above the cost at X_a.
+  bool momentum = false;
 
   /// False with a reason when a field is out of range.
   bool IsValid(std::string* error) const;
@@ -82,7 +93,8 @@ class LocalGradientStepper {
 
   /// With the safeguard, Step keeps X_a Q_aa of the iterate it returned and reuses it when the
   /// next Step starts from that iterate (one sparse product per update instead of two). Call
-  /// this whenever X_a is changed by anything but Step (checked in debug builds).
+  /// this whenever X_a is changed by anything but Step (checked in debug builds); it also
+  /// forgets the momentum.
   void InvalidateCache();
 
   const LocalStepOptions& options() const { return options_; }
@@ -97,6 +109,10 @@ class LocalGradientStepper {
   /// g_a(X_new) - g_a(X) from X_new Q_aa, the current X Q_aa (AX_) and Xhat Q_sa (BX_), computed
   /// from the difference X_new - X so that tiny decreases are not lost to rounding.
   double LocalCostChange(const Matrix& X, const Matrix& X_new, const Matrix& X_new_Q) const;
+  /// The safeguarded (or plain) step from X_a, without momentum.
+  LocalStepResult StepFrom(const Matrix& Xhat_s, Matrix* X_a);
+  /// Step with momentum (see file comment).
+  LocalStepResult MomentumStep(const Matrix& Xhat_s, Matrix* X_a);
 
   const LocalProblem* problem_ = nullptr;
   LocalStepOptions options_;
@@ -106,6 +122,9 @@ class LocalGradientStepper {
   bool product_valid_ = false;  // AX_ == X_a Q_aa for the X_a that the last Step returned
   bool full_step_held_ = false;  // the last Step was accepted at the full step, first trial
   Index anchor_columns_ = 0;     // d + 1 when the first pose is held fixed (no neighbours), else 0
+  Matrix start_, start_Q_, velocity_;  // momentum: the update's X_a, its X_a Q_aa, X_a - X_prev
+  bool have_previous_ = false;
+  int momentum_k_ = 0;
 };
 
 }  // namespace asapp
