@@ -76,6 +76,11 @@ nlohmann::json SolveSummaryJson(const PoseGraph& graph, const SolveOptions& opti
   j["initial_lifted_gap"] = Gap(r.initial_lifted_cost, options.f_star);
   j["initial_gradnorm"] = JsonNumber(r.initial_gradnorm);
   j["rounding"] = RoundingName(r.rounding);
+  {
+    nlohmann::json candidates = nlohmann::json::object();
+    for (const auto& [method, cost] : r.rounding_candidates) candidates[RoundingName(method)] = JsonNumber(cost);
+    j["rounding_candidates"] = candidates;
+  }
   j["step"] = JsonNumber(r.step);
   j["step_rule"] = StepRuleName(r.step_rule);
   j["step_inputs"] = {{"L", r.step_inputs.L}, {"alpha", r.step_inputs.alpha}, {"rho", r.step_inputs.rho},

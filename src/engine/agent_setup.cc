@@ -163,10 +163,22 @@ void FinishResult(const PoseGraph& graph, const Partition& partition, const Lift
   const TraceSample s = EvaluateLifted(problem, X, 0.0, 0);
   result->lifted_cost = s.lifted_cost;
   result->gradnorm = s.gradnorm;
+  // Rounding keeps the better of the two candidates it can evaluate here: the anchor rounding
+  // every robot can do alone, and the top-d subspace of the whole lifted iterate. They agree at a
+  // rank-d solution; before convergence either may be worse.
   const Index anchor = static_cast<Index>(partition.poses_of_robot[0][0]);
-  result->poses = RoundWithAnchor(X, graph.dim(), anchor);
-  result->rounding = RoundingMethod::kAnchor;
-  result->cost = MleCost(graph, result->poses);
+  result->rounding_candidates.clear();
+  for (RoundingMethod method : {RoundingMethod::kAnchor, RoundingMethod::kTopSubspace}) {
+    Poses poses = method == RoundingMethod::kAnchor ? RoundWithAnchor(X, graph.dim(), anchor)
+                                                    : RoundTopSubspace(X, graph.dim(), anchor);
+    const double cost = MleCost(graph, poses);
+    result->rounding_candidates.push_back({method, cost});
+    if (result->rounding_candidates.size() == 1 || cost < result->cost) {
+      result->poses = std::move(poses);
+      result->rounding = method;
+      result->cost = cost;
+    }
+  }
   result->init_messages = 0;
   result->total_updates = 0;
   for (const RobotReport& r : result->robots) {

@@ -66,7 +66,8 @@ RobotReport MakeRobotReport(const AgentTelemetry& telemetry, double final_local_
 /// Global metrics of X (lifted cost, Riemannian gradnorm).
 TraceSample EvaluateLifted(const LiftedProblem& problem, const Matrix& X, double time_s, std::uint64_t updates);
 
-/// Fills result->X, lifted_cost, gradnorm, poses (anchor rounding at robot 0's first pose), cost,
+/// Fills result->X, lifted_cost, gradnorm, poses (the cheaper of anchor rounding at robot 0's
+/// first pose and top-subspace rounding, both in rounding_candidates), cost,
 /// and the totals from result->robots (init_messages, total_updates, rate_hz when
 /// seconds_optimize > 0). result->robots must be filled already (one record per robot).
 void FinishResult(const PoseGraph& graph, const Partition& partition, const LiftedProblem& problem, const Matrix& X,

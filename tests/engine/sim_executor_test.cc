@@ -179,6 +179,28 @@ TEST(SimExecutor, AStragglerRunsItsClockSlower) {
   EXPECT_NEAR(static_cast<double>(r.robots[2].updates) / slow, 10.0, 1.5);
 }
 
+// A run stopped long before convergence (odometry start, a few virtual milliseconds) keeps the
+// cheaper of its rounding candidates, and the written poses cost what it reports.
+TEST(SimExecutor, RoundingKeepsTheCheaperCandidate) {
+  const PoseGraph graph = ReadG2o(testing::DataPath("sim5/graph.g2o"));
+  SolveOptions o;
+  o.executor = ExecutorKind::kSim;
+  o.robots = 5;
+  o.init = InitMethod::kOdometry;
+  o.time_limit = 0.005;
+  o.progress_period = 0.0;
+  const SolveResult r = SolveInProcess(graph, o, nullptr);
+  ASSERT_EQ(r.rounding_candidates.size(), 2u);
+  double cheapest = r.rounding_candidates[0].second;
+  for (const auto& [method, cost] : r.rounding_candidates) {
+    EXPECT_TRUE(std::isfinite(cost)) << RoundingName(method);
+    cheapest = std::min(cheapest, cost);
+    if (method == r.rounding) EXPECT_EQ(cost, r.cost);
+  }
+  EXPECT_EQ(r.cost, cheapest);
+  EXPECT_NEAR(MleCost(graph, r.poses), r.cost, 1e-9 * r.cost);
+}
+
 TEST(SimExecutor, TerminationReasons) {
   const std::string dir = testing::TempDir();
   {

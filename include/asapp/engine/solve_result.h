@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "asapp/agent/step_size.h"
@@ -58,7 +59,9 @@ struct SolveResult {
   std::string message;                 ///< Details on failure.
   Matrix X;                            ///< Final lifted iterate, r x (d+1)n, global order.
   Poses poses;                         ///< Rounded SE(d) estimate (robot 0's frame).
-  RoundingMethod rounding = RoundingMethod::kAnchor;
+  RoundingMethod rounding = RoundingMethod::kAnchor;  ///< The candidate `poses` came from.
+  /// Every rounding tried and the cost of its poses (the cheapest is `poses`).
+  std::vector<std::pair<RoundingMethod, double>> rounding_candidates;
   double lifted_cost = 0.0, gradnorm = 0.0, cost = 0.0;
   double initial_lifted_cost = 0.0;    ///< At the initial estimate (after initialisation).
   double initial_gradnorm = 0.0;
