@@ -253,7 +253,12 @@ TEST(SolveOutputs, SummaryTraceTumAndSolutionFollowTheContract) {
   EXPECT_TRUE(s["lifted_gap"].is_null());
   EXPECT_TRUE(s["rotation_rmse_deg"].is_number()) << "--reference gives RMSEs";
   EXPECT_TRUE(s["translation_rmse_m"].is_number());
-  EXPECT_EQ(s["rounding"], "anchor");
+  ASSERT_TRUE(s["rounding_candidates"].is_object());
+  ASSERT_TRUE(s["rounding_candidates"].contains(s["rounding"].get<std::string>())) << s["rounding"];
+  for (const char* m : {"anchor", "top-subspace"}) {
+    ASSERT_TRUE(s["rounding_candidates"][m].is_number()) << m;
+    EXPECT_LE(s["cost"].get<double>(), s["rounding_candidates"][m].get<double>()) << m;
+  }
   EXPECT_GT(s["rate_hz"].get<double>(), 0.0);
 
   // trace.csv: the header, and an empty gap column without f*.
