@@ -25,6 +25,23 @@ namespace {
 constexpr double kIterateTolerance = 1e-9;
 constexpr int kSteps = 20;
 
+/// Robot 0 of two on `graph`, its own and its neighbour's poses lifted from the initial estimate.
+struct RobotZeroOfTwo {
+  explicit RobotZeroOfTwo(const PoseGraph& graph)
+      : view(MakeRobotView(graph, PartitionContiguous(graph.num_poses(), 2), 0)), local(view) {
+    std::mt19937 rng(9);
+    const Matrix lift = RandomStiefel(5, graph.dim(), rng);
+    Poses own, neighbours;
+    for (std::size_t i : view.own_poses) own.push_back(graph.initial_estimate()[i]);
+    for (std::size_t i : view.neighbour_poses) neighbours.push_back(graph.initial_estimate()[i]);
+    X0 = LiftPoses(own, lift);
+    Xhat = LiftPoses(neighbours, lift);
+  }
+  RobotView view;
+  LocalProblem local;
+  Matrix X0, Xhat;
+};
+
 /// Tangent projection written out: per pose, V_Y - Y sym(Y^T V_Y); translations unchanged.
 Matrix DenseProject(const Matrix& X, const Matrix& V, int d) {
   Matrix P = V;
@@ -134,20 +151,15 @@ TEST(LocalStepAlone, ATeamOfOneReachesTheCertifiedOptimum) {
 TEST_P(LocalStepTest, DecreasesTheCostFromTheInitialEstimate) {
   const auto [file, precondition] = GetParam();
   const PoseGraph graph = ReadG2o(testing::DataPath(file));
-  const RobotView view = MakeRobotView(graph, PartitionContiguous(graph.num_poses(), 2), 0);
-  const LocalProblem local(view);
+  const RobotZeroOfTwo robot(graph);
+  const LocalProblem& local = robot.local;
+  const Matrix& Xhat = robot.Xhat;
   LocalStepOptions options;
   options.precondition = precondition;
   options.step = precondition ? 0.2 : 1e-4;
   LocalGradientStepper stepper;
   ASSERT_TRUE(stepper.Initialize(local, options, nullptr));
-  std::mt19937 rng(9);
-  const Matrix lift = RandomStiefel(5, graph.dim(), rng);
-  Poses own, neighbours;
-  for (std::size_t i : view.own_poses) own.push_back(graph.initial_estimate()[i]);
-  for (std::size_t i : view.neighbour_poses) neighbours.push_back(graph.initial_estimate()[i]);
-  const Matrix Xhat = LiftPoses(neighbours, lift);
-  Matrix X = LiftPoses(own, lift);
+  Matrix X = robot.X0;
   const double initial = local.Cost(X, Xhat);
   double previous = initial;
   int accepted = 0;
@@ -170,14 +182,9 @@ TEST(LocalStepMomentum, KeepsTheCostFallingAndOnTheManifold) {
   for (const char* file : {"tiny_2d.g2o", "tiny_3d.g2o"}) {
     SCOPED_TRACE(file);
     const PoseGraph graph = ReadG2o(testing::DataPath(file));
-    const RobotView view = MakeRobotView(graph, PartitionContiguous(graph.num_poses(), 2), 0);
-    const LocalProblem local(view);
-    std::mt19937 rng(9);
-    const Matrix lift = RandomStiefel(5, graph.dim(), rng);
-    Poses own, neighbours;
-    for (std::size_t i : view.own_poses) own.push_back(graph.initial_estimate()[i]);
-    for (std::size_t i : view.neighbour_poses) neighbours.push_back(graph.initial_estimate()[i]);
-    const Matrix Xhat = LiftPoses(neighbours, lift);
+    const RobotZeroOfTwo robot(graph);
+    const LocalProblem& local = robot.local;
+    const Matrix& Xhat = robot.Xhat;
     double final_cost[2] = {0.0, 0.0};
     for (int with_momentum = 0; with_momentum < 2; ++with_momentum) {
       LocalStepOptions options;
@@ -185,7 +192,7 @@ TEST(LocalStepMomentum, KeepsTheCostFallingAndOnTheManifold) {
       options.momentum = with_momentum == 1;
       LocalGradientStepper stepper;
       ASSERT_TRUE(stepper.Initialize(local, options, nullptr));
-      Matrix X = LiftPoses(own, lift);
+      Matrix X = robot.X0;
       double previous = local.Cost(X, Xhat);
       for (int k = 0; k < kSteps; ++k) {
         stepper.Step(Xhat, &X);
