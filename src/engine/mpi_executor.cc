@@ -60,7 +60,7 @@ SolveResult SolveMpi(MPI_Comm comm, const MpiSolveInput& input, const SolveOptio
     problem.emplace(*input.graph);
     evaluation = {input.graph, &*partition, &*problem};
   }
-  MpiTeam team(comm, input.graph, own_graph, options, mpi_options.transport, progress, interrupt);
+  MpiTeam team(comm, input.graph, own_graph, evaluation.problem, options, mpi_options.transport, progress, interrupt);
   ProcessRobotRun run =
       RunProcessRobot(team, view, own_graph, rank, options, input.warm_start, rank == 0 ? &evaluation : nullptr);
   run.result.executor = ExecutorName(ExecutorKind::kMpi);

@@ -97,10 +97,11 @@ class MpiTraceSampler {
   std::thread thread_;
 };
 
-MpiTeam::MpiTeam(MPI_Comm comm, const PoseGraph* graph, const PoseGraph& own_graph, const SolveOptions& options,
+MpiTeam::MpiTeam(MPI_Comm comm, const PoseGraph* graph, const PoseGraph& own_graph, const LiftedProblem* problem,
+                 const SolveOptions& options,
                  const mpi::MpiTransportOptions& transport_options, const ProgressCallback& progress,
                  const std::atomic<bool>* interrupt)
-    : comm_(comm), graph_(graph), own_graph_(own_graph), options_(options), transport_options_(transport_options),
+    : comm_(comm), graph_(graph), own_graph_(own_graph), problem_(problem), options_(options), transport_options_(transport_options),
       progress_(progress), interrupt_(interrupt) {
   MPI_Comm_rank(comm, &rank_);
   MPI_Comm_size(comm, &size_);
@@ -182,8 +183,7 @@ Transport* MpiTeam::BeginLoop(Agent& agent, std::string* error) {
   // --drop-rate: what this rank receives passes a fault injector (--latency is the transport's own).
   if (options_.drop_rate > 0.0) lossy_.emplace(*transport_, LossOptions(options_, rank_));
   wire_.emplace(lossy_ ? static_cast<Transport&>(*lossy_) : *transport_, own_graph_);
-  if (rank_ == 0 && tracing) {
-    problem_.emplace(*graph_);
+  if (rank_ == 0 && tracing && problem_ != nullptr) {
     sampler_ = std::make_unique<MpiTraceSampler>(*snapshot_, *problem_, columns_, options_.rank, own_graph_.dim(),
                                                  options_, progress_, *transport_);
   }

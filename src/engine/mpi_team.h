@@ -29,8 +29,10 @@ class MpiTraceSampler;
 class MpiTeam : public TeamCollectives {
  public:
   /// `graph` is the whole graph (rank 0 always; may be null elsewhere), `own_graph` the one the
-  /// rank's view was cut from. All outlive the team.
-  MpiTeam(MPI_Comm comm, const PoseGraph* graph, const PoseGraph& own_graph, const SolveOptions& options,
+  /// rank's view was cut from, `problem` the whole graph's (rank 0, for the trace; else null).
+  /// All outlive the team.
+  MpiTeam(MPI_Comm comm, const PoseGraph* graph, const PoseGraph& own_graph, const LiftedProblem* problem,
+          const SolveOptions& options,
           const mpi::MpiTransportOptions& transport_options, const ProgressCallback& progress,
           const std::atomic<bool>* interrupt);
   ~MpiTeam() override;
@@ -59,7 +61,7 @@ class MpiTeam : public TeamCollectives {
   const ProgressCallback& progress_;
   const std::atomic<bool>* interrupt_;
   std::vector<std::vector<std::size_t>> columns_;  // rank 0
-  std::optional<LiftedProblem> problem_;           // rank 0, tracing
+  const LiftedProblem* problem_;                   // rank 0
   std::unique_ptr<mpi::MpiTransport> transport_;
   std::unique_ptr<MpiSnapshot> snapshot_;
   std::optional<FaultInjectingTransport> lossy_;
