@@ -12,6 +12,10 @@ Run with Debian's interpreter, /usr/bin/python3, which has python3-matplotlib an
       POSES.csv: robot,x,y,z (one row per pose, index order); EDGES.csv: i,j,inter (pose rows).
       Each robot's trajectory in its own colour, inter-robot loop closures black dashed; 3D graphs
       (any z != 0) on 3D axes.
+  plot_bench.py scale SUMMARY.csv --out scale.png [--metric time_1e-2_s] [--title T]
+      SUMMARY.csv: scale_summary.csv of `asapp bench scale` (graph,poses,transport,robots and the
+      metric column; empty = not reached). Left: the metric against poses, one line per transport and
+      team size; right: against robots, one line per graph (threads solid, sim dashed). Log axes.
   plot_bench.py check fig.png
       Reads fig.png.json (written next to every PNG: series -> colour, axes boxes in pixels) and
       exits 1 unless every series' colour has pixels inside the axes (legends are outside them).
@@ -26,10 +30,14 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 
 PALETTE = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b",
            "#e377c2", "#17becf", "#bcbd22", "#7f7f7f"]
+# Lines of the right panel of `scale` (one per graph), distinct from PALETTE's (one per team).
+GRAPH_PALETTE = ["#393b79", "#e6550d", "#637939", "#843c39", "#7b4173", "#3182bd", "#8c6d31", "#31a354",
+                 "#756bb1", "#636363"]
 LABELS = {"lifted_gap": "optimality gap f(X) - f*", "gradnorm": "Riemannian gradient norm",
           "lifted_cost": "cost f(X)"}
 DPI = 110
@@ -140,6 +148,56 @@ def map_plot(args):
     save(fig, [ax], series, args.out)
 
 
+def scale(args):
+    rows = [r for r in read_csv(args.summary) if number(r.get(args.metric)) > 0]
+    fig, axes = plt.subplots(1, 2, figsize=(12.0, 4.8), squeeze=False, dpi=DPI)
+    axes = list(axes[0])
+    series = {}
+    teams = []
+    for r in rows:
+        key = (r["transport"], int(r["robots"]))
+        if key not in teams:
+            teams.append(key)
+    teams.sort(key=lambda k: (k[0] != "threads", k[1]))
+    for k, (transport, robots) in enumerate(teams):
+        pts = sorted((int(r["poses"]), number(r[args.metric])) for r in rows
+                     if r["transport"] == transport and int(r["robots"]) == robots)
+        name = "%s %d robots" % (transport, robots)
+        colour = PALETTE[k % len(PALETTE)]
+        series[name] = colour
+        axes[0].plot([p for p, _ in pts], [t for _, t in pts], color=colour, marker="o", markersize=7,
+                     linestyle="-" if transport == "threads" else "--", linewidth=2.0, label=name)
+    graphs = []
+    for r in rows:
+        if r["graph"] not in graphs:
+            graphs.append(r["graph"])
+    for k, g in enumerate(graphs):
+        colour = GRAPH_PALETTE[k % len(GRAPH_PALETTE)]
+        series[g] = colour
+        labelled = False
+        for transport, style in (("threads", "-"), ("sim", "--")):
+            pts = sorted((int(r["robots"]), number(r[args.metric])) for r in rows
+                         if r["graph"] == g and r["transport"] == transport)
+            if pts:
+                axes[1].plot([p for p, _ in pts], [t for _, t in pts], color=colour, marker="o", markersize=7,
+                             linestyle=style, linewidth=2.0, label=None if labelled else g)
+                labelled = True
+    ylabel = args.metric.replace("time_", "time to gradnorm ").replace("_s", " [s]")
+    for ax, xlabel, base in zip(axes, ("poses", "robots (threads solid, sim dashed)"), (10, 2)):
+        ax.set_xscale("log", base=base)
+        ax.set_yscale("log")
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel + " (threads wall, sim virtual)")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.xaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=4, frameon=False, fontsize=8)
+    if args.title:
+        fig.suptitle(args.title)
+    fig.tight_layout(rect=(0, 0, 1, 0.95 if args.title else 1))
+    save(fig, axes, series, args.out)
+
+
 def check(args):
     with open(args.png + ".json") as f:
         meta = json.load(f)
@@ -170,6 +228,11 @@ def main():
     m.add_argument("edges")
     m.add_argument("--out", required=True)
     m.add_argument("--title", default="")
+    s = sub.add_parser("scale")
+    s.add_argument("summary")
+    s.add_argument("--out", required=True)
+    s.add_argument("--metric", default="time_1e-2_s")
+    s.add_argument("--title", default="")
     k = sub.add_parser("check")
     k.add_argument("png")
     k.add_argument("--min-pixels", type=int, default=20)
@@ -178,6 +241,8 @@ def main():
         curves(args)
     elif args.command == "map":
         map_plot(args)
+    elif args.command == "scale":
+        scale(args)
     else:
         return check(args)
     return 0
