@@ -12,6 +12,8 @@ namespace asapp::cli {
 void RegisterBenchFigureCommands(CLI::App& bench, CommandBody& body);
 /// `asapp bench table1` (bench_table1.cc).
 void RegisterBenchTableCommand(CLI::App& bench, CommandBody& body);
+/// `asapp bench scale` (bench_scale.cc).
+void RegisterBenchScaleCommand(CLI::App& bench, CommandBody& body);
 
 }  // namespace asapp::cli
 

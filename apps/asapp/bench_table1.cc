@@ -294,16 +294,18 @@ void RegisterBenchTableCommand(CLI::App& bench, CommandBody& body) {
 }
 
 void RegisterBenchCommand(CLI::App& app, const GlobalOptions& /*global*/, CommandBody& body) {
-  CLI::App* bench = app.add_subcommand("bench", "Reproduce the paper's experiments: fig2, fig3, table1");
+  CLI::App* bench = app.add_subcommand("bench", "Reproduce the paper's experiments (fig2, fig3, table1) and measure scaling (scale)");
   bench->require_subcommand(1);
   bench->footer(
       "Examples:\n"
       "  asapp bench fig2 --out results/fig2\n"
       "  asapp bench fig3 --out results/fig3\n"
       "  asapp bench table1 --datasets $ASAPP_DATASETS --out results/table1\n"
-      "scripts/make-results regenerates docs/RESULTS.md from all three.");
+      "  asapp bench scale --datasets $ASAPP_DATASETS --graphs CSAIL --robots 3,5 --runs 1 --out results/scale\n"
+      "scripts/make-results regenerates docs/RESULTS.md from fig2, fig3 and table1.");
   RegisterBenchFigureCommands(*bench, body);
   RegisterBenchTableCommand(*bench, body);
+  RegisterBenchScaleCommand(*bench, body);
 }
 
 }  // namespace asapp::cli
