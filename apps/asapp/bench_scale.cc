@@ -445,7 +445,8 @@ std::string SummaryMarkdown(const ScaleOptions& o, const std::vector<GroupSummar
        "child process. 'to G s': seconds until the first trace.csv row with global gradnorm <= G, plus "
        "seconds.init, so initialisation counts (init runs in rounds before the clock starts and is wall-clock time on "
        "both executors; trace rows every 0.05 s, the solve default); '-' when most runs did not reach G. 'rel gap': summary.json's "
-       "optimality_gap / f* = (cost of the rounded estimate - f*) / f*, '-' without f*. msgs/robot and KB/robot: "
+       "optimality_gap / f* = (cost of the rounded estimate - f*) / f*, '-' without f*; "
+       "an f* read from a table is only as exact as its digits, so gaps below that precision may be negative. msgs/robot and KB/robot: "
        "median over robots of messages_sent and bytes_sent. RSS: the child's peak resident set (wait4 ru_maxrss). "
        "Machine: "
     << MachineDescription() << ".\n";
