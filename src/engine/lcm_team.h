@@ -47,6 +47,7 @@ class LcmTeam : public TeamCollectives {
   void EndLoop(const AgentLoopResult& loop) override;
   double TeamTime(double local) const override { return local + clock_offset_; }
   std::optional<TeamFinal> Gather(const RobotFinal& mine) override;
+  bool Interrupted() const override { return interrupt_ != nullptr && interrupt_->load(); }
 
   /// After Gather: robot 0's anchor [Y_a p_a] (empty if never heard), and whether it is final.
   const Matrix& anchor() const { return anchor_; }

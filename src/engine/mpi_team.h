@@ -45,6 +45,7 @@ class MpiTeam : public TeamCollectives {
   void EndLoop(const AgentLoopResult& loop) override;
   double TeamTime(double local) const override { return local; }  // the barrier set a common zero
   std::optional<TeamFinal> Gather(const RobotFinal& mine) override;
+  bool Interrupted() const override { return interrupt_ != nullptr && interrupt_->load(); }
 
  private:
   /// Rank 0: which global columns each rank's poses are (from their vertex ids).

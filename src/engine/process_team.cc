@@ -50,6 +50,12 @@ void Fail(const std::string& message, SolveResult* result) {
   result->message = message;
 }
 
+/// A start-up step gave up: interrupted when a stop was requested, else failed.
+void GaveUp(const TeamCollectives& team, const std::string& message, SolveResult* result) {
+  Fail(message, result);
+  if (team.Interrupted()) result->termination = TerminationReason::kInterrupted;
+}
+
 /// The team's lifted iterate from the robots' blocks (by vertex id); false with *error when a
 /// robot names a pose the graph lacks or some pose has no owner.
 bool AssembleIterate(const PoseGraph& graph, const TeamFinal& team, Index r, Matrix* X, std::string* error) {
@@ -106,7 +112,7 @@ ProcessRobotRun RunProcessRobot(TeamCollectives& team, const RobotView& view, co
   Matrix lift;
   std::string error;
   if (!team.ShareLift(options.rank, own_graph.dim(), &lift, &error)) {
-    Fail(error, &result);
+    GaveUp(team, error, &result);
     return run;
   }
 
@@ -115,12 +121,12 @@ ProcessRobotRun RunProcessRobot(TeamCollectives& team, const RobotView& view, co
   const bool ok = agent.Initialize(warm_start, &error);
   const double seconds_factorize = SecondsSince(factorize_start);
   if (!team.AllOk(ok, &error)) {
-    Fail(error, &result);
+    GaveUp(team, error, &result);
     return run;
   }
   Transport* wire = team.BeginLoop(agent, &error);
   if (wire == nullptr) {
-    Fail(error, &result);
+    GaveUp(team, error, &result);
     return run;
   }
 

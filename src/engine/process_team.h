@@ -68,6 +68,8 @@ class TeamCollectives {
   /// Hands `mine` over. Robot 0 gets the whole team's records when they all arrived; every other
   /// robot, and robot 0 without a complete set, gets nullopt.
   virtual std::optional<TeamFinal> Gather(const RobotFinal& mine) = 0;
+  /// A stop was requested (Ctrl-C): a start-up step that gave up then reports kInterrupted.
+  virtual bool Interrupted() const = 0;
 };
 
 /// What robot 0 needs to evaluate the team's estimate (the whole graph).
