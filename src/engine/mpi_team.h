@@ -57,12 +57,12 @@ class MpiTeam : public TeamCollectives {
   int rank_ = 0, size_ = 1;
   const PoseGraph* graph_;
   const PoseGraph& own_graph_;
+  const LiftedProblem* problem_;                   // rank 0
   const SolveOptions& options_;
   mpi::MpiTransportOptions transport_options_;
   const ProgressCallback& progress_;
   const std::atomic<bool>* interrupt_;
   std::vector<std::vector<std::size_t>> columns_;  // rank 0
-  const LiftedProblem* problem_;                   // rank 0
   std::unique_ptr<mpi::MpiTransport> transport_;
   std::unique_ptr<MpiSnapshot> snapshot_;
   std::optional<FaultInjectingTransport> lossy_;

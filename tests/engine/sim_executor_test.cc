@@ -195,7 +195,9 @@ TEST(SimExecutor, RoundingKeepsTheCheaperCandidate) {
   for (const auto& [method, cost] : r.rounding_candidates) {
     EXPECT_TRUE(std::isfinite(cost)) << RoundingName(method);
     cheapest = std::min(cheapest, cost);
-    if (method == r.rounding) EXPECT_EQ(cost, r.cost);
+    if (method == r.rounding) {
+      EXPECT_EQ(cost, r.cost);
+    }
   }
   EXPECT_EQ(r.cost, cheapest);
   EXPECT_NEAR(MleCost(graph, r.poses), r.cost, 1e-9 * r.cost);
