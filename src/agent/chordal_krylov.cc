@@ -14,16 +14,19 @@ class KrylovTeam {
              ChordalKrylovStats* stats)
       : parts_(parts), views_(views), stats_(stats) {
     for (const RobotView* v : views) separators_.emplace_back(v->separators.begin(), v->separators.end());
+    stats_->messages_sent.assign(parts.size(), 0);
+    stats_->bytes_sent.assign(parts.size(), 0);
   }
 
   /// Every robot hands its separator values of `which` to its neighbours.
   void Exchange(Vec which) {
+    ++stats_->exchanges;
     for (std::size_t a = 0; a < parts_.size(); ++a) {
       const Matrix values = parts_[a]->KrylovSeparators(which);
       for (int to : views_[a]->neighbours) {
         parts_[static_cast<std::size_t>(to)]->KrylovNeighbour(static_cast<int>(a), separators_[a], values, which);
-        ++stats_->messages;
-        stats_->bytes += static_cast<std::uint64_t>(values.size()) * sizeof(double);
+        ++stats_->messages_sent[a];
+        stats_->bytes_sent[a] += static_cast<std::uint64_t>(values.size()) * sizeof(double);
       }
     }
   }

@@ -141,17 +141,12 @@ int Team::RunChordalKrylov() {
     views.push_back(&views_[static_cast<std::size_t>(a)]);
     if (parts.back() == nullptr) return 0;  // a robot left the chordal phase: nothing to solve together
   }
-  krylov_ = SolveChordalByKrylov(parts, views);
-  // Each round every robot sent one message per neighbour: count them as its init traffic.
-  const int exchanges = krylov_.iterations[0] + krylov_.iterations[1] + 2;
+  const ChordalKrylovStats stats = SolveChordalByKrylov(parts, views);
   for (int a = 0; a < size(); ++a) {
-    const RobotView& v = views_[static_cast<std::size_t>(a)];
-    const auto messages = static_cast<std::uint64_t>(exchanges) * v.neighbours.size();
-    const auto per_message = static_cast<std::uint64_t>(v.separators.size()) * static_cast<std::uint64_t>(v.dim) *
-                             static_cast<std::uint64_t>(v.dim + 1) * sizeof(double);
-    agent(a).CountInitTraffic(messages, messages * per_message);
+    const auto k = static_cast<std::size_t>(a);
+    agent(a).CountInitTraffic(stats.messages_sent[k], stats.bytes_sent[k]);
   }
-  return exchanges;
+  return stats.exchanges;
 }
 
 Matrix Team::Snapshot() const {

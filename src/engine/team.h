@@ -31,8 +31,6 @@ class Team {
   /// Spanning-tree rounds: aligned robots publish, the others align, until all are ready.
   /// Returns false (with a message) if some robot can never align.
   bool InitialiseByRounds(SolveResult* result);
-  /// The Krylov chordal solve of the last InitialiseByRounds (zeros when it did not run).
-  const ChordalKrylovStats& chordal_krylov() const { return krylov_; }
 
   int size() const { return static_cast<int>(agents_.size()); }
   Agent& agent(int a) { return *agents_[static_cast<std::size_t>(a)]; }
@@ -58,7 +56,6 @@ class Team {
   LiftedProblem problem_;
   Matrix lift_;
   std::vector<std::unique_ptr<Agent>> agents_;
-  ChordalKrylovStats krylov_;
 
   bool AllInTeamFrame();
   /// Runs the Krylov chordal solve on every agent's part; returns the exchanges it took.

@@ -69,13 +69,14 @@ void LocalGradientStepper::EuclideanGradient(const Matrix& X_a, const Matrix& Xh
   rgrad_.noalias() = 2.0 * (AX_ + BX_);  // sizes rgrad_ too
 }
 
-double LocalGradientStepper::LocalCostChange(const Matrix& X, const Matrix& X_new, const Matrix& X_new_Q) const {
+double LocalGradientStepper::LocalCostChange(const Matrix& X, const Matrix& X_Q, const Matrix& X_new,
+                                             const Matrix& X_new_Q) const {
   // g_a(X) - const = <X, X Q_aa> + 2 <X, Xhat Q_sa>, so with Q_aa symmetric
   //   g_a(X') - g_a(X) = <X' - X, X' Q_aa + X Q_aa + 2 Xhat Q_sa>.
   // Subtracting two evaluations of g_a instead loses the change in rounding noise once it falls
   // below ~1e-16 |<X, X Q_aa>| (on data/sim3_small every step was then rejected and the iterate
   // stalled at gradnorm ~4e-4); this form stays accurate to the size of the change itself.
-  return (X_new - X).cwiseProduct(X_new_Q + AX_ + 2.0 * BX_).sum();
+  return (X_new - X).cwiseProduct(X_new_Q + X_Q + 2.0 * BX_).sum();
 }
 
 void LocalGradientStepper::InvalidateCache() {
@@ -102,31 +103,27 @@ LocalStepResult LocalGradientStepper::Step(const Matrix& Xhat_s, Matrix* X_a) {
 
 LocalStepResult LocalGradientStepper::MomentumStep(const Matrix& Xhat_s, Matrix* X_a) {
   const int d = problem_->dim();
+  const double beta = have_previous_ ? static_cast<double>(momentum_k_) / (momentum_k_ + 3.0) : 0.0;
   start_ = *X_a;
-  if (product_valid_) {
-    start_Q_ = AX_;
-  } else {
-    MultiplyRight(start_, problem_->Q_aa(), &start_Q_);
-  }
-  const double beta = static_cast<double>(momentum_k_) / (momentum_k_ + 3.0);
-  if (have_previous_ && beta > 0.0) {
+  if (beta > 0.0) {
+    // The start's product, for the restart test (the step below overwrites AX_).
+    if (product_valid_) {
+      start_Q_ = AX_;
+    } else {
+      MultiplyRight(start_, problem_->Q_aa(), &start_Q_);
+    }
     LiftedTangentProjectionInPlace(*X_a, &velocity_, d);
     LiftedRetractionInPlace(X_a, velocity_, beta, d);
     product_valid_ = false;
   }
   LocalStepResult result = StepFrom(Xhat_s, X_a);
   // Restart when the result is worse than where this update started (same separators: BX_).
-  // LocalCostChange needs the product of its base in AX_: swap the start's in for the test.
-  if (have_previous_ && beta > 0.0) {
+  if (beta > 0.0) {
     if (!product_valid_) MultiplyRight(*X_a, problem_->Q_aa(), &AX_);
-    trial_Q_ = AX_;
-    AX_.swap(start_Q_);
-    const bool worse = LocalCostChange(start_, *X_a, trial_Q_) > 0.0;
-    AX_.swap(start_Q_);
     product_valid_ = true;
-    if (worse) {
+    if (LocalCostChange(start_, start_Q_, *X_a, AX_) > 0.0) {
       *X_a = start_;
-      AX_ = start_Q_;
+      AX_.swap(start_Q_);
       momentum_k_ = 0;
       result = StepFrom(Xhat_s, X_a);
     }
@@ -171,7 +168,7 @@ LocalStepResult LocalGradientStepper::StepFrom(const Matrix& Xhat_s, Matrix* X_a
     trial_ = *X_a;
     LiftedRetractionInPlace(&trial_, direction_, -gamma, d);
     MultiplyRight(trial_, problem_->Q_aa(), &trial_Q_);
-    if (LocalCostChange(*X_a, trial_, trial_Q_) <= -options_.armijo * gamma * slope) {
+    if (LocalCostChange(*X_a, AX_, trial_, trial_Q_) <= -options_.armijo * gamma * slope) {
       X_a->swap(trial_);
       AX_.swap(trial_Q_);  // X_a Q_aa of the new iterate: reused by the next Step
       product_valid_ = true;

@@ -74,7 +74,9 @@ TEST(ChordalKrylov, TheTeamReachesTheCentralizedChordalEstimate) {
       EXPECT_LE(run.stats.relative_residual[stage], 1e-12) << "stage " << stage;
       EXPECT_GT(run.stats.iterations[stage], 0) << "stage " << stage;
     }
-    EXPECT_GT(run.stats.messages, 0u);
+    std::uint64_t messages = 0;
+    for (std::uint64_t m : run.stats.messages_sent) messages += m;
+    EXPECT_GT(messages, 0u);
   }
 }
 

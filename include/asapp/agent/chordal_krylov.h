@@ -27,8 +27,10 @@ struct ChordalKrylovOptions {
 struct ChordalKrylovStats {
   int iterations[2] = {0, 0};              ///< Per stage (rotations, translations).
   double relative_residual[2] = {0.0, 0.0};  ///< ||r|| / ||r_0|| at the end of each stage.
-  std::uint64_t messages = 0;              ///< Separator messages exchanged (one per robot and neighbour per round).
-  std::uint64_t bytes = 0;                 ///< Their payload (d x (d+1) doubles per separator pose).
+  int exchanges = 0;                       ///< Rounds of separator exchange.
+  /// Per robot (parts order): messages it sent (one per neighbour per exchange) and their
+  /// payload bytes (d x (d+1) doubles per separator pose).
+  std::vector<std::uint64_t> messages_sent, bytes_sent;
 };
 
 /// Runs both stages on `parts` (robot a's part is parts[a], cut from views[a]; all in stage 1 and

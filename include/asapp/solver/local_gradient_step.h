@@ -106,9 +106,9 @@ class LocalGradientStepper {
   void EuclideanGradient(const Matrix& X_a, const Matrix& Xhat_s);
   /// grad = Proj(G) into rgrad_ and its norm (uses the cached X_a Q_aa when valid).
   double ProjectedGradientNorm(const Matrix& X_a, const Matrix& Xhat_s);
-  /// g_a(X_new) - g_a(X) from X_new Q_aa, the current X Q_aa (AX_) and Xhat Q_sa (BX_), computed
-  /// from the difference X_new - X so that tiny decreases are not lost to rounding.
-  double LocalCostChange(const Matrix& X, const Matrix& X_new, const Matrix& X_new_Q) const;
+  /// g_a(X_new) - g_a(X) from X Q_aa, X_new Q_aa and Xhat Q_sa (BX_), computed from the
+  /// difference X_new - X so that tiny decreases are not lost to rounding.
+  double LocalCostChange(const Matrix& X, const Matrix& X_Q, const Matrix& X_new, const Matrix& X_new_Q) const;
   /// The safeguarded (or plain) step from X_a, without momentum.
   LocalStepResult StepFrom(const Matrix& Xhat_s, Matrix* X_a);
   /// Step with momentum (see file comment).
