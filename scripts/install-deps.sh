@@ -27,7 +27,8 @@ keep_openmpi_default() {
 
 # One dpkg-query for the whole list; system settings are touched only after an install.
 missing=()
-installed="$(dpkg-query -W -f='${Package} ${Status}\n' "${PACKAGES[@]}" 2>/dev/null | awk '/install ok installed/ {print $1}')"
+# dpkg-query exits 1 when a package is unknown to dpkg (a fresh machine): that is an answer, not an error.
+installed="$( (dpkg-query -W -f='${Package} ${Status}\n' "${PACKAGES[@]}" 2>/dev/null || true) | awk '/install ok installed/ {print $1}')"
 for p in "${PACKAGES[@]}"; do
   grep -qx "$p" <<<"$installed" || missing+=("$p")
 done
