@@ -63,6 +63,9 @@ std::optional<TerminationReason> RefineInRounds(Team& team, const SolveOptions& 
   rtr.max_iterations = kMaxSteps;
   rtr.max_inner_iterations = kMaxRoundsPerStep;
   rtr.gradient_tolerance = options.grad_tol;
+  // The user's target is the gradient norm: no scale-free stop before it (at a tight --grad-tol the
+  // decrement test can fire first, and the asynchronous loop then could not finish the job).
+  rtr.relative_decrement_tolerance = 0.0;
   rtr.time_limit_s = options.time_limit - start;
   if (!(rtr.time_limit_s > 0.0)) return TerminationReason::kTimeLimit;  // the start used it all
   // MinimizeTrustRegion updates X in place: each accepted iterate goes to the agents (a stop

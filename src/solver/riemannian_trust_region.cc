@@ -20,11 +20,6 @@ double FrobeniusDot(const Matrix& A, const Matrix& B) {
   return Eigen::Map<const Vector>(A.data(), A.size()).dot(Eigen::Map<const Vector>(B.data(), B.size()));
 }
 
-// y += a x, on the raw storage (same shapes).
-void Axpy(double a, const Matrix& x, Matrix* y) {
-  Eigen::Map<Vector>(y->data(), y->size()) += a * Eigen::Map<const Vector>(x.data(), x.size());
-}
-
 // Work space of the inner solver, kept across outer iterations so nothing is reallocated.
 struct TcgWork {
   Matrix eta, Heta, r, z, delta, Hd;
@@ -59,15 +54,15 @@ TcgResult TruncatedCg(RiemannianObjective& objective, const RtrOptions& o, const
     if (d_Hd <= 0.0 || !std::isfinite(alpha) || e_Pe_new >= radius2) {
       // Move to the boundary: the positive root tau of ||eta + tau delta||_{P^{-1}} = radius.
       const double tau = (-e_Pd + std::sqrt(std::max(e_Pd * e_Pd + d_Pd * (radius2 - e_Pe), 0.0))) / d_Pd;
-      Axpy(tau, w.delta, &w.eta);
-      Axpy(tau, w.Hd, &w.Heta);
+      objective.Axpby(tau, w.delta, 1.0, &w.eta);
+      objective.Axpby(tau, w.Hd, 1.0, &w.Heta);
       result.stop = d_Hd <= 0.0 ? TcgStopReason::kNegativeCurvature : TcgStopReason::kTrustRegionBoundary;
       return result;
     }
     e_Pe = e_Pe_new;
-    Axpy(alpha, w.delta, &w.eta);
-    Axpy(alpha, w.Hd, &w.Heta);
-    Axpy(alpha, w.Hd, &w.r);
+    objective.Axpby(alpha, w.delta, 1.0, &w.eta);
+    objective.Axpby(alpha, w.Hd, 1.0, &w.Heta);
+    objective.Axpby(alpha, w.Hd, 1.0, &w.r);
     objective.Precondition(w.r, &w.z);
     const double z_r_old = z_r;
     z_r = objective.Inner(w.z, w.r);
@@ -76,8 +71,7 @@ TcgResult TruncatedCg(RiemannianObjective& objective, const RtrOptions& o, const
       return result;
     }
     const double beta = z_r / z_r_old;
-    w.delta *= beta;
-    w.delta -= w.z;
+    objective.Axpby(-1.0, w.z, beta, &w.delta);
     e_Pd = beta * (e_Pd + alpha * d_Pd);
     d_Pd = z_r + beta * beta * d_Pd;
   }
@@ -127,6 +121,12 @@ RtrIterationSummary IterationSummary(int iter, double f, double gnorm, double ra
 
 double RiemannianObjective::Inner(const Matrix& A, const Matrix& B) { return FrobeniusDot(A, B); }
 double RiemannianObjective::Norm(const Matrix& A) { return A.norm(); }
+void RiemannianObjective::Axpby(double a, const Matrix& x, double b, Matrix* y) {
+  auto out = Eigen::Map<Vector>(y->data(), y->size());
+  const auto in = Eigen::Map<const Vector>(x.data(), x.size());
+  if (b == 1.0) out += a * in;
+  else out = a * in + b * out;
+}
 
 std::string RtrTerminationName(RtrTerminationReason reason) {
   switch (reason) {

@@ -36,7 +36,8 @@ struct TeamObjective::Block {
   Matrix Z;          // [X_a | Xhat_s] at the point of the last exchange of values
   Matrix V_hat;      // neighbour columns of the last exchanged direction
   Matrix ZQ, M, lambda, out, X_a;
-  double cost = 0.0;  // its share of the last Cost or Linearize
+  double cost = 0.0;   // its share of the last Cost or Linearize
+  double inner = 0.0;  // its share of the last Inner
 };
 
 namespace {
@@ -158,25 +159,29 @@ Index TeamObjective::cols(int a) const { return blocks_.at(static_cast<std::size
 
 void TeamObjective::Exchange(const Matrix& V, bool direction) {
   ASAPP_CHECK(V.cols() == total_cols_) << "team vector has " << V.cols() << " columns, expected " << total_cols_;
-  const Index b = d_ + 1, r = V.rows();
+  const Index r = V.rows();
   ++traffic_.exchanges;
   for (auto& blk : blocks_) {
-    const Index na = blk->cols, m = static_cast<Index>(blk->source.size());
-    Matrix& target = direction ? blk->V_hat : blk->Z;
-    if (direction) {
-      target.resize(r, b * m);
-    } else {
-      target.resize(r, na + b * m);
-      target.leftCols(na) = V.middleCols(blk->offset, na);
-    }
-    const Index base = direction ? 0 : na;
-    for (Index k = 0; k < m; ++k) target.middleCols(base + k * b, b) = V.middleCols(blk->source[static_cast<std::size_t>(k)], b);
     for (std::size_t k = 0; k < blk->neighbours.size(); ++k) {
       ++traffic_.messages_sent[static_cast<std::size_t>(blk->robot)];
       traffic_.bytes_sent[static_cast<std::size_t>(blk->robot)] +=
-          blk->separators_sent_to[k] * static_cast<std::uint64_t>(r * b) * sizeof(double);
+          blk->separators_sent_to[k] * static_cast<std::uint64_t>(r * (d_ + 1)) * sizeof(double);
     }
   }
+}
+
+void TeamObjective::Receive(const Matrix& V, bool direction, Block& blk) const {
+  const Index b = d_ + 1, r = V.rows();
+  const Index na = blk.cols, m = static_cast<Index>(blk.source.size());
+  Matrix& target = direction ? blk.V_hat : blk.Z;
+  if (direction) {
+    target.resize(r, b * m);
+  } else {
+    target.resize(r, na + b * m);
+    target.leftCols(na) = V.middleCols(blk.offset, na);
+  }
+  const Index base = direction ? 0 : na;
+  for (Index k = 0; k < m; ++k) target.middleCols(base + k * b, b) = V.middleCols(blk.source[static_cast<std::size_t>(k)], b);
 }
 
 void TeamObjective::FactorizeTangent(Block& blk) {
@@ -201,17 +206,20 @@ void TeamObjective::ForEachRobot(const std::function<void(Block&)>& fn) {
 
 double TeamObjective::Cost(const Matrix& X) {
   Exchange(X, /*direction=*/false);
-  ForEachRobot([&](Block& blk) { blk.cost = internal::EdgeCost(blk.Z, blk.owned, d_, nullptr); });
+  ForEachRobot([&](Block& blk) {
+    Receive(X, /*direction=*/false, blk);
+    blk.cost = internal::EdgeCost(blk.Z, blk.owned, d_, nullptr);
+  });
   double f = 0.0;  // a team sum, in robot order (deterministic)
   for (auto& blk : blocks_) f += blk->cost;
   return f;
 }
 
 double TeamObjective::Linearize(const Matrix& X, Matrix* gradient) {
-  X_ = X;
   Exchange(X, /*direction=*/false);
   gradient->resize(X.rows(), X.cols());
   ForEachRobot([&](Block& blk) {
+    Receive(X, /*direction=*/false, blk);
     blk.cost = internal::EdgeCost(blk.Z, blk.owned, d_, nullptr);
     internal::EdgeCost(blk.Z, blk.incident, d_, &blk.ZQ);
     blk.M = blk.ZQ.leftCols(blk.cols);
@@ -231,13 +239,14 @@ void TeamObjective::HessianVectorProduct(const Matrix& V, Matrix* HV) {
   Exchange(V, /*direction=*/true);
   HV->resize(V.rows(), V.cols());
   ForEachRobot([&](Block& blk) {
+    Receive(V, /*direction=*/true, blk);
     const Matrix V_a = V.middleCols(blk.offset, blk.cols);
     MultiplyRight(V_a, blk.problem->Q_aa(), &blk.out);
     if (blk.V_hat.cols() > 0) blk.out.noalias() += blk.V_hat * blk.Q_sa;
     internal::SubtractLambda(V_a, blk.lambda, d_, &blk.out);
+    internal::ProjectTangentInPlace(blk.X_a, d_, &blk.out);
     HV->middleCols(blk.offset, blk.cols) = 2.0 * blk.out;
   });
-  internal::ProjectTangentInPlace(X_, d_, HV);
 }
 
 void TeamObjective::Precondition(const Matrix& V, Matrix* PV) {
@@ -245,15 +254,44 @@ void TeamObjective::Precondition(const Matrix& V, Matrix* PV) {
   ForEachRobot([&](Block& blk) {
     if (blk.tangent && blk.tangent_ok) {
       blk.tangent->Apply(V.middleCols(blk.offset, blk.cols), &blk.out);
+      internal::ProjectTangentInPlace(blk.X_a, d_, &blk.out);
       PV->middleCols(blk.offset, blk.cols) = blk.out;
       return;
     }
     blk.factor.SolveRight(V.middleCols(blk.offset, blk.cols), &blk.out);
+    internal::ProjectTangentInPlace(blk.X_a, d_, &blk.out);
     PV->middleCols(blk.offset, blk.cols) = 0.5 * blk.out;
   });
-  internal::ProjectTangentInPlace(X_, d_, PV);
 }
 
-void TeamObjective::Retract(const Matrix& V, Matrix* X_new) { internal::RetractPolar(X_, V, d_, X_new); }
+double TeamObjective::Inner(const Matrix& A, const Matrix& B) {
+  ForEachRobot([&](Block& blk) {
+    const Index n = A.rows() * blk.cols, start = A.rows() * blk.offset;
+    blk.inner = Eigen::Map<const Vector>(A.data() + start, n).dot(Eigen::Map<const Vector>(B.data() + start, n));
+  });
+  double sum = 0.0;  // a team sum, in robot order (deterministic)
+  for (auto& blk : blocks_) sum += blk->inner;
+  return sum;
+}
+
+double TeamObjective::Norm(const Matrix& A) { return std::sqrt(std::max(Inner(A, A), 0.0)); }
+
+void TeamObjective::Axpby(double a, const Matrix& x, double b, Matrix* y) {
+  ForEachRobot([&](Block& blk) {
+    const Index n = x.rows() * blk.cols, start = x.rows() * blk.offset;
+    auto out = Eigen::Map<Vector>(y->data() + start, n);
+    const auto in = Eigen::Map<const Vector>(x.data() + start, n);
+    if (b == 1.0) out += a * in;
+    else out = a * in + b * out;
+  });
+}
+
+void TeamObjective::Retract(const Matrix& V, Matrix* X_new) {
+  X_new->resize(V.rows(), V.cols());
+  ForEachRobot([&](Block& blk) {
+    internal::RetractPolar(blk.X_a, V.middleCols(blk.offset, blk.cols), d_, &blk.out);
+    X_new->middleCols(blk.offset, blk.cols) = blk.out;
+  });
+}
 
 }  // namespace asapp

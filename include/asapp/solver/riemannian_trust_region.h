@@ -58,6 +58,9 @@ class RiemannianObjective {
   virtual double Inner(const Matrix& A, const Matrix& B);
   /// sqrt(<A, A>). Default: the Frobenius norm.
   virtual double Norm(const Matrix& A);
+  /// y = a x + b y for tangent vectors of the same shape (tCG's vector updates), so that an
+  /// objective can spread them over its workers. Default: one loop over the whole matrices.
+  virtual void Axpby(double a, const Matrix& x, double b, Matrix* y);
 };
 
 /// Why RTR stopped.

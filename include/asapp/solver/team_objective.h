@@ -78,14 +78,20 @@ class TeamObjective : public RiemannianObjective {
   void HessianVectorProduct(const Matrix& V, Matrix* HV) override;
   void Precondition(const Matrix& V, Matrix* PV) override;
   void Retract(const Matrix& V, Matrix* X_new) override;
+  /// Team sums of the robots' shares, each robot's on the workers, added in robot order.
+  double Inner(const Matrix& A, const Matrix& B) override;
+  double Norm(const Matrix& A) override;
+  void Axpby(double a, const Matrix& x, double b, Matrix* y) override;
 
   const TeamTraffic& traffic() const { return traffic_; }
 
  private:
   struct Block;
-  /// Every robot receives its neighbours' separator columns of `V`: of an iterate into its Z (beside
-  /// its own block), of a direction (`direction`) into its V_hat.
+  /// Counts one exchange of `V`'s separator columns (every robot to each neighbour).
   void Exchange(const Matrix& V, bool direction);
+  /// Robot `blk` receives its neighbours' separator columns of `V`: of an iterate into its Z
+  /// (beside its own block), of a direction (`direction`) into its V_hat. Runs on a worker.
+  void Receive(const Matrix& V, bool direction, Block& blk) const;
   void FactorizeTangent(Block& blk);
   /// fn(block) for every robot, on the workers.
   void ForEachRobot(const std::function<void(Block&)>& fn);
@@ -93,7 +99,6 @@ class TeamObjective : public RiemannianObjective {
   int d_ = 0;
   std::vector<std::unique_ptr<Block>> blocks_;
   Index total_cols_ = 0;
-  Matrix X_;  // the current point (Linearize)
   TeamTraffic traffic_;
   bool tangent_mode_ = false;
   std::unique_ptr<internal::WorkerPool> pool_;
