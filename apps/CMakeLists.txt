@@ -8,11 +8,13 @@ add_executable(asapp_cli
   asapp/certify_robust.cc
   asapp/cli_common.cc
   asapp/eval_command.cc
+  asapp/robust_flags.cc
   asapp/simulate_command.cc
   asapp/solve_command.cc
   asapp/solve_mpi.cc
   asapp/solve_lcm.cc
   asapp/solve_output.cc
+  asapp/solve_robust.cc
 )
 set_target_properties(asapp_cli PROPERTIES OUTPUT_NAME asapp)
 target_link_libraries(asapp_cli PRIVATE asapp_internal CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -18,6 +18,7 @@
 #include "asapp/solver/certifying_solver.h"
 #include "asapp/solver/gnc.h"
 #include "certify_robust.h"
+#include "robust_flags.h"
 #include "cli_common.h"
 
 namespace asapp::cli {
@@ -36,28 +37,16 @@ struct CertifyCommandOptions {
   double time_limit = 0.0;
   bool json = false;
   bool allow_unknown_tags = false;
-  std::string robust = "none";
-  double gnc_threshold = 0.0;  // 0: not given, the chi-square rule
-  bool gnc_threshold_given = false;
-  double gnc_mu_factor = GncOptions{}.mu_factor;
-  bool gnc_mu_factor_given = false;
-  bool robust_odometry = false;
+  RobustFlags robust;
 };
 
 // GNC options from the flags; InvalidInput for bad values and for GNC flags without gnc-tls.
 GncOptions GncOptionsFromFlags(const CertifyCommandOptions& o) {
-  const bool robust = o.robust == "gnc-tls";
-  if (!robust && (o.gnc_threshold_given || o.gnc_mu_factor_given || o.robust_odometry))
-    throw InvalidInput("certify: --gnc-threshold, --gnc-mu-factor and --robust-odometry need --robust gnc-tls");
+  CheckRobustFlags(o.robust, "certify");
   GncOptions g;
-  if (o.gnc_threshold_given) {
-    if (!(o.gnc_threshold > 0.0) || !std::isfinite(o.gnc_threshold))
-      throw InvalidInput("certify: expected --gnc-threshold > 0 (a squared residual), found '" +
-                         std::to_string(o.gnc_threshold) + "'");
-    g.threshold_sq = o.gnc_threshold;
-  }
-  g.mu_factor = o.gnc_mu_factor;
-  g.robust_odometry = o.robust_odometry;
+  if (o.robust.threshold_given) g.threshold_sq = o.robust.threshold_sq;
+  g.mu_factor = o.robust.mu_factor;
+  g.robust_odometry = o.robust.robust_odometry;
   std::string error;
   if (!g.IsValid(&error)) throw InvalidInput("certify: " + error);
   return g;
@@ -115,7 +104,7 @@ nlohmann::json SummaryJson(const CertifySummary& s, double parse_s, const std::s
 int RunCertify(const CertifyCommandOptions& o, const GlobalOptions& global) {
   using Clock = std::chrono::steady_clock;
   GncOptions gnc = GncOptionsFromFlags(o);  // bad flags fail before the graph is read
-  const bool robust = o.robust == "gnc-tls";
+  const bool robust = o.robust.enabled();
   const Clock::time_point start = Clock::now();
   G2oReadOptions read;
   read.allow_unknown_tags = o.allow_unknown_tags;
@@ -245,25 +234,7 @@ void RegisterCertifyCommand(CLI::App& app, const GlobalOptions& global, CommandB
   cmd->add_option("--time-limit", opts->time_limit, "Stop after this many seconds (0: no limit)");
   cmd->add_flag("--json", opts->json, "Print summary.json to stdout instead of the report");
   cmd->add_flag("--allow-unknown-tags", opts->allow_unknown_tags, "Skip unknown g2o tags with a warning");
-  cmd->add_option("--robust", opts->robust, "Outlier rejection: none, or gnc-tls (GNC for truncated least squares)")
-      ->check(CLI::IsMember({"none", "gnc-tls"}))
-      ->capture_default_str();
-  cmd->add_option_function<double>(
-      "--gnc-threshold",
-      [opts](double x) {
-        opts->gnc_threshold = x;
-        opts->gnc_threshold_given = true;
-      },
-      "gnc-tls: squared residual threshold cbar^2 (> 0; default: the family-wise chi-square rule)");
-  cmd->add_option_function<double>(
-      "--gnc-mu-factor",
-      [opts](double x) {
-        opts->gnc_mu_factor = x;
-        opts->gnc_mu_factor_given = true;
-      },
-      "gnc-tls: growth of mu per stage (> 1; default 1.4)");
-  cmd->add_flag("--robust-odometry", opts->robust_odometry,
-                "gnc-tls: reweight odometry edges too (default: they keep weight 1)");
+  RegisterRobustFlags(cmd, &opts->robust);
   cmd->callback([opts, &global, &body] { body = [opts, &global] { return RunCertify(*opts, global); }; });
 }
 

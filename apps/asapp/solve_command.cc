@@ -17,6 +17,7 @@
 #include "cli_common.h"
 #include "solve_mpi.h"
 #include "solve_lcm.h"
+#include "robust_flags.h"
 #include "solve_output.h"
 
 namespace asapp::cli {
@@ -46,6 +47,7 @@ struct SolveCliOptions {
   bool no_precond = false;
   bool no_safeguard = false;
   bool json = false;
+  RobustFlags robust;
   SolveOptions solve;
   MpiCliFlags mpi;
   LcmCliFlags lcm;
@@ -106,6 +108,11 @@ SolveOptions Resolve(SolveCliOptions& o) {
   s.precondition = !o.no_precond;
   s.safeguard = !o.no_safeguard;
   if (o.have_f_star) s.f_star = o.f_star;
+  CheckRobustFlags(o.robust, "solve");
+  s.robust.enabled = o.robust.enabled();
+  if (o.robust.threshold_given) s.robust.threshold_sq = o.robust.threshold_sq;
+  s.robust.mu_factor = o.robust.mu_factor;
+  s.robust.robust_odometry = o.robust.robust_odometry;
   std::string error;
   if (!s.IsValid(&error)) throw InvalidInput(error);
   return s;
@@ -125,6 +132,8 @@ void PrintProgress(const SolveProgress& p, const SolveOptions& s, int robots) {
     line << "  refining in rounds: step " << p.refine_iteration << ", " << p.refine_tcg << " tCG";
   else
     line << "  converged robots " << p.robots_done << "/" << robots;
+  if (p.gnc_stage >= 0)
+    line << "  gnc stage " << p.gnc_stage << ", rejected " << p.gnc_rejected << ", settled " << p.gnc_settled << "/" << robots;
   Log(LogLevel::kSummary, line.str());
 }
 
@@ -183,8 +192,14 @@ int RunSolve(SolveCliOptions& o) {
       tail << "\nrefine: " << result.refine.method << " in rounds, " << result.refine.iterations << " iterations, "
            << result.refine.tcg_iterations << " tCG, " << result.refine.exchanges << " exchanges, "
            << result.refine.seconds << " s, " << result.refine.termination;
+    if (result.robust.method != "none")
+      tail << "\nrobust: " << result.robust.method << ", " << result.robust.edges_rejected << " of "
+           << result.robust.weights.size() << " edges rejected, " << result.robust.stages << " stages, "
+           << (result.robust.settled ? "every robot's weights final" : "weights NOT final on every robot") << ", "
+           << result.robust.refactorizations << " refactorizations (" << result.robust.refactorize_seconds
+           << " s); cost and gradnorm are the weighted problem's";
     tail << "\nwrote " << o.out
-         << "/{solution.g2o,robot_K.tum,trace.csv,summary.json}";
+         << "/{solution.g2o,robot_K.tum,trace.csv,summary.json" << (result.robust.method != "none" ? ",outliers.csv" : "") << "}";
     Log(LogLevel::kSummary, tail.str());
   }
   PrintSolveSummary(summary, o.json);
@@ -271,6 +286,7 @@ void RegisterSolveCommand(CLI::App& app, const GlobalOptions& /*global*/, Comman
   cmd->add_option("--seed", o->solve.seed, "Seed of all randomness (clocks, lift)")->capture_default_str();
   cmd->add_option("--out", o->out, "Output directory")->capture_default_str();
   cmd->add_flag("--json", o->json, "Print summary.json to stdout");
+  RegisterRobustFlags(cmd, &o->robust);
   AddMpiFlags(cmd, &o->mpi);
   AddLcmFlags(cmd, &o->lcm);
   cmd->callback([o, &body] { body = [o] { return RunSolve(*o); }; });

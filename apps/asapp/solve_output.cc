@@ -1,5 +1,7 @@
 #include "solve_output.h"
 
+#include "solve_robust.h"
+
 #include <cstdio>
 #include <iostream>
 #include <sstream>
@@ -120,6 +122,7 @@ nlohmann::json SolveSummaryJson(const PoseGraph& graph, const SolveOptions& opti
     robots.push_back(robot);
   }
   j["robots"] = robots;
+  AddSolveRobustKeys(r.robust, &j);
   return j;
 }
 
@@ -134,6 +137,8 @@ void WriteSolveOutputs(const std::string& dir, const PoseGraph& graph, const Par
       WriteFileAtomically(dir + "/robot_" + std::to_string(a) + ".tum",
                           TumLines(graph, partition.poses_of_robot[static_cast<std::size_t>(a)], result.poses));
   }
+  if (result.robust.method != "none" && !result.robust.weights.empty())
+    WriteFileAtomically(dir + "/outliers.csv", SolveOutliersCsv(graph, result.robust));
   WriteFileAtomically(dir + "/trace.csv", TraceCsv(result, options.f_star));
   WriteFileAtomically(dir + "/summary.json", summary.dump(2) + "\n");
 }

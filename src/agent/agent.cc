@@ -1,6 +1,7 @@
 #include "asapp/agent/agent.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -67,6 +68,7 @@ std::optional<LocalSolver> ParseLocalSolver(const std::string& name) {
 
 bool AgentOptions::IsValid(std::string* error) const {
   if (!step.IsValid(error)) return false;
+  if (robust.enabled && !robust.IsValid(error)) return false;
   if (local_solver == LocalSolver::kTrustRegion && rtr_iterations < 1) {
     if (error) *error = "rtr_iterations must be >= 1, got " + std::to_string(rtr_iterations);
     return false;
@@ -103,6 +105,8 @@ Agent::Agent(const RobotView& view, int num_robots, const AgentOptions& options,
       lift_(lift),
       problem_(view),
       cache_(view.dim, static_cast<int>(lift.rows()), view.neighbour_poses, view.neighbour_pose_owner, view.neighbours),
+      robust_(view, options.robust),
+      robust_settled_(robust_.settled()),
       peer_status_(static_cast<std::size_t>(num_robots)),
       peer_status_time_(static_cast<std::size_t>(num_robots), 0.0) {
   ASAPP_CHECK(lift.cols() == view.dim) << "lift must be r x d";
@@ -141,17 +145,8 @@ bool Agent::Initialize(const Poses* global_estimate, std::string* error) {
     }
   }
   std::string message;
-  if (options_.local_solver == LocalSolver::kTrustRegion) {
-    LocalRtrOptions rtr;
-    rtr.iterations = options_.rtr_iterations;
-    rtr.objective.precondition = options_.step.precondition;
-    rtr.objective.precond_delta_relative = options_.step.precond_delta_relative;
-    if (!rtr_stepper_.Initialize(problem_, rtr, &message)) {
-      if (error) *error = "robot " + std::to_string(view_.robot) + ": local RTR: " + message;
-      return false;
-    }
-  } else if (!stepper_.Initialize(problem_, options_.step, &message)) {
-    if (error) *error = "robot " + std::to_string(view_.robot) + ": preconditioner: " + message;
+  if (!InitializeStepper(&message)) {
+    if (error) *error = "robot " + std::to_string(view_.robot) + ": " + message;
     return false;
   }
   work_ = X_a_;
@@ -206,7 +201,12 @@ void Agent::OnSeparators(const SeparatorMessage& m) {
   }
   const CacheUpdate u = cache_.Apply(m);
   if (u == CacheUpdate::kInvalid) ++telemetry_.messages_rejected;
-  if (u == CacheUpdate::kApplied) cache_changed_ = true;
+  if (u == CacheUpdate::kApplied) {
+    cache_changed_ = true;
+    // The owner's weights of shared edges travel with its separators; only values the cache
+    // took as newest are believed, so an old message cannot undo a newer weight.
+    if (robust_.enabled() && !robust_.OnWeights(m.robot, m.edge_weights)) ++telemetry_.messages_rejected;
+  }
 }
 
 void Agent::OnStatus(const StatusMessage& m) {
@@ -247,6 +247,7 @@ void Agent::PublishSeparators(Transport& transport, double now, std::uint64_t gl
   outgoing_.global_stamp = global_stamp;
   outgoing_.tree_depth = tree_depth_;
   outgoing_.aligned = true;
+  if (robust_.enabled()) robust_.FillMessage(&outgoing_.edge_weights);
   outgoing_.values.resize(lift_.rows(), b * static_cast<Index>(view_.separators.size()));
   {
     std::lock_guard<std::mutex> lock(state_mutex_);
@@ -273,7 +274,8 @@ void Agent::PublishStatus(Transport& transport, double now) {
   }
   const double own_gradnorm = neighbour_alive ? fresh_gradnorm() : last_gradnorm_;
   if (!done() && ready()) {
-    bool pass = own_gradnorm < options_.grad_tol;
+    // Robust runs: nobody passes while a robot's own weights may still change.
+    bool pass = own_gradnorm < options_.grad_tol && robust_.settled();
     for (int b = 0; b < num_robots_ && !done(); ++b) {
       if (b == view_.robot) continue;
       const auto& s = peer_status_[static_cast<std::size_t>(b)];
@@ -283,7 +285,7 @@ void Agent::PublishStatus(Transport& transport, double now) {
       }
       const double heard = s ? peer_status_time_[static_cast<std::size_t>(b)] : *start_time_;
       if (now - heard > options_.peer_timeout) continue;  // silent peer: left out
-      if (!s || !s->ready || !(s->gradnorm < options_.grad_tol)) pass = false;
+      if (!s || !s->ready || !s->settled || !(s->gradnorm < options_.grad_tol)) pass = false;
     }
     consecutive_passes_ = pass ? consecutive_passes_ + 1 : 0;
     if (consecutive_passes_ >= options_.convergence_checks) done_ = true;
@@ -296,6 +298,8 @@ void Agent::PublishStatus(Transport& transport, double now) {
   s.gradnorm = own_gradnorm;
   s.ready = ready();
   s.done = done();
+  s.settled = robust_.settled();
+  s.gnc_max_r2 = robust_.plain_max_r2();
   transport.PublishStatus(s);
   ++telemetry_.messages_sent;
   telemetry_.bytes_sent += s.ByteSize() * static_cast<std::size_t>(std::max(0, num_robots_ - 1));
@@ -423,6 +427,7 @@ LocalStepResult Agent::Update(double now, std::uint64_t global_updates) {
   ASAPP_DCHECK(ready()) << "Update before the agent is ready";
   clock_ = now;
   if (!first_update_time_) first_update_time_ = now;
+  if (robust_.TakeChange()) RebuildWeightedProblem();
   cache_.Read(&Xhat_, &entries_);
   for (const NeighbourEntry& e : entries_) {
     telemetry_.staleness_s.Add(now - e.send_time);
@@ -445,7 +450,57 @@ LocalStepResult Agent::Update(double now, std::uint64_t global_updates) {
   } else {
     ++updates_on_same_values_;
   }
+  if (robust_.enabled() && !robust_.settled()) {
+    robust_.AfterUpdate(fresh_gradnorm(), X_a_, Xhat_, PeerResiduals(now));
+    robust_stage_.store(robust_.stage(), std::memory_order_relaxed);
+    robust_rejected_.store(static_cast<int>(robust_.rejected_owned()), std::memory_order_relaxed);
+    robust_settled_.store(robust_.settled(), std::memory_order_relaxed);
+  }
   return result;
+}
+
+TeamResiduals Agent::PeerResiduals(double now) const {
+  TeamResiduals t;
+  for (int b = 0; b < num_robots_; ++b) {
+    if (b == view_.robot) continue;
+    const auto& s = peer_status_[static_cast<std::size_t>(b)];
+    const double heard = s ? peer_status_time_[static_cast<std::size_t>(b)] : (start_time_ ? *start_time_ : now);
+    if (now - heard > options_.peer_timeout) continue;  // silent peer: left out, as in the termination test
+    const bool neighbour = std::binary_search(view_.neighbours.begin(), view_.neighbours.end(), b);
+    if (neighbour) t.neighbour_gradnorm = std::max(t.neighbour_gradnorm, s ? s->gradnorm : std::numeric_limits<double>::infinity());
+    if (!s || s->gnc_max_r2 < 0.0) {
+      t.all_reported = false;
+    } else {
+      t.max_r2 = std::max(t.max_r2, s->gnc_max_r2);
+    }
+  }
+  return t;
+}
+
+bool Agent::InitializeStepper(std::string* message) {
+  if (options_.local_solver == LocalSolver::kTrustRegion) {
+    LocalRtrOptions rtr;
+    rtr.iterations = options_.rtr_iterations;
+    rtr.objective.precondition = options_.step.precondition;
+    rtr.objective.precond_delta_relative = options_.step.precond_delta_relative;
+    if (rtr_stepper_.Initialize(problem_, rtr, message)) return true;
+    *message = "local RTR: " + *message;
+    return false;
+  }
+  if (stepper_.Initialize(problem_, options_.step, message)) return true;
+  *message = "preconditioner: " + *message;
+  return false;
+}
+
+void Agent::RebuildWeightedProblem() {
+  const auto start = std::chrono::steady_clock::now();
+  problem_ = LocalProblem(robust_.WeightedView());
+  std::string message;
+  // The weights are floored and delta I is added: a failure here is a bug, not bad input.
+  ASAPP_CHECK(InitializeStepper(&message)) << "robot " << view_.robot << ": refactorization for new weights failed: " << message;
+  cache_changed_ = true;  // the next gradnorm measures the new problem
+  ++telemetry_.robust_refactorizations;
+  telemetry_.robust_refactorize_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 void Agent::CopyState(Matrix* X_a) const {

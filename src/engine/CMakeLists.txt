@@ -8,6 +8,7 @@ target_sources(asapp PRIVATE
   agent_setup.cc
   solve_options.cc
   team.cc
+  team_robust.cc
   team_refine.cc
   threads_executor.cc
   process_team.cc

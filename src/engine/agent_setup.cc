@@ -127,6 +127,9 @@ AgentOptions MakeAgentOptions(const SolveOptions& options, double step, bool war
   // The in-loop chordal start may use a quarter of the time limit (a bound that matters only
   // across a network; the in-process executors run it in rounds, with no clock).
   ao.chordal.max_seconds = 0.25 * options.time_limit;
+  ao.robust = options.robust;
+  // A GNC stage ends at the latest when the robot's own test would pass on the current weights.
+  if (ao.robust.stage_gradnorm == 0.0) ao.robust.stage_gradnorm = options.LocalGradTol();
   return ao;
 }
 

@@ -57,6 +57,10 @@ FaultInjectionOptions LossOptions(const SolveOptions& options, int robot);
 /// executor (robot 0 draws it in the process executors and shares it).
 Matrix DrawTeamLift(const SolveOptions& options, int r, int d);
 
+/// Edges of `graph` that --robust gnc-tls may reweigh: the loop closures, or every edge with
+/// --robust-odometry (graph/odometry.h). The default threshold's family size.
+std::size_t RobustCandidates(const PoseGraph& graph, bool robust_odometry);
+
 /// One agent's options for this solve and step. `warm_start`: poses were given (--initial).
 AgentOptions MakeAgentOptions(const SolveOptions& options, double step, bool warm_start);
 

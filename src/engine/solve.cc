@@ -34,6 +34,15 @@ SolveProgress MakeProgress(Team& team, const TraceSample& s) {
   p.lifted_cost = s.lifted_cost;
   p.gradnorm = s.gradnorm;
   for (int a = 0; a < team.size(); ++a) p.robots_done += team.agent(a).done() ? 1 : 0;
+  if (team.agent(0).robust().enabled()) {
+    p.gnc_stage = 0;
+    for (int a = 0; a < team.size(); ++a) {
+      const Agent& agent = team.agent(a);
+      p.gnc_stage = std::max(p.gnc_stage, agent.robust_stage());
+      p.gnc_rejected += agent.robust_rejected();
+      p.gnc_settled += agent.robust_settled() ? 1 : 0;
+    }
+  }
   return p;
 }
 

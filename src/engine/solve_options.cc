@@ -121,6 +121,13 @@ bool SolveOptions::IsValid(std::string* error) const {
   if (chordal_solver == ChordalSolver::kKrylov && (executor == ExecutorKind::kMpi || executor == ExecutorKind::kLcm))
     return Fail(error, "--chordal-solver krylov runs in rounds with team sums: sim or threads only (mpi and lcm use "
                        "jacobi; leave it at auto)");
+  if (robust.enabled) {
+    if (executor == ExecutorKind::kMpi || executor == ExecutorKind::kLcm)
+      return Fail(error, "--robust gnc-tls runs on --transport sim and threads for now (the MPI and LCM messages "
+                         "do not carry edge weights yet)");
+    std::string why;
+    if (!robust.IsValid(&why)) return Fail(error, "--robust gnc-tls: " + why);
+  }
   if (refine == TeamRefine::kRtr && executor != ExecutorKind::kThreads)
     return Fail(error, "--refine rtr runs in rounds with team sums: threads only for now (leave it at auto)");
   if (convergence_checks < 1) return Fail(error, "convergence checks must be >= 1");

@@ -60,7 +60,11 @@ std::vector<std::vector<int>> Team::NeighbourLists() const {
 
 bool Team::Prepare(bool concurrent_executor, double measured_rate_hz, SolveResult* result) {
   ChooseStep(options_, ComputeTeamStepFacts(views_), concurrent_executor, measured_rate_hz, result);
-  const AgentOptions ao = MakeAgentOptions(options_, result->step, warm_start_ != nullptr);
+  AgentOptions ao = MakeAgentOptions(options_, result->step, warm_start_ != nullptr);
+  if (ao.robust.enabled) {
+    ao.robust.symbol_keys = graph_.HasSymbolKeys();
+    ao.robust.team_candidates = RobustCandidates(graph_, ao.robust.robust_odometry);
+  }
   result->init = InitMethodName(ao.init);
   const auto start = std::chrono::steady_clock::now();
   agents_.clear();
@@ -174,6 +178,10 @@ TraceSample Team::Evaluate(const Matrix& X, double time_s, std::uint64_t updates
 void Team::Finish(const Matrix& X, SolveResult* result) const {
   result->robots.clear();
   for (const auto& agent : agents_) result->robots.push_back(MakeRobotReport(agent->telemetry(), agent->last_gradnorm()));
+  if (!agents_.empty() && agents_.front()->robust().enabled()) {
+    FinishRobust(X, result);
+    return;
+  }
   FinishResult(graph_, partition_, problem_, X, result);
 }
 

@@ -48,7 +48,8 @@ class Team {
   Matrix Snapshot() const;
   /// Global metrics of X.
   TraceSample Evaluate(const Matrix& X, double time_s, std::uint64_t updates) const;
-  /// Fills the final fields of `result` from X: metrics, rounding, per-robot telemetry.
+  /// Fills the final fields of `result` from X: metrics, rounding, per-robot telemetry; in a
+  /// robust run those of the final weighted problem and the RobustReport (team_robust.cc).
   void Finish(const Matrix& X, SolveResult* result) const;
 
  private:
@@ -62,6 +63,7 @@ class Team {
   std::vector<std::unique_ptr<Agent>> agents_;
 
   bool AllInTeamFrame();
+  void FinishRobust(const Matrix& X, SolveResult* result) const;
   /// Runs the Krylov chordal solve on every agent's part; returns the exchanges it took.
   int RunChordalKrylov();
 };

@@ -32,7 +32,9 @@ void RunThreads(Team& team, const SolveOptions& options, const ProgressCallback&
   const WallTimer timer;
   if (options.RefineInRounds()) {
     const auto refined = RefineInRounds(team, options, [&timer] { return timer.Seconds(); }, progress, interrupt, result);
-    if (refined) {
+    // A robust run goes on after a converged refinement: it solved the plain problem, the
+    // robots' GNC stages (their own schedule, in the asynchronous loop) come next.
+    if (refined && !(options.robust.enabled && *refined == TerminationReason::kConverged)) {
       result->termination = *refined;
       result->seconds_optimize = timer.Seconds();
       result->wall_seconds_optimize = result->seconds_optimize;

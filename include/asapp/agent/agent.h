@@ -27,6 +27,7 @@
 #include <string>
 
 #include "asapp/agent/distributed_chordal.h"
+#include "asapp/agent/robust_weights.h"
 #include "asapp/agent/neighbour_cache.h"
 #include "asapp/agent/sample_reservoir.h"
 #include "asapp/geometry/pose.h"
@@ -90,6 +91,7 @@ struct AgentOptions {
   /// message arrived first (docs/DESIGN.md "Initialisation").
   double alignment_wait = 0.1;
   ChordalOptions chordal;                    ///< kChordal: tolerances of the Jacobi stages.
+  RobustOptions robust;                      ///< --robust gnc-tls: the asynchronous GNC (agent/robust_weights.h).
   std::uint64_t seed = 1;                    ///< Telemetry sampling seed.
 
   bool IsValid(std::string* error) const;
@@ -107,6 +109,8 @@ struct AgentTelemetry {
   std::uint64_t init_messages_sent = 0;  ///< Messages sent before the robot was ready.
   SampleReservoir staleness_updates;     ///< Per update and neighbour: team updates since the copy.
   SampleReservoir staleness_s;           ///< Per update and neighbour: age of the copy, seconds.
+  std::uint64_t robust_refactorizations = 0;  ///< Robust runs: local problems rebuilt for new weights.
+  double robust_refactorize_seconds = 0.0;    ///< ... and the seconds that took (assembly + factorization).
 };
 
 /// One robot (see file comment).
@@ -191,11 +195,23 @@ class Agent : public MessageHandler {
   /// Overwrites X_a (tests, warm restarts). Not for use while Update runs in another thread.
   void SetState(const Matrix& X_a);
   const AgentTelemetry& telemetry() const { return telemetry_; }
+  /// The robot's edge weights (robust runs; disabled otherwise). Agent thread, or after the run.
+  const RobustWeights& robust() const { return robust_; }
+  /// Its GNC stage and owned rejected edges, safe to read from another thread (progress lines).
+  int robust_stage() const { return robust_stage_.load(std::memory_order_relaxed); }
+  int robust_rejected() const { return robust_rejected_.load(std::memory_order_relaxed); }
+  bool robust_settled() const { return robust_settled_.load(std::memory_order_relaxed); }
   /// Time of the first update (none before).
   std::optional<double> first_update_time() const { return first_update_time_; }
 
  private:
   void SetOwnPoses(const Poses& team_poses);
+  /// The plain-stage residual maxima its peers published (robust runs).
+  TeamResiduals PeerResiduals(double now) const;
+  /// (Re)initializes the configured stepper on problem_ (its factorization); false with the reason.
+  bool InitializeStepper(std::string* message);
+  /// Rebuilds the local problem (and the stepper's factor) from the current edge weights.
+  void RebuildWeightedProblem();
   /// The spanning tree placed the robot in the team frame at `team_poses`.
   void Joined(const Poses& team_poses);
   /// Joined the neighbours' lifted frame: own pose k is [F R_k, F t_k + c] (see FitLiftedFrame).
@@ -209,6 +225,9 @@ class Agent : public MessageHandler {
   LocalGradientStepper stepper_;    // kGradient
   LocalRtrStepper rtr_stepper_;     // kTrustRegion
   NeighbourCache cache_;
+  RobustWeights robust_;
+  std::atomic<bool> robust_settled_{true};
+  std::atomic<int> robust_stage_{0}, robust_rejected_{0};  // mirrors for other threads
   Poses local_estimate_;   // own poses in the robot's own frame (initialisation)
   std::unique_ptr<DistributedChordal> chordal_;  // kChordal, until aligned
   SeparatorMessage lifted_in_;                   // kChordal: a neighbour's [R t] lifted for the cache

@@ -105,6 +105,9 @@ struct SolveOptions {
   std::string robot_graph;        ///< --robot-graph FILE: only this robot's part (mpi, lcm), symbol keys
   int straggle_robot = -1;        ///< --straggle K:F: robot K's updates are slowed ...
   double straggle_factor = 1.0;   ///< ... by the factor F >= 1 (tests, benchmarks)
+  /// --robust gnc-tls (enabled), --gnc-threshold, --gnc-mu-factor, --robust-odometry: the robots'
+  /// asynchronous GNC-TLS (agent/robust_weights.h); sim and threads for now.
+  RobustOptions robust;
 
   /// False with a reason when a value is out of range or a combination is unsupported.
   bool IsValid(std::string* error) const;

@@ -66,6 +66,25 @@ struct RefineReport {
   double gradnorm = 0.0;         ///< Global gradnorm at its end.
 };
 
+/// What the robots' asynchronous GNC-TLS did (--robust gnc-tls; `method` "none" otherwise).
+/// Per-edge vectors are in the graph's edge order; each weight is its owner's.
+struct RobustReport {
+  std::string method = "none";     ///< "none" or "gnc-tls".
+  double threshold_sq = 0.0;       ///< cbar2 the robots used.
+  std::vector<double> weights;     ///< Final weight of every edge (1 for trusted ones).
+  std::vector<int> owners;         ///< Robot that set it (private: its robot; shared: the lower id).
+  std::vector<double> residuals_sq;  ///< r2 at the final poses (solver/tls_weights.h EdgeResidualSq).
+  std::vector<bool> inliers;       ///< weight >= 0.5.
+  std::size_t edges_rejected = 0;  ///< Edges that are not inliers.
+  int stages = 0;                  ///< Most GNC stages of any robot (0: every robot stayed at the plain weights).
+  bool settled = false;            ///< Every robot's weights were final at the end.
+  /// Shared edges whose non-owning end held a weight other than the owner's at the end (in-process
+  /// runs check the owner rule; 0 when every published weight arrived).
+  std::size_t shared_weight_mismatches = 0;
+  std::uint64_t refactorizations = 0;  ///< Local problems rebuilt for new weights, all robots.
+  double refactorize_seconds = 0.0;    ///< ... and their seconds, summed over robots.
+};
+
 /// Everything a solve produced.
 struct SolveResult {
   TerminationReason termination = TerminationReason::kFailed;
@@ -88,6 +107,8 @@ struct SolveResult {
   std::uint64_t init_messages = 0;     ///< Messages sent during initialisation, all robots.
   int init_rounds = 0;                 ///< Rounds of the spanning-tree initialisation.
   RefineReport refine;                 ///< The team refinement in rounds, if any.
+  RobustReport robust;                 ///< The asynchronous GNC-TLS, if any (cost, lifted_cost and
+                                       ///< gradnorm are then those of the final weighted problem).
   std::vector<TraceSample> trace;
   std::vector<RobotReport> robots;
   std::string executor;                ///< Which executor produced it.
@@ -103,6 +124,9 @@ struct SolveProgress {
   int robots_done = 0;
   int refine_iteration = 0;  ///< During a team refinement in rounds: its trust-region step (else 0).
   int refine_tcg = 0;        ///< ... and the tCG iterations (rounds) so far.
+  int gnc_stage = -1;        ///< Robust runs: the most advanced robot's GNC stage (else -1).
+  int gnc_rejected = 0;      ///< ... and the edges the robots reject now.
+  int gnc_settled = 0;       ///< ... and the robots whose weights are final.
 };
 
 }  // namespace asapp

@@ -27,6 +27,14 @@ inline std::optional<SeparatorPhase> SeparatorPhaseFromCode(std::int64_t code) {
 /// The wire code of a phase.
 inline int SeparatorPhaseCode(SeparatorPhase phase) { return static_cast<int>(phase); }
 
+/// The weight of one inter-robot edge, set by its owner (the lower robot id of its two ends) under
+/// --robust gnc-tls (agent/robust_weights.h). The edge is named by its endpoints' global pose
+/// indices; the n-th entry for a pair (i, j) is the n-th edge between them in input order.
+struct EdgeWeight {
+  std::uint64_t i = 0, j = 0;  ///< Endpoints, as in the graph (i the measurement's origin).
+  double weight = 1.0;         ///< In [0, 1].
+};
+
 /// A robot's public (separator) poses in the lifted space, stamped for staleness bookkeeping.
 struct SeparatorMessage {
   int robot = -1;                 ///< Sender.
@@ -41,10 +49,13 @@ struct SeparatorMessage {
   int r = 0;                      ///< Relaxation rank.
   std::vector<std::uint64_t> poses;  ///< Global pose indices, one per (d+1)-column block.
   Matrix values;                  ///< r x (d+1)k lifted blocks [Y p], in `poses` order.
+  /// Robust runs: the sender's weights of the shared edges it owns (empty otherwise).
+  std::vector<EdgeWeight> edge_weights;
 
   /// Approximate wire size in bytes (header + ids + values), for telemetry.
   std::size_t ByteSize() const {
-    return 64 + poses.size() * sizeof(std::uint64_t) + static_cast<std::size_t>(values.size()) * sizeof(double);
+    return 64 + poses.size() * sizeof(std::uint64_t) + static_cast<std::size_t>(values.size()) * sizeof(double) +
+           edge_weights.size() * sizeof(EdgeWeight);
   }
 };
 
@@ -57,6 +68,11 @@ struct StatusMessage {
   double gradnorm = 0.0;        ///< Latest local Riemannian gradient norm (inf before the first).
   bool ready = false;           ///< Initialised and optimising.
   bool done = false;            ///< The sender concluded that the team converged.
+  /// Robust runs: the sender's own edge weights are final (its GNC ended); always true otherwise.
+  bool settled = true;
+  /// Robust runs: the largest r2 of the sender's own candidate edges at the end of its plain stage
+  /// (stage 0), from which every robot takes the team's mu0; negative until then.
+  double gnc_max_r2 = -1.0;
 
   std::size_t ByteSize() const { return 48; }
 };

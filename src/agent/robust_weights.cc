@@ -1,0 +1,190 @@
+// One robot's side of the asynchronous GNC-TLS (see asapp/agent/robust_weights.h).
+#include "asapp/agent/robust_weights.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <utility>
+
+#include "asapp/common/check.h"
+#include "asapp/solver/tls_weights.h"
+
+namespace asapp {
+
+bool RobustOptions::IsValid(std::string* error) const {
+  auto fail = [error](const std::string& why) {
+    if (error) *error = why;
+    return false;
+  };
+  if (!(threshold_sq >= 0.0) || !std::isfinite(threshold_sq)) return fail("robust threshold_sq must be finite and >= 0");
+  if (!(confidence > 0.0 && confidence < 1.0)) return fail("robust confidence must be in (0, 1)");
+  if (!(mu_factor > 1.0) || !std::isfinite(mu_factor)) return fail("robust mu_factor must be > 1");
+  if (!(weight_tolerance > 0.0 && weight_tolerance < 0.5)) return fail("robust weight_tolerance must be in (0, 0.5)");
+  if (!(weight_floor > 0.0 && weight_floor < weight_tolerance)) return fail("robust weight_floor must be in (0, weight_tolerance)");
+  if (min_stage_updates < 1 || max_stage_updates < min_stage_updates) return fail("robust stage update bounds must satisfy 1 <= min <= max");
+  if (!(stage_relative_decrease > 0.0 && stage_relative_decrease < 1.0)) return fail("robust stage_relative_decrease must be in (0, 1)");
+  if (!(stage_gradnorm >= 0.0)) return fail("robust stage_gradnorm must be >= 0");
+  if (max_stages < 1) return fail("robust max_stages must be >= 1");
+  return true;
+}
+
+RobustWeights::RobustWeights(const RobotView& view, const RobustOptions& options) : view_(view), options_(options) {
+  const std::size_t np = view.private_edges.size(), n = np + view.shared_edges.size();
+  weights_.assign(n, 1.0);
+  owner_.assign(n, view.robot);
+  candidate_.assign(n, false);
+  for (std::size_t e = 0; e < n; ++e) {
+    const RelativeMeasurement& m = Edge(e);
+    const bool consecutive = m.i + 1 == m.j || m.j + 1 == m.i;
+    bool odometry = consecutive;
+    if (e >= np) {
+      const bool own_i = std::binary_search(view.own_poses.begin(), view.own_poses.end(), m.i);
+      const std::size_t other = own_i ? m.j : m.i;
+      const auto it = std::lower_bound(view.neighbour_poses.begin(), view.neighbour_poses.end(), other);
+      ASAPP_CHECK(it != view.neighbour_poses.end() && *it == other) << "shared edge without a neighbour pose";
+      const int other_robot = view.neighbour_pose_owner[static_cast<std::size_t>(it - view.neighbour_poses.begin())];
+      owner_[e] = std::min(view.robot, other_robot);
+      odometry = consecutive && !options.symbol_keys;  // with symbol keys a shared edge joins two robots
+    }
+    candidate_[e] = options.enabled && (options.robust_odometry || !odometry);
+    if (e >= np) shared_by_pair_[{m.i, m.j}].push_back(e);
+    if (candidate_[e] && owner_[e] == view.robot) owned_candidates_.push_back(e);
+  }
+  std::size_t seen = 0;
+  for (bool c : candidate_) seen += c ? 1 : 0;
+  const std::size_t m = options.team_candidates > 0 ? options.team_candidates : seen;
+  threshold_sq_ = options.threshold_sq > 0.0 ? options.threshold_sq : DefaultTlsThresholdSq(view.dim, options.confidence, m);
+  settled_ = !options.enabled || owned_candidates_.empty();
+}
+
+const RelativeMeasurement& RobustWeights::Edge(std::size_t e) const {
+  const std::size_t np = view_.private_edges.size();
+  return e < np ? view_.private_edges[e] : view_.shared_edges[e - np];
+}
+
+RobotView RobustWeights::WeightedView() const {
+  RobotView v = view_;
+  const std::size_t np = v.private_edges.size();
+  for (std::size_t e = 0; e < weights_.size(); ++e) {
+    RelativeMeasurement& m = e < np ? v.private_edges[e] : v.shared_edges[e - np];
+    const double w = std::max(weights_[e], options_.weight_floor);
+    m.kappa *= w;
+    m.tau *= w;
+  }
+  return v;
+}
+
+bool RobustWeights::TakeChange() {
+  const bool c = changed_;
+  changed_ = false;
+  return c;
+}
+
+Index RobustWeights::LocalBlock(std::size_t pose) const {
+  const auto& own = view_.own_poses;
+  const auto it = std::lower_bound(own.begin(), own.end(), pose);
+  if (it != own.end() && *it == pose) return static_cast<Index>(it - own.begin());
+  const auto& nbr = view_.neighbour_poses;
+  const auto jt = std::lower_bound(nbr.begin(), nbr.end(), pose);
+  ASAPP_CHECK(jt != nbr.end() && *jt == pose) << "pose " << pose << " is neither own nor a neighbour's";
+  return static_cast<Index>(own.size()) + static_cast<Index>(jt - nbr.begin());
+}
+
+bool RobustWeights::AfterUpdate(double gradnorm, const Matrix& X_a, const Matrix& Xhat, const TeamResiduals& team) {
+  if (settled_) return false;
+  if (++stage_updates_ == 1) stage_first_gradnorm_ = gradnorm;
+  const double target = std::max(options_.stage_gradnorm, options_.stage_relative_decrease * stage_first_gradnorm_);
+  const bool due = stage_updates_ >= options_.min_stage_updates &&
+                   ((gradnorm <= target && team.neighbour_gradnorm <= target) ||
+                    stage_updates_ >= options_.max_stage_updates);
+  if (!due) return false;
+  const bool before = changed_;
+  changed_ = false;
+  if (!EndStage(X_a, Xhat, team)) stage_updates_ = options_.min_stage_updates;  // look again next update
+  const bool now_changed = changed_;
+  changed_ = before || now_changed;
+  return now_changed;
+}
+
+bool RobustWeights::EndStage(const Matrix& X_a, const Matrix& Xhat, const TeamResiduals& team) {
+  const int d = view_.dim;
+  const Index b = d + 1, n_own = static_cast<Index>(view_.own_poses.size());
+  auto block = [&](Index k) { return k < n_own ? X_a.middleCols(k * b, b) : Xhat.middleCols((k - n_own) * b, b); };
+  std::vector<double> r2(owned_candidates_.size());
+  double max_r2 = 0.0;
+  for (std::size_t k = 0; k < owned_candidates_.size(); ++k) {
+    const RelativeMeasurement& m = Edge(owned_candidates_[k]);
+    const auto Xi = block(LocalBlock(m.i));
+    const auto Xj = block(LocalBlock(m.j));
+    const Matrix dR = Xj.leftCols(d) - Xi.leftCols(d) * m.R;
+    const Vector dt = Xj.col(d) - Xi.col(d) - Xi.leftCols(d) * m.t;
+    r2[k] = m.kappa * dR.squaredNorm() + m.tau * dt.squaredNorm();
+    max_r2 = std::max(max_r2, r2[k]);
+  }
+  if (stage_ == 0) {
+    plain_max_r2_ = max_r2;
+    if (max_r2 <= threshold_sq_) {
+      settled_ = true;  // every residual in the quadratic part of TLS: weights stay 1
+      stage_updates_ = 0;
+      return true;
+    }
+    if (!team.all_reported) return false;  // mu0 is the team's: wait (optimising) for the peers' maxima
+    mu_ = InitialMu(std::max(max_r2, team.max_r2), threshold_sq_);
+  } else {
+    std::vector<double> used;
+    for (std::size_t e : owned_candidates_) used.push_back(weights_[e]);
+    if (WeightsAreBinary(used, options_.weight_tolerance) || stage_ >= options_.max_stages) {
+      settled_ = true;
+      stage_updates_ = 0;
+      return true;
+    }
+    mu_ *= options_.mu_factor;
+  }
+  stage_updates_ = 0;
+  ++stage_;
+  for (std::size_t k = 0; k < owned_candidates_.size(); ++k) {
+    double& w = weights_[owned_candidates_[k]];
+    const double next = TlsWeight(r2[k], threshold_sq_, mu_);
+    if (next != w) changed_ = true;
+    w = next;
+  }
+  return true;
+}
+
+void RobustWeights::FillMessage(std::vector<EdgeWeight>* out) const {
+  out->clear();
+  const std::size_t np = view_.private_edges.size();
+  for (std::size_t e = np; e < weights_.size(); ++e)
+    if (owner_[e] == view_.robot && candidate_[e]) out->push_back({Edge(e).i, Edge(e).j, weights_[e]});
+}
+
+bool RobustWeights::OnWeights(int sender, const std::vector<EdgeWeight>& entries) {
+  if (!options_.enabled || entries.empty()) return true;
+  const auto& own = view_.own_poses;
+  auto is_own = [&](std::uint64_t p) { return std::binary_search(own.begin(), own.end(), static_cast<std::size_t>(p)); };
+  std::map<std::pair<std::uint64_t, std::uint64_t>, int> occurrence;
+  std::vector<std::pair<std::size_t, double>> updates;
+  for (const EdgeWeight& w : entries) {
+    if (!is_own(w.i) && !is_own(w.j)) continue;  // an edge between the sender and another robot
+    if (!(w.weight >= 0.0 && w.weight <= 1.0)) return false;
+    const auto it = shared_by_pair_.find({w.i, w.j});
+    const std::size_t nth = static_cast<std::size_t>(occurrence[{w.i, w.j}]++);
+    if (it == shared_by_pair_.end() || nth >= it->second.size()) return false;  // no such edge with this robot
+    const std::size_t e = it->second[nth];
+    if (owner_[e] != sender || sender == view_.robot || !candidate_[e]) return false;  // not the sender's to set
+    updates.emplace_back(e, w.weight);
+  }
+  for (const auto& [e, w] : updates) {
+    if (weights_[e] != w) changed_ = true;
+    weights_[e] = w;
+  }
+  return true;
+}
+
+std::size_t RobustWeights::rejected_owned() const {
+  std::size_t n = 0;
+  for (std::size_t e : owned_candidates_) n += weights_[e] < 0.5 ? 1 : 0;
+  return n;
+}
+
+}  // namespace asapp

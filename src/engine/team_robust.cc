@@ -1,0 +1,81 @@
+// The end of a robust in-process run: each edge's weight from its owner, and the final metrics
+// of the weighted problem (see engine/team.h, agent/robust_weights.h).
+#include <algorithm>
+#include <map>
+#include <utility>
+
+#include "asapp/graph/odometry.h"
+#include "asapp/solver/tls_weights.h"
+#include "engine/agent_setup.h"
+#include "engine/team.h"
+
+namespace asapp {
+
+std::size_t RobustCandidates(const PoseGraph& graph, bool robust_odometry) {
+  if (robust_odometry) return graph.num_measurements();
+  std::size_t n = 0;
+  for (bool odometry : OdometryMask(graph)) n += odometry ? 0 : 1;
+  return n;
+}
+
+void Team::FinishRobust(const Matrix& X, SolveResult* result) const {
+  RobustReport& r = result->robust;
+  r = RobustReport{};
+  r.method = "gnc-tls";
+  const Measurements& ms = graph_.measurements();
+  // Robot a's view lists its private, then its shared edges, each in graph order; the n-th edge
+  // of the graph between (i, j) that robot a sees is the n-th such edge of its view.
+  std::vector<std::map<std::pair<std::size_t, std::size_t>, std::vector<std::size_t>>> slots(agents_.size());
+  for (std::size_t a = 0; a < agents_.size(); ++a) {
+    const RobotView& v = views_[a];
+    std::size_t e = 0;
+    for (const Measurements* list : {&v.private_edges, &v.shared_edges})
+      for (const RelativeMeasurement& m : *list) slots[a][{m.i, m.j}].push_back(e++);
+  }
+  std::vector<std::map<std::pair<std::size_t, std::size_t>, std::size_t>> used(agents_.size());
+  r.settled = true;
+  for (const auto& agent : agents_) {
+    r.stages = std::max(r.stages, agent->robust().stage());
+    r.settled = r.settled && agent->robust().settled();
+    r.refactorizations += agent->telemetry().robust_refactorizations;
+    r.refactorize_seconds += agent->telemetry().robust_refactorize_seconds;
+  }
+  r.threshold_sq = agents_.front()->robust().threshold_sq();
+  Measurements weighted = ms;
+  for (std::size_t e = 0; e < ms.size(); ++e) {
+    const int owner = std::min(partition_.robot_of_pose[ms[e].i], partition_.robot_of_pose[ms[e].j]);
+    const auto k = static_cast<std::size_t>(owner);
+    const std::pair<std::size_t, std::size_t> key{ms[e].i, ms[e].j};
+    const std::size_t local = slots[k].at(key).at(used[k][key]++);
+    const double w = agents_[k]->robust().weights()[local];
+    r.weights.push_back(w);
+    r.owners.push_back(owner);
+    r.inliers.push_back(w >= 0.5);
+    r.edges_rejected += w >= 0.5 ? 0 : 1;
+    const double floored = std::max(w, options_.robust.weight_floor);
+    weighted[e].kappa *= floored;
+    weighted[e].tau *= floored;
+  }
+  // The owner rule's invariant: the other end of every shared edge uses the owner's weight.
+  for (std::size_t a = 0; a < agents_.size(); ++a) {
+    const RobotView& v = views_[a];
+    const RobustWeights& w = agents_[a]->robust();
+    for (std::size_t k = 0; k < v.shared_edges.size(); ++k) {
+      const std::size_t local = v.private_edges.size() + k;
+      if (w.owners()[local] == static_cast<int>(a)) continue;
+      const RelativeMeasurement& m = v.shared_edges[k];
+      const auto owner = static_cast<std::size_t>(w.owners()[local]);
+      const std::pair<std::size_t, std::size_t> key{m.i, m.j};
+      // The n-th (i, j) edge of robot a's shared list is the n-th of the owner's lists too.
+      std::size_t nth = 0;
+      for (std::size_t q = 0; q < k; ++q) nth += v.shared_edges[q].i == m.i && v.shared_edges[q].j == m.j ? 1 : 0;
+      const std::size_t at_owner = slots[owner].at(key).at(nth);
+      if (agents_[owner]->robust().weights()[at_owner] != w.weights()[local]) ++r.shared_weight_mismatches;
+    }
+  }
+  const PoseGraph weighted_graph(graph_.dim(), graph_.ids(), weighted);
+  FinishResult(weighted_graph, partition_, LiftedProblem(weighted_graph), X, result);
+  r.residuals_sq = EdgeResidualsSq(ms, result->poses);
+}
+
+}  // namespace asapp
