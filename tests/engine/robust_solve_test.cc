@@ -35,14 +35,6 @@ std::set<std::size_t> Rejected(const SolveResult& r) {
   return out;
 }
 
-PoseGraph WithoutEdges(const PoseGraph& g, const std::vector<std::size_t>& drop) {
-  const std::set<std::size_t> out(drop.begin(), drop.end());
-  Measurements ms;
-  for (std::size_t e = 0; e < g.num_measurements(); ++e)
-    if (out.count(e) == 0) ms.push_back(g.measurements()[e]);
-  return PoseGraph(g.dim(), g.ids(), ms);
-}
-
 void ExpectReportConsistent(const PoseGraph& g, const SolveResult& r) {
   ASSERT_EQ(r.robust.method, "gnc-tls");
   ASSERT_EQ(r.robust.weights.size(), g.num_measurements());
@@ -70,7 +62,7 @@ TEST(RobustSolve, SimRejectsExactlyThePlantedOutliersAndReachesTheInlierOptimum)
   EXPECT_EQ(Rejected(r), planted);
   EXPECT_GT(r.robust.stages, 0);
   EXPECT_GT(r.robust.refactorizations, 0u);
-  const CertifySummary inliers = SolveCertified(WithoutEdges(corrupted.graph, corrupted.planted), CertifyOptions{});
+  const CertifySummary inliers = SolveCertified(testing::WithoutEdges(corrupted.graph, corrupted.planted), CertifyOptions{});
   ASSERT_TRUE(inliers.certified);
   EXPECT_NEAR(r.lifted_cost, inliers.f_star, kInlierOptimumRel * inliers.f_star);
 }

@@ -32,15 +32,6 @@ double MaxPoseDifference(const Poses& a, const Poses& b) {
   return m;
 }
 
-// The graph without the edges in `drop`.
-PoseGraph WithoutEdges(const PoseGraph& g, const std::vector<std::size_t>& drop) {
-  const std::set<std::size_t> out(drop.begin(), drop.end());
-  Measurements ms;
-  for (std::size_t e = 0; e < g.num_measurements(); ++e)
-    if (out.count(e) == 0) ms.push_back(g.measurements()[e]);
-  return PoseGraph(g.dim(), g.ids(), ms);
-}
-
 std::vector<std::size_t> Rejected(const GncResult& r) {
   std::vector<std::size_t> e;
   for (std::size_t k = 0; k < r.inliers.size(); ++k)
@@ -104,7 +95,7 @@ void ExpectPlantedOutliersRecovered(const PoseGraph& clean, double fraction, std
   for (std::size_t e = 0; e < r.weights.size(); ++e)
     EXPECT_TRUE(r.weights[e] <= 1e-4 || r.weights[e] >= 1.0 - 1e-4) << e << ": " << r.weights[e];
   // The result is the certified optimum of the graph without the planted edges ...
-  const PoseGraph inliers = WithoutEdges(corrupted.graph, corrupted.planted);
+  const PoseGraph inliers = testing::WithoutEdges(corrupted.graph, corrupted.planted);
   const CertifySummary reference = SolveCertified(inliers, CertifyOptions{});
   ASSERT_TRUE(reference.certified);
   EXPECT_LT(MaxPoseDifference(r.poses, reference.poses), kSamePoses);
@@ -155,7 +146,7 @@ TEST(Gnc, OdometryIsTrustedUnlessRobustOdometry) {
   EXPECT_TRUE(r.converged);
   EXPECT_FALSE(r.trusted[bad]);
   EXPECT_EQ(Rejected(r), std::vector<std::size_t>{bad});
-  const CertifySummary reference = SolveCertified(WithoutEdges(corrupted, {bad}), CertifyOptions{});
+  const CertifySummary reference = SolveCertified(testing::WithoutEdges(corrupted, {bad}), CertifyOptions{});
   EXPECT_LT(MaxPoseDifference(r.poses, reference.poses), kSamePoses);
 }
 

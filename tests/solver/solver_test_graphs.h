@@ -4,6 +4,7 @@
 #ifndef ASAPP_TESTS_SOLVER_SOLVER_TEST_GRAPHS_H_
 #define ASAPP_TESTS_SOLVER_SOLVER_TEST_GRAPHS_H_
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <numeric>
@@ -16,6 +17,14 @@
 #include "asapp/solver/chordal_initialization.h"
 
 namespace asapp::testing {
+
+/// The graph without the edges in `drop` (indices into its measurements).
+inline PoseGraph WithoutEdges(const PoseGraph& g, const std::vector<std::size_t>& drop) {
+  Measurements ms;
+  for (std::size_t e = 0; e < g.num_measurements(); ++e)
+    if (std::find(drop.begin(), drop.end(), e) == drop.end()) ms.push_back(g.measurements()[e]);
+  return PoseGraph(g.dim(), g.ids(), ms);
+}
 
 /// A PoseGraph over ids 0..n-1 holding `ms`.
 inline PoseGraph GraphOf(int d, std::size_t n, Measurements ms) {
