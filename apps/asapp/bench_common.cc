@@ -1,11 +1,15 @@
 #include "bench_common.h"
 
+#include <fcntl.h>
+#include <sys/resource.h>
 #include <sys/utsname.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
+#include <csignal>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -252,6 +256,61 @@ std::string ResolveDatasetsDir(const std::string& flag) {
     throw InvalidInput("benchmark graph directory '" + dir + "' (" + (flag.empty() ? "ASAPP_DATASETS" : "--datasets") +
                        ") is not a directory");
   return dir;
+}
+
+int ChildOutcome::ExitCode() const { return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status); }
+
+ChildOutcome RunChildProcess(const std::vector<std::string>& args, const std::string& log, double kill_after_s) {
+  using Clock = std::chrono::steady_clock;
+  const auto start = Clock::now();
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error("fork failed");
+  if (pid == 0) {
+    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      dup2(fd, STDOUT_FILENO);
+      dup2(fd, STDERR_FILENO);
+      close(fd);
+    }
+    std::vector<std::string> copy = args;
+    std::vector<char*> argv;
+    for (std::string& a : copy) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  ChildOutcome out;
+  struct rusage usage {};
+  const auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - start).count(); };
+  // Without a deadline one blocking wait; with one, poll every 20 ms and kill the child at it.
+  const int flags = std::isfinite(kill_after_s) ? WNOHANG : 0;
+  for (;;) {
+    const pid_t done = wait4(pid, &out.status, flags, &usage);
+    if (done == pid) break;
+    if (done < 0 && errno != EINTR) throw std::runtime_error("wait4 failed");
+    if (done == 0 && !out.killed && elapsed() >= kill_after_s) {
+      kill(pid, SIGKILL);
+      out.killed = true;
+    }
+    if (done == 0) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  out.wall_s = elapsed();
+  out.rss_mb = static_cast<double>(usage.ru_maxrss) / 1024.0;  // Linux: kilobytes
+  return out;
+}
+
+std::string SelfExecutable() {
+  std::error_code ec;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) throw std::runtime_error("cannot find the asapp executable (/proc/self/exe): " + ec.message());
+  return self.string();
+}
+
+std::string ReadTextFile(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
 }
 
 std::string MachineDescription() {

@@ -3,6 +3,7 @@
 #ifndef ASAPP_APPS_BENCH_COMMON_H_
 #define ASAPP_APPS_BENCH_COMMON_H_
 
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -83,6 +84,27 @@ std::string RunPlotScript(const std::vector<std::string>& args);
 /// The benchmark graph directory: `flag` if set, else $ASAPP_DATASETS. Throws InvalidInput naming
 /// ASAPP_DATASETS when neither gives an existing directory.
 std::string ResolveDatasetsDir(const std::string& flag);
+
+/// How a child process of a bench ended (RunChildProcess).
+struct ChildOutcome {
+  int status = 0;        ///< The wait status (sys/wait.h macros).
+  bool killed = false;   ///< Killed by the harness at its deadline (SIGKILL).
+  double wall_s = 0.0;   ///< Wall-clock seconds from fork to exit.
+  double rss_mb = 0.0;   ///< The child's peak resident set (wait4 ru_maxrss), MB.
+  /// The exit code, or 128 + signal when a signal ended it.
+  int ExitCode() const;
+};
+
+/// Runs `args` (args[0] the executable, no shell) with stdout and stderr to the file `log`. A child
+/// still running after `kill_after_s` seconds is killed with SIGKILL (`killed` set).
+ChildOutcome RunChildProcess(const std::vector<std::string>& args, const std::string& log,
+                             double kill_after_s = std::numeric_limits<double>::infinity());
+
+/// Path of the running executable (/proc/self/exe), to start child runs of the same asapp.
+std::string SelfExecutable();
+
+/// The whole file at `path`; "" when it cannot be read.
+std::string ReadTextFile(const std::string& path);
 
 /// CPU model, cores, OS and compiler, one line.
 std::string MachineDescription();

@@ -2,15 +2,11 @@
 // Every run is a child `asapp solve` process with the solve defaults, so that its peak resident
 // memory is its own (wait4); the metrics come from the child's summary.json and trace.csv
 // (docs/INTERFACES.md "Outputs of solve").
-#include <sys/resource.h>
 #include <sys/wait.h>
-#include <fcntl.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <array>
-#include <cerrno>
-#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -201,57 +197,13 @@ std::vector<ScaleJob> MakePlan(const ScaleOptions& o, const std::vector<GraphInf
   return plan;
 }
 
-std::string SelfExecutable() {
-  std::error_code ec;
-  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) throw std::runtime_error("cannot find the asapp executable (/proc/self/exe): " + ec.message());
-  return self.string();
-}
-
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-/// Runs `args` (args[0] the executable) with stdout and stderr to `log`; returns the wait status,
-/// the child's peak RSS in MB and its wall seconds.
-int RunChild(const std::vector<std::string>& args, const std::string& log, double* rss_mb, double* wall_s) {
-  const auto start = std::chrono::steady_clock::now();
-  const pid_t pid = fork();
-  if (pid < 0) throw std::runtime_error("fork failed");
-  if (pid == 0) {
-    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd >= 0) {
-      dup2(fd, STDOUT_FILENO);
-      dup2(fd, STDERR_FILENO);
-      close(fd);
-    }
-    std::vector<std::string> copy = args;
-    std::vector<char*> argv;
-    for (std::string& a : copy) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  int status = 0;
-  struct rusage usage {};
-  while (wait4(pid, &status, 0, &usage) < 0) {
-    if (errno != EINTR) throw std::runtime_error("wait4 failed");
-  }
-  *wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  *rss_mb = static_cast<double>(usage.ru_maxrss) / 1024.0;  // Linux: kilobytes
-  return status;
-}
-
 double JsonDouble(const nlohmann::json& j, const char* key) {
   return j.contains(key) && j[key].is_number() ? j[key].get<double>() : kNaN;
 }
 
 /// Fills `r` from DIR/summary.json and DIR/trace.csv of a finished solve.
 void ReadRunOutputs(const std::string& dir, RunRecord& r) {
-  const nlohmann::json s = nlohmann::json::parse(ReadText(dir + "/summary.json"));
+  const nlohmann::json s = nlohmann::json::parse(ReadTextFile(dir + "/summary.json"));
   r.termination = s.value("termination", std::string("unknown"));
   r.final_gradnorm = JsonDouble(s, "gradnorm");
   r.updates = JsonDouble(s, "total_updates");
@@ -304,8 +256,11 @@ RunRecord RunOne(const ScaleOptions& o, const ScaleJob& job, const std::string& 
     args.push_back("--f-star");
     args.push_back(Fmt(*job.graph->f_star, "%.17g"));
   }
-  const int status = RunChild(args, tmp + "/solve.log", &r.rss_mb, &r.wall_s);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  const ChildOutcome child = RunChildProcess(args, tmp + "/solve.log");
+  const int status = child.status;
+  r.rss_mb = child.rss_mb;
+  r.wall_s = child.wall_s;
+  r.exit_code = child.ExitCode();
   if (fs::exists(dir + "/summary.json")) {
     try {
       ReadRunOutputs(dir, r);
@@ -315,7 +270,7 @@ RunRecord RunOne(const ScaleOptions& o, const ScaleJob& job, const std::string& 
   } else {
     r.termination = WIFEXITED(status) ? "exit " + std::to_string(r.exit_code) : "signal " + std::to_string(WTERMSIG(status));
   }
-  if (r.exit_code != 0 && r.error.empty()) r.error = Trim(ReadText(tmp + "/solve.log"));
+  if (r.exit_code != 0 && r.error.empty()) r.error = Trim(ReadTextFile(tmp + "/solve.log"));
   fs::remove_all(dir);
   return r;
 }
