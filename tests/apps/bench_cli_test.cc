@@ -18,26 +18,9 @@
 namespace asapp {
 namespace {
 
+using testing::ReadCsv;
 using testing::RunCli;
 using testing::TempDir;
-
-/// Rows of a CSV as column -> value maps; fails when a row's width differs from the header's.
-std::vector<std::map<std::string, std::string>> ReadCsv(const std::string& path) {
-  std::ifstream in(path);
-  EXPECT_TRUE(in.good()) << path;
-  std::string line;
-  std::getline(in, line);
-  const std::vector<std::string> header = testing::SplitCsvLine(line);
-  std::vector<std::map<std::string, std::string>> rows;
-  while (std::getline(in, line)) {
-    const std::vector<std::string> f = testing::SplitCsvLine(line);
-    EXPECT_EQ(f.size(), header.size()) << path << ": " << line;
-    std::map<std::string, std::string> row;
-    for (std::size_t k = 0; k < header.size() && k < f.size(); ++k) row[header[k]] = f[k];
-    rows.push_back(row);
-  }
-  return rows;
-}
 
 void ExpectFinite(const std::map<std::string, std::string>& row, const std::vector<std::string>& columns,
                   const std::string& what) {
@@ -47,18 +30,6 @@ void ExpectFinite(const std::map<std::string, std::string>& row, const std::vect
     const double v = std::strtod(row.at(c).c_str(), &end);
     EXPECT_TRUE(!row.at(c).empty() && *end == '\0' && std::isfinite(v)) << what << ": " << c << " = '" << row.at(c) << "'";
   }
-}
-
-/// scripts/plot_bench.py check: every series' colour has pixels inside the axes.
-void ExpectPngSeries(const std::string& png) {
-  ASSERT_TRUE(std::filesystem::exists(png)) << png;
-  const std::string cmd = "/usr/bin/python3 " + std::string(ASAPP_SOURCE_DIR) + "/scripts/plot_bench.py check '" + png + "' > '" +
-                          png + ".check' 2>&1";
-  const int status = std::system(cmd.c_str());
-  std::ifstream log(png + ".check");
-  std::stringstream text;
-  text << log.rdbuf();
-  EXPECT_EQ(status, 0) << png << ":\n" << text.str();
 }
 
 const std::vector<std::string> kTraceColumns = {"time_s", "updates", "lifted_cost", "gradnorm", "lifted_gap"};
@@ -88,8 +59,8 @@ TEST(BenchCli, Fig2QuickWritesTablesAndPlots) {
   }
   for (const char* n : {"asapp", "asapp-precond", "rtr-1Hz", "rtr-10Hz", "rtr-100Hz", "jacobi", "rbcd"})
     EXPECT_TRUE(names.count(n)) << n;
-  ExpectPngSeries(out + "/fig2.png");
-  ExpectPngSeries(out + "/fig2_map.png");
+  testing::ExpectPlotSeries(out + "/fig2.png");
+  testing::ExpectPlotSeries(out + "/fig2_map.png");
 }
 
 TEST(BenchCli, Fig3QuickSweepsCommPeriods) {
@@ -97,7 +68,7 @@ TEST(BenchCli, Fig3QuickSweepsCommPeriods) {
   const auto r = RunCli({"bench", "fig3", "--quick", "--out", out});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   CheckTraces(out + "/traces.csv", 4);  // two comm-periods, jacobi, rbcd
-  ExpectPngSeries(out + "/fig3.png");
+  testing::ExpectPlotSeries(out + "/fig3.png");
 }
 
 TEST(BenchCli, Table1QuickOnCsail) {
@@ -119,8 +90,8 @@ TEST(BenchCli, Table1QuickOnCsail) {
     EXPECT_LT(std::stod(row.at("lifted_gap")), std::stod(row.at("initial_gap"))) << row.at("setting");
   }
   CheckTraces(out + "/csail_traces.csv", 4);  // paper (spanning tree), best (chordal), jacobi, rbcd
-  ExpectPngSeries(out + "/csail.png");
-  ExpectPngSeries(out + "/csail_map.png");
+  testing::ExpectPlotSeries(out + "/csail.png");
+  testing::ExpectPlotSeries(out + "/csail_map.png");
 }
 
 TEST(BenchCli, Table1WithoutDatasetsNamesTheVariable) {

@@ -132,6 +132,34 @@ std::string ReadText(const std::string& path) {
   return ss.str();
 }
 
+std::vector<std::map<std::string, std::string>> ReadCsv(const std::string& path) {
+  std::ifstream in(path);
+  EXPECT_TRUE(in.good()) << path;
+  std::string line;
+  std::getline(in, line);
+  const std::vector<std::string> header = SplitCsvLine(line);
+  std::vector<std::map<std::string, std::string>> rows;
+  while (std::getline(in, line)) {
+    const std::vector<std::string> f = SplitCsvLine(line);
+    EXPECT_EQ(f.size(), header.size()) << path << ": " << line;
+    std::map<std::string, std::string> row;
+    for (std::size_t k = 0; k < header.size() && k < f.size(); ++k) row[header[k]] = f[k];
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+void ExpectPlotSeries(const std::string& png, const std::vector<std::string>& series) {
+  ASSERT_TRUE(fs::exists(png)) << png;
+  const std::string cmd = "/usr/bin/python3 " + std::string(ASAPP_SOURCE_DIR) + "/scripts/plot_bench.py check '" + png +
+                          "' > '" + png + ".check' 2>&1";
+  const int status = std::system(cmd.c_str());
+  const std::string log = ReadText(png + ".check");
+  EXPECT_EQ(status, 0) << png << ":\n" << log;
+  const std::string meta = ReadText(png + ".json");
+  for (const std::string& name : series) EXPECT_NE(meta.find('"' + name + '"'), std::string::npos) << png << ": no series " << name;
+}
+
 std::vector<std::string> Lines(const std::string& text) {
   std::vector<std::string> lines;
   std::istringstream in(text);

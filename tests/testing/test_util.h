@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -54,11 +55,20 @@ struct CommandResult {
 /// Runs the asapp CLI with `args` (each one argument, no shell quoting needed).
 CommandResult RunCli(const std::vector<std::string>& args);
 
-/// Writes `contents` to a file in `dir` and returns its path.
 /// The comma-separated fields of one CSV line (a trailing comma gives a last empty field).
 std::vector<std::string> SplitCsvLine(const std::string& line);
 
+/// Writes `contents` to a file in `dir` and returns its path.
 std::string WriteFile(const std::string& dir, const std::string& name, const std::string& contents);
+
+/// The rows of a CSV file with a header line, each as column -> value; EXPECTs that the file can
+/// be read and that every row is as wide as the header.
+std::vector<std::map<std::string, std::string>> ReadCsv(const std::string& path);
+
+/// EXPECTs that `png` exists and that `scripts/plot_bench.py check` (run by /usr/bin/python3,
+/// which must have matplotlib) finds pixels of every series' colour inside its axes, and that
+/// every name in `series` is one of the plot's series.
+void ExpectPlotSeries(const std::string& png, const std::vector<std::string>& series = {});
 
 /// The whole file at `path` ("" when it cannot be read).
 std::string ReadText(const std::string& path);
