@@ -2,6 +2,8 @@ add_executable(asapp_cli
   asapp/main.cc
   asapp/bench_common.cc
   asapp/bench_fig2.cc
+  asapp/bench_outliers.cc
+  asapp/bench_outliers_report.cc
   asapp/bench_scale.cc
   asapp/bench_table1.cc
   asapp/certify_command.cc

@@ -14,6 +14,8 @@ void RegisterBenchFigureCommands(CLI::App& bench, CommandBody& body);
 void RegisterBenchTableCommand(CLI::App& bench, CommandBody& body);
 /// `asapp bench scale` (bench_scale.cc).
 void RegisterBenchScaleCommand(CLI::App& bench, CommandBody& body);
+/// `asapp bench outliers` (bench_outliers.cc).
+void RegisterBenchOutliersCommand(CLI::App& bench, CommandBody& body);
 
 }  // namespace asapp::cli
 

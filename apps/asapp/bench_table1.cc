@@ -294,7 +294,7 @@ void RegisterBenchTableCommand(CLI::App& bench, CommandBody& body) {
 }
 
 void RegisterBenchCommand(CLI::App& app, const GlobalOptions& /*global*/, CommandBody& body) {
-  CLI::App* bench = app.add_subcommand("bench", "Reproduce the paper's experiments (fig2, fig3, table1) and measure scaling (scale)");
+  CLI::App* bench = app.add_subcommand("bench", "Reproduce the paper's experiments (fig2, fig3, table1), measure scaling (scale) and outlier rejection (outliers)");
   bench->require_subcommand(1);
   bench->footer(
       "Examples:\n"
@@ -302,10 +302,12 @@ void RegisterBenchCommand(CLI::App& app, const GlobalOptions& /*global*/, Comman
       "  asapp bench fig3 --out results/fig3\n"
       "  asapp bench table1 --datasets $ASAPP_DATASETS --out results/table1\n"
       "  asapp bench scale --datasets $ASAPP_DATASETS --graphs CSAIL --robots 3,5 --runs 1 --out results/scale\n"
+      "  asapp bench outliers --datasets $ASAPP_DATASETS --graphs CSAIL --seeds 1 --out results/outliers\n"
       "scripts/make-results regenerates docs/RESULTS.md from fig2, fig3 and table1.");
   RegisterBenchFigureCommands(*bench, body);
   RegisterBenchTableCommand(*bench, body);
   RegisterBenchScaleCommand(*bench, body);
+  RegisterBenchOutliersCommand(*bench, body);
 }
 
 }  // namespace asapp::cli

@@ -35,7 +35,7 @@ void RegisterCertifyCommand(CLI::App& app, const GlobalOptions& global, CommandB
 void RegisterSolveCommand(CLI::App& app, const GlobalOptions& global, CommandBody& body);
 /// Registers `asapp simulate` (the simulated multi-robot scenario), like RegisterEvalCommand.
 void RegisterSimulateCommand(CLI::App& app, const GlobalOptions& global, CommandBody& body);
-/// Registers `asapp bench fig2|fig3|table1|scale` (the paper's experiments, scaling), like RegisterEvalCommand.
+/// Registers `asapp bench fig2|fig3|table1|scale|outliers` (the paper's experiments, scaling, outliers), like RegisterEvalCommand.
 void RegisterBenchCommand(CLI::App& app, const GlobalOptions& global, CommandBody& body);
 
 /// Prints a JSON object (pretty, 2 spaces) or `key: value` lines to stdout.
