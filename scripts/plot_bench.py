@@ -16,6 +16,11 @@ Run with Debian's interpreter, /usr/bin/python3, which has python3-matplotlib an
       SUMMARY.csv: scale_summary.csv of `asapp bench scale` (graph,poses,transport,robots and the
       metric column; empty = not reached). Left: the metric against poses, one line per transport and
       team size; right: against robots, one line per graph (threads solid, sim dashed). Log axes.
+  plot_bench.py outliers SUMMARY.csv --out outliers.png [--title T]
+      SUMMARY.csv: outliers_summary.csv of `asapp bench outliers` (graph,fraction,method,
+      translation_rmse_m,recall; medians over seeds, empty = no value). One row of panels per graph:
+      left the translation RMSE against the planted share p (symlog y, so 0 shows), right the recall
+      of the planted edges against p; one line per method, the same colour in every row.
   plot_bench.py check fig.png
       Reads fig.png.json (written next to every PNG: series -> colour, axes boxes in pixels) and
       exits 1 unless every series' colour has pixels inside the axes (legends are outside them).
@@ -30,6 +35,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.lines  # noqa: E402
 import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -198,6 +204,53 @@ def scale(args):
     save(fig, axes, series, args.out)
 
 
+def outliers(args):
+    rows = read_csv(args.summary)
+    graphs, methods = [], []
+    for r in rows:
+        if r["graph"] not in graphs:
+            graphs.append(r["graph"])
+        if r["method"] not in methods:
+            methods.append(r["method"])
+    colour_of = {m: PALETTE[k % len(PALETTE)] for k, m in enumerate(methods)}
+    fig, grid = plt.subplots(len(graphs), 2, figsize=(11.0, 3.4 * len(graphs) + 0.8), squeeze=False, dpi=DPI)
+    series = {}
+    for row_axes, g in zip(grid, graphs):
+        for ax, metric in zip(row_axes, ("translation_rmse_m", "recall")):
+            for m in methods:
+                pts = sorted((100.0 * number(r["fraction"]), number(r.get(metric))) for r in rows
+                             if r["graph"] == g and r["method"] == m)
+                pts = [(x, y) for x, y in pts if math.isfinite(y)]
+                if not pts:
+                    continue
+                series[m] = colour_of[m]
+                ax.plot([x for x, _ in pts], [y for _, y in pts], color=colour_of[m], marker="o", markersize=7,
+                        linewidth=2.0, label=m)
+            ax.set_xlabel("planted outliers p [% of loop closures]")
+            ax.grid(True, which="both", alpha=0.3)
+        xs = [100.0 * number(r["fraction"]) for r in rows if r["graph"] == g]
+        pad = max(2.0, 0.04 * (max(xs) - min(xs)))
+        for ax in row_axes:
+            ax.set_xlim(min(xs) - pad, max(xs) + pad)
+        values = [number(r["translation_rmse_m"]) for r in rows if r["graph"] == g]
+        top = max([v for v in values if math.isfinite(v) and v > 0] or [1.0])
+        linthresh = max(top * 1e-3, 1e-12)
+        row_axes[0].set_yscale("symlog", linthresh=linthresh)
+        row_axes[0].set_ylim(bottom=-0.3 * linthresh, top=top * 2.0)  # room for points at 0
+        row_axes[0].set_ylabel("translation RMSE [input units]")
+        row_axes[0].set_title(g + ": trajectory vs. outlier-free optimum", fontsize=10)
+        row_axes[1].set_ylim(-0.03, 1.05)
+        row_axes[1].set_ylabel("recall of planted edges")
+        row_axes[1].set_title(g + ": planted edges rejected", fontsize=10)
+    handles = [matplotlib.lines.Line2D([], [], color=colour_of[m], marker="o", linewidth=2.0) for m in methods]
+    labels = [m if m in series else m + " (no data)" for m in methods]
+    fig.legend(handles, labels, loc="lower center", ncol=max(len(methods), 1), frameon=False)
+    if args.title:
+        fig.suptitle(args.title)
+    fig.tight_layout(rect=(0, 0.5 / (3.4 * len(graphs) + 0.8), 1, 0.97 if args.title else 1))
+    save(fig, [ax for row_axes in grid for ax in row_axes], series, args.out)
+
+
 def check(args):
     with open(args.png + ".json") as f:
         meta = json.load(f)
@@ -233,6 +286,10 @@ def main():
     s.add_argument("--out", required=True)
     s.add_argument("--metric", default="time_1e-2_s")
     s.add_argument("--title", default="")
+    o = sub.add_parser("outliers")
+    o.add_argument("summary")
+    o.add_argument("--out", required=True)
+    o.add_argument("--title", default="")
     k = sub.add_parser("check")
     k.add_argument("png")
     k.add_argument("--min-pixels", type=int, default=20)
@@ -243,6 +300,8 @@ def main():
         map_plot(args)
     elif args.command == "scale":
         scale(args)
+    elif args.command == "outliers":
+        outliers(args)
     else:
         return check(args)
     return 0
