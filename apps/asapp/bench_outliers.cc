@@ -283,6 +283,8 @@ OutlierRunRow RunMethod(const OutlierBenchOptions& o, const Trial& t, const std:
       row.status = "failed";
       row.error = std::string("unreadable outputs: ") + e.what();
     }
+    if (row.status == "ok" && (row.termination == "time_limit" || row.gnc_termination == "time_limit"))
+      row.status = "time_limit";  // stopped itself at --time-limit: scored, but not finished
   }
   if (!o.keep_runs) {
     fs::remove_all(dir);
@@ -387,7 +389,8 @@ void RegisterBenchOutliersCommand(CLI::App& bench, CommandBody& body) {
       "(after a rigid alignment, as `asapp eval`) and the inlier gap are against the certified solution\n"
       "of the corrupted graph without its planted edges (computed here once per graph x p x seed):\n"
       "inlier gap = (cost of the non-planted edges at the method's solution - f*) / f*.\n"
-      "Every run gets --time-limit and is killed at time-limit + grace (status timeout).\n"
+      "Every run gets --time-limit (status time_limit when it stops itself there) and is killed at\n"
+      "time-limit + grace (status timeout).\n"
       "Writes DIR/outliers.csv (one row per graph x p x seed x method), outliers_summary.csv (medians\n"
       "over seeds), outliers.md and outliers.png (translation RMSE and recall against p).\n"
       "The full default set takes many hours; restrict it for a first look.\n\n"

@@ -38,7 +38,7 @@ struct OutlierRunRow {
   double fraction = 0.0;
   int seed = 0;
   std::string method;
-  std::string status;           ///< ok, timeout, failed, unsupported, plant_failed
+  std::string status;           ///< ok, time_limit, timeout, failed, unsupported, plant_failed
   int exit_code = -1;           ///< the child's (-1: no child ran)
   std::string termination;      ///< summary.json "termination"
   std::string gnc_termination;  ///< summary.json "gnc_termination", when the method writes it

@@ -107,7 +107,8 @@ std::string SummaryMarkdown(const OutlierBenchOptions& o, const std::vector<Outl
        "method's solution - f*) / f* are against the certified solution of the graph without its planted edges. "
        "Each run is a child asapp with --time-limit "
     << Fmt(o.time_limit, "%g") << ", killed at +" << Fmt(o.grace, "%g")
-    << " s (timeout); unsupported: the child refused the method's flags. Machine: " << MachineDescription() << ".\n";
+    << " s (timeout); time_limit: the run stopped itself at its limit (scored); unsupported: the child refused "
+       "the method's flags. Machine: " << MachineDescription() << ".\n";
   return s.str();
 }
 
