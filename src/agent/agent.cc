@@ -451,7 +451,9 @@ LocalStepResult Agent::Update(double now, std::uint64_t global_updates) {
     ++updates_on_same_values_;
   }
   if (robust_.enabled() && !robust_.settled()) {
+    const int stage_before = robust_.stage();
     robust_.AfterUpdate(fresh_gradnorm(), X_a_, Xhat_, PeerResiduals(now));
+    if (robust_.stage() != stage_before) robust_stage_start_ = now;
     robust_stage_.store(robust_.stage(), std::memory_order_relaxed);
     robust_rejected_.store(static_cast<int>(robust_.rejected_owned()), std::memory_order_relaxed);
     robust_settled_.store(robust_.settled(), std::memory_order_relaxed);
@@ -466,8 +468,12 @@ TeamResiduals Agent::PeerResiduals(double now) const {
     const auto& s = peer_status_[static_cast<std::size_t>(b)];
     const double heard = s ? peer_status_time_[static_cast<std::size_t>(b)] : (start_time_ ? *start_time_ : now);
     if (now - heard > options_.peer_timeout) continue;  // silent peer: left out, as in the termination test
+    // A neighbour's gradnorm counts only from a status it sent after this robot's stage began:
+    // an older one describes the problem before the new weights (measured: with it, a robot now
+    // and then ended a stage on values its neighbours had not settled and rejected inliers).
     const bool neighbour = std::binary_search(view_.neighbours.begin(), view_.neighbours.end(), b);
-    if (neighbour) t.neighbour_gradnorm = std::max(t.neighbour_gradnorm, s ? s->gradnorm : std::numeric_limits<double>::infinity());
+    const bool fresh = s && s->send_time >= robust_stage_start_;
+    if (neighbour) t.neighbour_gradnorm = std::max(t.neighbour_gradnorm, fresh ? s->gradnorm : std::numeric_limits<double>::infinity());
     if (!s || s->gnc_max_r2 < 0.0) {
       t.all_reported = false;
     } else {

@@ -82,13 +82,13 @@ TEST(RobustSolve, ThreadsRejectThePlantedOutliers) {
   const SolveResult r = SolveInProcess(corrupted.graph, RobustOptionsFor(ExecutorKind::kThreads), nullptr);
   ASSERT_EQ(TerminationName(r.termination), "converged") << r.message;
   ExpectReportConsistent(corrupted.graph, r);
-  // Every planted edge is rejected. Threads are not deterministic, and in about one run in eight
-  // on this graph a robot's stage ended on values its neighbours had not settled yet and a cluster
-  // of 7-12 inliers went with the outliers (docs/DESIGN.md "Asynchronous GNC"): precision is
-  // bounded, not exact, until that is fixed.
+  // Every planted edge is rejected. Threads are not deterministic: before a robot's stage rule
+  // counted only neighbour statuses sent after its stage began, about one run in eight here lost a
+  // cluster of 7-12 inliers with the outliers (docs/DESIGN.md "Asynchronous GNC"); since then 40 of
+  // 40 runs were exact. The bound below still catches that failure while tolerating one stray.
   const std::set<std::size_t> rejected = Rejected(r);
   for (std::size_t e : corrupted.planted) EXPECT_EQ(rejected.count(e), 1u) << "planted edge " << e << " kept";
-  EXPECT_LE(rejected.size(), 2 * corrupted.planted.size());
+  EXPECT_LE(rejected.size(), corrupted.planted.size() + 2);
 }
 
 TEST(RobustSolve, ProcessExecutorsRefuseItForNow) {

@@ -226,6 +226,7 @@ class Agent : public MessageHandler {
   LocalRtrStepper rtr_stepper_;     // kTrustRegion
   NeighbourCache cache_;
   RobustWeights robust_;
+  double robust_stage_start_ = -std::numeric_limits<double>::infinity();  // clock at its GNC stage's start
   std::atomic<bool> robust_settled_{true};
   std::atomic<int> robust_stage_{0}, robust_rejected_{0};  // mirrors for other threads
   Poses local_estimate_;   // own poses in the robot's own frame (initialisation)
