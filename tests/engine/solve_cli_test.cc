@@ -70,13 +70,37 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"NegativeCommPeriod", {"--comm-period=-0.1"}, "tiny_2d.g2o", {"--comm-period"}},
         BadCase{"NegativeLatency", {"--latency=-1"}, "tiny_2d.g2o", {"--latency"}},
         BadCase{"ZeroTimeLimit", {"--time-limit", "0"}, "tiny_2d.g2o", {"--time-limit"}},
-        BadCase{"ZeroTracePeriod", {"--trace-period", "0"}, "tiny_2d.g2o", {"--trace-period"}}),
+        BadCase{"ZeroTracePeriod", {"--trace-period", "0"}, "tiny_2d.g2o", {"--trace-period"}},
+        BadCase{"UnknownRobust", {"--robust", "huber"}, "tiny_2d.g2o", {"--robust", "huber"}},
+        BadCase{"GncFlagWithoutRobust", {"--gnc-threshold", "5"}, "tiny_2d.g2o", {"--gnc-threshold", "--robust gnc-tls"}},
+        BadCase{"ZeroGncThreshold", {"--robust", "gnc-tls", "--gnc-threshold", "0"}, "tiny_2d.g2o", {"--gnc-threshold"}},
+        BadCase{"GncMuFactorOne", {"--robust", "gnc-tls", "--gnc-mu-factor", "1"}, "tiny_2d.g2o", {"mu_factor"}},
+        BadCase{"RobustOverLcm", {"--transport", "lcm", "--robot", "0", "--robots", "2", "--lcm-url", "memq://",
+                                  "--robust", "gnc-tls"},
+                "tiny_2d.g2o", {"--robust gnc-tls", "sim and threads"}}),
     [](const ::testing::TestParamInfo<BadCase>& info) { return info.param.name; });
 
 TEST(SolveCli, MissingGraphFileIsBadInput) {
   const testing::CommandResult r = testing::RunCli({"solve", testing::DataPath("no_such_graph.g2o"), "--robots", "2"});
   EXPECT_EQ(r.exit_code, kExitBadInput);
   EXPECT_NE(r.err.find("no_such_graph.g2o"), std::string::npos) << r.err;
+}
+
+TEST(SolveCli, RobustRunWritesEveryEdgesWeight) {
+  const std::string out = testing::TempDir() + "/robust";
+  const testing::CommandResult r = testing::RunCli(
+      {"solve", testing::DataPath("tiny_2d.g2o"), "--robots", "2", "--robust", "gnc-tls", "--time-limit", "20", "--out", out});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::vector<std::string> rows = testing::Lines(testing::ReadText(out + "/outliers.csv"));
+  const std::vector<std::string> edges = testing::Lines(testing::ReadText(testing::DataPath("tiny_2d.g2o")));
+  const auto count = std::count_if(edges.begin(), edges.end(), [](const std::string& l) { return l.rfind("EDGE", 0) == 0; });
+  ASSERT_FALSE(rows.empty());
+  EXPECT_EQ(rows.front(), "i,j,owner,weight,residual_sq,inlier");
+  EXPECT_EQ(static_cast<long>(rows.size()) - 1, count) << "one row per input edge";
+  const std::string summary = testing::ReadText(out + "/summary.json");
+  for (const char* key : {"\"robust\": \"gnc-tls\"", "\"edges_rejected\"", "\"gnc_stages\"", "\"gnc_threshold_sq\"",
+                          "\"gnc_settled\": true", "\"gnc_shared_weight_mismatches\": 0"})
+    EXPECT_NE(summary.find(key), std::string::npos) << key << " missing in " << summary;
 }
 
 TEST(SolveCli, HelpShowsAnExample) {
