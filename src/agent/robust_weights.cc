@@ -55,6 +55,8 @@ RobustWeights::RobustWeights(const RobotView& view, const RobustOptions& options
   const std::size_t m = options.team_candidates > 0 ? options.team_candidates : seen;
   threshold_sq_ = options.threshold_sq > 0.0 ? options.threshold_sq : DefaultTlsThresholdSq(view.dim, options.confidence, m);
   settled_ = !options.enabled || owned_candidates_.empty();
+  // Nothing to reweigh: its plain-stage maximum is known at once (peers wait for it before mu0).
+  if (options.enabled && owned_candidates_.empty()) plain_max_r2_ = 0.0;
 }
 
 const RelativeMeasurement& RobustWeights::Edge(std::size_t e) const {

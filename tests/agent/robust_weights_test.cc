@@ -39,6 +39,30 @@ TEST(RobustWeights, OwnerIsTheLowerRobotAndOdometryIsTrusted) {
   }
 }
 
+TEST(RobustWeights, ARobotWithNothingToReweighReportsAtOnce) {
+  // A chain of odometry only: no candidates anywhere. Its peers wait for every robot's plain-stage
+  // maximum before mu0, so it must be known from the start (a run once waited forever for it).
+  Measurements ms;
+  for (std::size_t k = 0; k + 1 < 6; ++k) {
+    RelativeMeasurement m;
+    m.i = k;
+    m.j = k + 1;
+    m.R = Matrix::Identity(2, 2);
+    m.t = Vector::Zero(2);
+    m.t(0) = 1.0;
+    ms.push_back(m);
+  }
+  const PoseGraph chain(2, {0, 1, 2, 3, 4, 5}, ms);
+  const Partition partition = PartitionContiguous(6, 2);
+  RobustOptions options;
+  options.enabled = true;
+  for (int a = 0; a < 2; ++a) {
+    const RobustWeights w(MakeRobotView(chain, partition, a), options);
+    EXPECT_TRUE(w.settled());
+    EXPECT_EQ(w.plain_max_r2(), 0.0);
+  }
+}
+
 TEST(RobustWeights, TakesOnlyTheOwnersWeightsForItsOwnEdges) {
   Survey s;
   const RobotView v1 = s.View(1);
