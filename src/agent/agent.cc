@@ -300,6 +300,7 @@ void Agent::PublishStatus(Transport& transport, double now) {
   s.done = done();
   s.settled = robust_.settled();
   s.gnc_max_r2 = robust_.plain_max_r2();
+  s.gnc_stage = robust_.stage();
   transport.PublishStatus(s);
   ++telemetry_.messages_sent;
   telemetry_.bytes_sent += s.ByteSize() * static_cast<std::size_t>(std::max(0, num_robots_ - 1));
@@ -474,6 +475,7 @@ TeamResiduals Agent::PeerResiduals(double now) const {
     const bool neighbour = std::binary_search(view_.neighbours.begin(), view_.neighbours.end(), b);
     const bool fresh = s && s->send_time >= robust_stage_start_;
     if (neighbour) t.neighbour_gradnorm = std::max(t.neighbour_gradnorm, fresh ? s->gradnorm : std::numeric_limits<double>::infinity());
+    if (s && !s->settled) t.min_open_stage = std::min(t.min_open_stage, s->gnc_stage);
     if (!s || s->gnc_max_r2 < 0.0) {
       t.all_reported = false;
     } else {

@@ -96,6 +96,10 @@ bool RobustWeights::AfterUpdate(double gradnorm, const Matrix& X_a, const Matrix
   if (settled_) return false;
   if (++stage_updates_ == 1) stage_first_gradnorm_ = gradnorm;
   const double target = std::max(options_.stage_gradnorm, options_.stage_relative_decrease * stage_first_gradnorm_);
+  // No robot runs a stage ahead of a peer that is still reweighing: its weights would be decided
+  // on a solution that the peer's undecided outliers still pull (measured: precision 0.81-0.93 and
+  // kept outliers on CSAIL with 10-30% planted; see docs/DESIGN.md "Asynchronous GNC").
+  if (stage_ > team.min_open_stage) return false;
   const bool due = stage_updates_ >= options_.min_stage_updates &&
                    ((gradnorm <= target && team.neighbour_gradnorm <= target) ||
                     stage_updates_ >= options_.max_stage_updates);

@@ -14,7 +14,9 @@
 /// times its first local gradnorm in the stage or below stage_gradnorm, and at the latest after
 /// max_stage_updates updates. Waiting for the neighbours' gradnorms matters: a robot whose own
 /// problem converged against neighbours that still move would measure residuals of a solution
-/// that is not yet the current weights' (measured: twice the rejections of the centralized GNC). At the end of a stage the robot measures r2 of its owned
+/// that is not yet the current weights' (measured: twice the rejections of the centralized GNC).
+/// A robot never ends a stage while a peer whose weights are not final is at a lower stage (their
+/// status messages carry the stage): robots stay within one stage of each other without waiting idle. At the end of a stage the robot measures r2 of its owned
 /// candidates at its own poses and its cached neighbour values (the lifted edge cost
 /// kappa ||Y_j - Y_i R||^2 + tau ||p_j - p_i - Y_i t||^2, which is the SE(d) residual once the
 /// iterate has rank d) and then:
@@ -69,6 +71,8 @@ struct TeamResiduals {
   double max_r2 = 0.0;       ///< The largest of those.
   /// The largest local gradnorm the live neighbours last reported (infinity before they did).
   double neighbour_gradnorm = 0.0;
+  /// The lowest GNC stage of the live peers whose weights are not final (a large number when none).
+  int min_open_stage = 1 << 30;
 };
 
 /// One robot's edge weights (file comment). Edges are the view's private edges, then its shared

@@ -73,6 +73,8 @@ struct StatusMessage {
   /// Robust runs: the largest r2 of the sender's own candidate edges at the end of its plain stage
   /// (stage 0), from which every robot takes the team's mu0; negative until then.
   double gnc_max_r2 = -1.0;
+  /// Robust runs: the sender's GNC stage (0: plain weights).
+  int gnc_stage = 0;
 
   std::size_t ByteSize() const { return 48; }
 };
