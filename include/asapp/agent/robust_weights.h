@@ -16,9 +16,9 @@
 /// problem converged against neighbours that still move would measure residuals of a solution
 /// that is not yet the current weights' (measured: twice the rejections of the centralized GNC).
 /// A robot never ends a stage while a peer whose weights are not final is at a lower stage (their
-/// status messages carry the stage): robots stay within one stage of each other without waiting idle. At the end of a stage the robot measures r2 of its owned
-/// candidates at its own poses and its cached neighbour values (the lifted edge cost
-/// kappa ||Y_j - Y_i R||^2 + tau ||p_j - p_i - Y_i t||^2, which is the SE(d) residual once the
+/// status messages carry the stage): robots stay within one stage of each other without idling.
+/// At the end of a stage the robot measures r2 of its owned candidates at its own poses and its
+/// cached neighbour values (the lifted edge cost kappa ||Y_j - Y_i R||^2 + tau ||p_j - p_i - Y_i t||^2, which is the SE(d) residual once the
 /// iterate has rank d) and then:
 ///   stage 0 (plain weights): the robot publishes its largest r2 (status messages); every own r2
 ///     <= cbar2: settled, all weights stay 1; else it goes on at the plain weights until every
