@@ -18,8 +18,8 @@
 /// A robot never ends a stage while a peer whose weights are not final is at a lower stage (their
 /// status messages carry the stage): robots stay within one stage of each other without idling.
 /// At the end of a stage the robot measures r2 of its owned candidates at its own poses and its
-/// cached neighbour values (the lifted edge cost kappa ||Y_j - Y_i R||^2 + tau ||p_j - p_i - Y_i t||^2, which is the SE(d) residual once the
-/// iterate has rank d) and then:
+/// cached neighbour values (the lifted edge cost kappa ||Y_j - Y_i R||^2 + tau ||p_j - p_i -
+/// Y_i t||^2, which is the SE(d) residual once the iterate has rank d) and then:
 ///   stage 0 (plain weights): the robot publishes its largest r2 (status messages); every own r2
 ///     <= cbar2: settled, all weights stay 1; else it goes on at the plain weights until every
 ///     live peer has published its own, then mu = mu0 = InitialMu of the team's largest r2 (as
