@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "asapp/common/check.h"
+#include "asapp/graph/odometry.h"
 #include "asapp/solver/tls_weights.h"
 
 namespace asapp {
@@ -35,8 +36,7 @@ RobustWeights::RobustWeights(const RobotView& view, const RobustOptions& options
   candidate_.assign(n, false);
   for (std::size_t e = 0; e < n; ++e) {
     const RelativeMeasurement& m = Edge(e);
-    const bool consecutive = m.i + 1 == m.j || m.j + 1 == m.i;
-    bool odometry = consecutive;
+    bool same_robot = true;  // both ends in one robot's trajectory
     if (e >= np) {
       const bool own_i = std::binary_search(view.own_poses.begin(), view.own_poses.end(), m.i);
       const std::size_t other = own_i ? m.j : m.i;
@@ -44,9 +44,9 @@ RobustWeights::RobustWeights(const RobotView& view, const RobustOptions& options
       ASAPP_CHECK(it != view.neighbour_poses.end() && *it == other) << "shared edge without a neighbour pose";
       const int other_robot = view.neighbour_pose_owner[static_cast<std::size_t>(it - view.neighbour_poses.begin())];
       owner_[e] = std::min(view.robot, other_robot);
-      odometry = consecutive && !options.symbol_keys;  // with symbol keys a shared edge joins two robots
+      same_robot = !options.symbol_keys;  // with symbol keys a shared edge joins two robots' letters
     }
-    candidate_[e] = options.enabled && (options.robust_odometry || !odometry);
+    candidate_[e] = options.enabled && (options.robust_odometry || !IsOdometryPair(m.i, m.j, same_robot));
     if (e >= np) shared_by_pair_[{m.i, m.j}].push_back(e);
     if (candidate_[e] && owner_[e] == view.robot) owned_candidates_.push_back(e);
   }
@@ -104,15 +104,13 @@ bool RobustWeights::AfterUpdate(double gradnorm, const Matrix& X_a, const Matrix
                    ((gradnorm <= target && team.neighbour_gradnorm <= target) ||
                     stage_updates_ >= options_.max_stage_updates);
   if (!due) return false;
-  const bool before = changed_;
-  changed_ = false;
-  if (!EndStage(X_a, Xhat, team)) stage_updates_ = options_.min_stage_updates;  // look again next update
-  const bool now_changed = changed_;
-  changed_ = before || now_changed;
-  return now_changed;
+  bool weights_changed = false;
+  if (!EndStage(X_a, Xhat, team, &weights_changed)) stage_updates_ = options_.min_stage_updates;  // look again next update
+  changed_ = changed_ || weights_changed;
+  return weights_changed;
 }
 
-bool RobustWeights::EndStage(const Matrix& X_a, const Matrix& Xhat, const TeamResiduals& team) {
+bool RobustWeights::EndStage(const Matrix& X_a, const Matrix& Xhat, const TeamResiduals& team, bool* weights_changed) {
   const int d = view_.dim;
   const Index b = d + 1, n_own = static_cast<Index>(view_.own_poses.size());
   auto block = [&](Index k) { return k < n_own ? X_a.middleCols(k * b, b) : Xhat.middleCols((k - n_own) * b, b); };
@@ -151,7 +149,7 @@ bool RobustWeights::EndStage(const Matrix& X_a, const Matrix& Xhat, const TeamRe
   for (std::size_t k = 0; k < owned_candidates_.size(); ++k) {
     double& w = weights_[owned_candidates_[k]];
     const double next = TlsWeight(r2[k], threshold_sq_, mu_);
-    if (next != w) changed_ = true;
+    if (next != w) *weights_changed = true;
     w = next;
   }
   return true;

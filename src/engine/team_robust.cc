@@ -60,15 +60,14 @@ void Team::FinishRobust(const Matrix& X, SolveResult* result) const {
   for (std::size_t a = 0; a < agents_.size(); ++a) {
     const RobotView& v = views_[a];
     const RobustWeights& w = agents_[a]->robust();
+    std::map<std::pair<std::size_t, std::size_t>, std::size_t> seen;  // (i, j) edges passed so far
     for (std::size_t k = 0; k < v.shared_edges.size(); ++k) {
       const std::size_t local = v.private_edges.size() + k;
-      if (w.owners()[local] == static_cast<int>(a)) continue;
       const RelativeMeasurement& m = v.shared_edges[k];
-      const auto owner = static_cast<std::size_t>(w.owners()[local]);
       const std::pair<std::size_t, std::size_t> key{m.i, m.j};
-      // The n-th (i, j) edge of robot a's shared list is the n-th of the owner's lists too.
-      std::size_t nth = 0;
-      for (std::size_t q = 0; q < k; ++q) nth += v.shared_edges[q].i == m.i && v.shared_edges[q].j == m.j ? 1 : 0;
+      const std::size_t nth = seen[key]++;  // the n-th (i, j) edge here is the n-th at the owner too
+      if (w.owners()[local] == static_cast<int>(a)) continue;
+      const auto owner = static_cast<std::size_t>(w.owners()[local]);
       const std::size_t at_owner = slots[owner].at(key).at(nth);
       if (agents_[owner]->robust().weights()[at_owner] != w.weights()[local]) ++r.shared_weight_mismatches;
     }

@@ -7,8 +7,8 @@ namespace {
 
 // The rule, with HasSymbolKeys (a pass over every id) decided once by the caller.
 bool Odometry(const PoseGraph& graph, const RelativeMeasurement& m, bool symbols) {
-  if (m.i + 1 != m.j && m.j + 1 != m.i) return false;
-  return !symbols || SymbolLetter(graph.id(m.i)) == SymbolLetter(graph.id(m.j));
+  if (!IsOdometryPair(m.i, m.j, true)) return false;  // the id lookups only for consecutive poses
+  return IsOdometryPair(m.i, m.j, !symbols || SymbolLetter(graph.id(m.i)) == SymbolLetter(graph.id(m.j)));
 }
 
 }  // namespace

@@ -157,7 +157,7 @@ bool TeamObjective::Setup(double delta_relative, std::string* message, int threa
 Index TeamObjective::offset(int a) const { return blocks_.at(static_cast<std::size_t>(a))->offset; }
 Index TeamObjective::cols(int a) const { return blocks_.at(static_cast<std::size_t>(a))->cols; }
 
-void TeamObjective::Exchange(const Matrix& V, bool direction) {
+void TeamObjective::CountExchange(const Matrix& V) {
   ASAPP_CHECK(V.cols() == total_cols_) << "team vector has " << V.cols() << " columns, expected " << total_cols_;
   const Index r = V.rows();
   ++traffic_.exchanges;
@@ -205,7 +205,7 @@ void TeamObjective::ForEachRobot(const std::function<void(Block&)>& fn) {
 }
 
 double TeamObjective::Cost(const Matrix& X) {
-  Exchange(X, /*direction=*/false);
+  CountExchange(X);
   ForEachRobot([&](Block& blk) {
     Receive(X, /*direction=*/false, blk);
     blk.cost = internal::EdgeCost(blk.Z, blk.owned, d_, nullptr);
@@ -216,7 +216,7 @@ double TeamObjective::Cost(const Matrix& X) {
 }
 
 double TeamObjective::Linearize(const Matrix& X, Matrix* gradient) {
-  Exchange(X, /*direction=*/false);
+  CountExchange(X);
   gradient->resize(X.rows(), X.cols());
   ForEachRobot([&](Block& blk) {
     Receive(X, /*direction=*/false, blk);
@@ -236,7 +236,7 @@ double TeamObjective::Linearize(const Matrix& X, Matrix* gradient) {
 }
 
 void TeamObjective::HessianVectorProduct(const Matrix& V, Matrix* HV) {
-  Exchange(V, /*direction=*/true);
+  CountExchange(V);
   HV->resize(V.rows(), V.cols());
   ForEachRobot([&](Block& blk) {
     Receive(V, /*direction=*/true, blk);

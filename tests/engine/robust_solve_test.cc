@@ -48,7 +48,9 @@ void ExpectReportConsistent(const PoseGraph& g, const SolveResult& r) {
     EXPECT_LE(r.robust.weights[e], 1.0);
     const auto& m = g.measurements()[e];
     const bool odometry = m.i + 1 == m.j || m.j + 1 == m.i;
-    if (odometry) EXPECT_EQ(r.robust.weights[e], 1.0) << "odometry is trusted by default, edge " << e;
+    if (odometry) {
+      EXPECT_EQ(r.robust.weights[e], 1.0) << "odometry is trusted by default, edge " << e;
+    }
   }
 }
 

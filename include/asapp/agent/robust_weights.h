@@ -116,8 +116,9 @@ class RobustWeights {
   std::size_t rejected_owned() const;
 
  private:
-  /// Ends the stage unless the plain stage still waits for its peers' residuals (returns false then).
-  bool EndStage(const Matrix& X_a, const Matrix& Xhat, const TeamResiduals& team);
+  /// Ends the stage unless the plain stage still waits for its peers' residuals (returns false
+  /// then); `weights_changed` tells whether an owned weight moved.
+  bool EndStage(const Matrix& X_a, const Matrix& Xhat, const TeamResiduals& team, bool* weights_changed);
   /// Local block (own poses first, then neighbour poses) of global pose `pose`.
   Index LocalBlock(std::size_t pose) const;
   const RelativeMeasurement& Edge(std::size_t e) const;

@@ -8,11 +8,18 @@
 #ifndef ASAPP_GRAPH_ODOMETRY_H_
 #define ASAPP_GRAPH_ODOMETRY_H_
 
+#include <cstddef>
 #include <vector>
 
 #include "asapp/graph/pose_graph.h"
 
 namespace asapp {
+
+/// The rule itself: poses i and j are consecutive indices and `same_robot` (both carry one robot
+/// letter, or the graph has no symbol keys). For callers that know the robots but not the ids.
+inline bool IsOdometryPair(std::size_t i, std::size_t j, bool same_robot) {
+  return (i + 1 == j || j + 1 == i) && same_robot;
+}
 
 /// True when `m` (an edge of `graph`) joins consecutive poses of one robot (file comment).
 bool IsOdometryEdge(const PoseGraph& graph, const RelativeMeasurement& m);

@@ -88,7 +88,7 @@ class TeamObjective : public RiemannianObjective {
  private:
   struct Block;
   /// Counts one exchange of `V`'s separator columns (every robot to each neighbour).
-  void Exchange(const Matrix& V, bool direction);
+  void CountExchange(const Matrix& V);
   /// Robot `blk` receives its neighbours' separator columns of `V`: of an iterate into its Z
   /// (beside its own block), of a direction (`direction`) into its V_hat. Runs on a worker.
   void Receive(const Matrix& V, bool direction, Block& blk) const;
