@@ -247,16 +247,31 @@ TEST(LcmMultiProcess, LoggedRunReplaysIntoADecoder) {
   }
   EXPECT_GT(events, 100);
   const std::string listen = std::string(ASAPP_LCM_LISTEN_PATH);
+  auto decode_counts = [&](const std::string& name) {
+    const std::string result = ReadText(dir + "/" + name);
+    std::pair<long, long> counts{-1, -1};
+    EXPECT_EQ(std::sscanf(result.c_str(), "decoded %ld failed %ld", &counts.first, &counts.second), 2) << result;
+    return counts;
+  };
+  // Every logged message decodes: read the log through LCM's file provider (no network, exact).
+  {
+    Child reader(ns.name(), {listen, "file://" + log + "?speed=0", team, "1.0"}, dir + "/read.out");
+    EXPECT_EQ(reader.Wait(30.0), 0);
+  }
+  const auto [read, read_failed] = decode_counts("read.out");
+  EXPECT_EQ(read_failed, 0);
+  EXPECT_EQ(read, events) << "every logged message must decode";
+  // And the log replays over the network with lcm-logplayer. Replay is UDP multicast: on a loaded
+  // machine a few datagrams may be dropped by the kernel, so the count is bounded, not exact.
   Child listener(ns.name(), {listen, url, team, "2.0"}, dir + "/listen.out");
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   Child player(ns.name(), {"lcm-logplayer", "--lcm-url=" + url, "-s", "0.5", log}, dir + "/player.out");
   EXPECT_EQ(player.Wait(60.0), 0) << ReadText(dir + "/player.out");
   EXPECT_EQ(listener.Wait(30.0), 0);
-  const std::string result = ReadText(dir + "/listen.out");
-  long decoded = -1, failed = -1;
-  ASSERT_EQ(std::sscanf(result.c_str(), "decoded %ld failed %ld", &decoded, &failed), 2) << result;
+  const auto [decoded, failed] = decode_counts("listen.out");
   EXPECT_EQ(failed, 0);
-  EXPECT_EQ(decoded, events) << "every logged message must replay and decode";
+  EXPECT_LE(decoded, events);
+  EXPECT_GE(decoded, events * 95 / 100) << "the replay must deliver (nearly) every logged message";
 }
 
 }  // namespace
