@@ -162,6 +162,15 @@ void RobustWeights::FillMessage(std::vector<EdgeWeight>* out) const {
     if (owner_[e] == view_.robot && candidate_[e]) out->push_back({Edge(e).i, Edge(e).j, weights_[e]});
 }
 
+void RobustWeights::ReportWeights(std::vector<EdgeWeight>* owned, std::vector<EdgeWeight>* held) const {
+  owned->clear();
+  held->clear();
+  for (std::size_t e = 0; e < weights_.size(); ++e) {
+    if (!candidate_[e]) continue;
+    (owner_[e] == view_.robot ? owned : held)->push_back({Edge(e).i, Edge(e).j, weights_[e]});
+  }
+}
+
 bool RobustWeights::OnWeights(int sender, const std::vector<EdgeWeight>& entries) {
   if (!options_.enabled || entries.empty()) return true;
   const auto& own = view_.own_poses;

@@ -77,6 +77,14 @@ TraceSample EvaluateLifted(const LiftedProblem& problem, const Matrix& X, double
 void FinishResult(const PoseGraph& graph, const Partition& partition, const LiftedProblem& problem, const Matrix& X,
                   SolveResult* result);
 
+/// The end of a robust run once each edge's owner weight is known (`weights`, graph order):
+/// result->robust's per-edge vectors and edges_rejected (owners from the partition: the lower
+/// robot of the two ends), then FinishResult on the weighted graph (kappa, tau times the weight,
+/// floored at `weight_floor`) and the residuals at the rounded poses. The caller fills the rest
+/// of result->robust (stages, settled, threshold, refactorizations, mismatches).
+void FinishRobustResult(const PoseGraph& graph, const Partition& partition, const std::vector<double>& weights,
+                        double weight_floor, const Matrix& X, SolveResult* result);
+
 }  // namespace asapp
 
 #endif  // ASAPP_ENGINE_AGENT_SETUP_H_

@@ -121,6 +121,8 @@ void LcmTeam::EndLoop(const AgentLoopResult& /*loop*/) { lcm_->FlushSeparators()
 LcmPoseSet LcmTeam::FinalSet(const RobotFinal& mine) const {
   LcmPoseSet s = OwnPoseSet(robot_, mine.pose_ids, mine.X, true, (trace_ ? trace_->grid() : 0) + 1);
   s.report = EncodeRobotReport(mine.report);
+  s.owned_weights = mine.owned_weights;
+  s.held_weights = mine.held_weights;
   return s;
 }
 

@@ -28,6 +28,8 @@ std::optional<RobotFinal> AcceptFinal(const LcmPoseSet& s, const PoseGraph& grap
   }
   f.pose_ids = s.pose_ids;
   f.X = s.values;
+  f.owned_weights = s.owned_weights;
+  f.held_weights = s.held_weights;
   return f;
 }
 

@@ -172,8 +172,10 @@ Transport* MpiTeam::BeginLoop(Agent& agent, std::string* error) {
   if (!AllOk(LearnColumns(agent, error), error)) return nullptr;
   const RobotView& view = agent.view();
   const bool tracing = options_.trace_period > 0.0;
+  mpi::MpiTransportOptions transport_options = transport_options_;
+  if (agent.robust().enabled()) transport_options.max_edge_weights = view.shared_edges.size();  // owned ones at most
   transport_ = std::make_unique<mpi::MpiTransport>(comm_, view.neighbours, view.separators.size(), options_.rank,
-                                                   own_graph_.dim(), transport_options_, std::chrono::steady_clock::now());
+                                                   own_graph_.dim(), transport_options, std::chrono::steady_clock::now());
   snapshot_ = std::make_unique<MpiSnapshot>(comm_, agent, options_.rank, tracing);
   {
     MpiCallLock lock;
@@ -229,6 +231,9 @@ std::optional<TeamFinal> MpiTeam::Gather(const RobotFinal& mine) {
                          0, comm_),
              "MPI_Gatherv (poses)");
   }
+  std::vector<std::vector<EdgeWeight>> owned, held;
+  GatherWeights(mine.owned_weights, &owned);
+  GatherWeights(mine.held_weights, &held);
   if (!root) return std::nullopt;
   TeamFinal team;
   team.trace = std::move(samples_);
@@ -249,10 +254,50 @@ std::optional<TeamFinal> MpiTeam::Gather(const RobotFinal& mine) {
     for (std::size_t index : cols) robot.pose_ids.push_back(graph_->id(index));
     robot.X = Eigen::Map<const Matrix>(values.data() + offsets[static_cast<std::size_t>(k)], options_.rank,
                                        counts[static_cast<std::size_t>(k)] / std::max(1, options_.rank));
+    robot.owned_weights = std::move(owned[static_cast<std::size_t>(k)]);
+    robot.held_weights = std::move(held[static_cast<std::size_t>(k)]);
     team.robots.push_back(std::move(robot));
   }
   LogTransportStats(extras_sum);
   return team;
+}
+
+void MpiTeam::GatherWeights(const std::vector<EdgeWeight>& mine, std::vector<std::vector<EdgeWeight>>* all) {
+  // Endpoints and weights travel as two Gathervs: ids exactly (64-bit integers), weights as doubles.
+  std::vector<unsigned long long> ids;
+  std::vector<double> weights;
+  for (const EdgeWeight& w : mine) {
+    ids.push_back(w.i);
+    ids.push_back(w.j);
+    weights.push_back(w.weight);
+  }
+  const int count = static_cast<int>(weights.size());
+  const bool root = rank_ == 0;
+  std::vector<int> counts(static_cast<std::size_t>(size_)), offsets, id_counts, id_offsets;
+  std::vector<unsigned long long> all_ids;
+  std::vector<double> all_weights;
+  {
+    MpiCallLock lock;
+    CheckMpi(MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm_), "MPI_Gather (weight counts)");
+    all_weights.resize(static_cast<std::size_t>(std::max(Offsets(counts, &offsets), 1)));
+    for (int c : counts) id_counts.push_back(2 * c);
+    all_ids.resize(static_cast<std::size_t>(std::max(Offsets(id_counts, &id_offsets), 1)));
+    CheckMpi(MPI_Gatherv(weights.data(), count, MPI_DOUBLE, all_weights.data(), counts.data(), offsets.data(),
+                         MPI_DOUBLE, 0, comm_),
+             "MPI_Gatherv (weights)");
+    CheckMpi(MPI_Gatherv(ids.data(), 2 * count, MPI_UNSIGNED_LONG_LONG, all_ids.data(), id_counts.data(),
+                         id_offsets.data(), MPI_UNSIGNED_LONG_LONG, 0, comm_),
+             "MPI_Gatherv (weight endpoints)");
+  }
+  if (!root) return;
+  all->assign(static_cast<std::size_t>(size_), {});
+  for (std::size_t k = 0; k < all->size(); ++k)
+    for (int n = 0; n < counts[k]; ++n) {
+      const std::size_t at = static_cast<std::size_t>(offsets[k] + n);
+      const double w = all_weights[at];
+      if (!(w >= 0.0 && w <= 1.0)) continue;  // checked like a peer's poses
+      (*all)[k].push_back({all_ids[2 * at], all_ids[2 * at + 1], w});
+    }
 }
 
 void MpiTeam::LogTransportStats(const std::vector<double>& e) const {

@@ -51,6 +51,8 @@ class MpiTeam : public TeamCollectives {
   /// Rank 0: which global columns each rank's poses are (from their vertex ids).
   bool LearnColumns(const Agent& agent, std::string* error);
   /// Rank 0: one summary line of the separator reads and the progress threads.
+  /// Robot 0 receives every rank's list (others: *all untouched). Collective.
+  void GatherWeights(const std::vector<EdgeWeight>& mine, std::vector<std::vector<EdgeWeight>>* all);
   void LogTransportStats(const std::vector<double>& extras) const;
 
   MPI_Comm comm_;

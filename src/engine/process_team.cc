@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <random>
 
 #include "asapp/common/logging.h"
@@ -27,6 +28,14 @@ RobotReport OwnReport(const TeamCollectives& team, const Agent& agent, const Age
   if (loop.ready_time) r.ready_time = team.TeamTime(*loop.ready_time);
   if (loop.first_update_time) r.first_update_time = team.TeamTime(*loop.first_update_time);
   r.own_poses = agent.view().own_poses.size();
+  const RobustWeights& w = agent.robust();
+  if (w.enabled()) {
+    r.gnc_stage = static_cast<std::uint64_t>(w.stage());
+    r.gnc_settled = w.settled() ? 1 : 0;
+    r.gnc_refactorizations = agent.telemetry().robust_refactorizations;
+    r.gnc_refactorize_seconds = agent.telemetry().robust_refactorize_seconds;
+    r.gnc_threshold_sq = w.threshold_sq();
+  }
   return r;
 }
 
@@ -88,6 +97,70 @@ bool AssembleIterate(const PoseGraph& graph, const TeamFinal& team, Index r, Mat
   return true;
 }
 
+/// Edge weights named by vertex ids -> graph edges: the n-th entry of a pair is the pair's n-th
+/// edge. Entries that name no edge of `graph` are counted in *unknown.
+class EdgeLookup {
+ public:
+  explicit EdgeLookup(const PoseGraph& graph) : graph_(graph) {
+    const Measurements& ms = graph.measurements();
+    for (std::size_t e = 0; e < ms.size(); ++e) edges_[{ms[e].i, ms[e].j}].push_back(e);
+  }
+  /// Starts a new robot's list (occurrences count per list).
+  void NewList() { seen_.clear(); }
+  std::optional<std::size_t> Find(const EdgeWeight& w) {
+    const long i = graph_.IndexOf(w.i), j = graph_.IndexOf(w.j);
+    if (i < 0 || j < 0) return std::nullopt;
+    const std::pair<std::size_t, std::size_t> key{static_cast<std::size_t>(i), static_cast<std::size_t>(j)};
+    const auto it = edges_.find(key);
+    const std::size_t nth = seen_[key]++;
+    if (it == edges_.end() || nth >= it->second.size()) return std::nullopt;
+    return it->second[nth];
+  }
+
+ private:
+  const PoseGraph& graph_;
+  std::map<std::pair<std::size_t, std::size_t>, std::vector<std::size_t>> edges_;
+  std::map<std::pair<std::size_t, std::size_t>, std::size_t> seen_;
+};
+
+/// The robust half of AssembleTeamResult: owners' weights per edge, the robots' GNC counters,
+/// the held weights checked against the owners'.
+void FinishRobustTeam(const TeamEvaluation& evaluation, const TeamFinal& team, const RobustOptions& options,
+                      const Matrix& X, SolveResult* result) {
+  const PoseGraph& graph = *evaluation.graph;
+  RobustReport& r = result->robust;
+  r = RobustReport{};
+  r.method = "gnc-tls";
+  r.settled = true;
+  std::vector<double> weights(graph.num_measurements(), 1.0);
+  EdgeLookup lookup(graph);
+  std::size_t unknown = 0;
+  for (const RobotFinal& f : team.robots) {
+    r.stages = std::max(r.stages, static_cast<int>(f.report.gnc_stage));
+    r.settled = r.settled && f.report.gnc_settled != 0;
+    r.refactorizations += f.report.gnc_refactorizations;
+    r.refactorize_seconds += f.report.gnc_refactorize_seconds;
+    lookup.NewList();
+    for (const EdgeWeight& w : f.owned_weights) {
+      const std::optional<std::size_t> e = lookup.Find(w);
+      if (e) weights[*e] = w.weight;
+      unknown += e ? 0 : 1;
+    }
+  }
+  for (const RobotFinal& f : team.robots) {
+    lookup.NewList();
+    for (const EdgeWeight& w : f.held_weights) {
+      const std::optional<std::size_t> e = lookup.Find(w);
+      unknown += e ? 0 : 1;
+      if (e && weights[*e] != w.weight) ++r.shared_weight_mismatches;
+    }
+  }
+  if (unknown > 0)
+    Log(LogLevel::kSummary, "robust: " + std::to_string(unknown) + " reported edge weights name no edge of the graph");
+  r.threshold_sq = team.robots.empty() ? 0.0 : team.robots.front().report.gnc_threshold_sq;
+  FinishRobustResult(graph, *evaluation.partition, weights, options.weight_floor, X, result);
+}
+
 }  // namespace
 
 TerminationReason CombineTerminations(const std::vector<TerminationReason>& t) {
@@ -107,7 +180,13 @@ ProcessRobotRun RunProcessRobot(TeamCollectives& team, const RobotView& view, co
   double measured_rate = 0.0;
   const TeamStepFacts facts = team.ShareStepFacts(view, &measured_rate);
   ChooseStep(options, facts, /*concurrent=*/true, measured_rate, &result);
-  const AgentOptions agent_options = MakeAgentOptions(options, result.step, warm_start != nullptr);
+  AgentOptions agent_options = MakeAgentOptions(options, result.step, warm_start != nullptr);
+  if (agent_options.robust.enabled) {
+    // The default threshold's family: the candidates of the graph this process holds (the whole
+    // graph unless --robot-graph; then pass --gnc-threshold for one team-wide threshold).
+    agent_options.robust.symbol_keys = own_graph.HasSymbolKeys();
+    agent_options.robust.team_candidates = RobustCandidates(own_graph, agent_options.robust.robust_odometry);
+  }
   result.init = InitMethodName(agent_options.init);
   Matrix lift;
   std::string error;
@@ -143,17 +222,26 @@ ProcessRobotRun RunProcessRobot(TeamCollectives& team, const RobotView& view, co
   mine.message = loop.message;
   for (std::size_t p : view.own_poses) mine.pose_ids.push_back(own_graph.id(p));
   mine.X = run.X_a;
+  if (agent.robust().enabled()) {
+    agent.robust().ReportWeights(&mine.owned_weights, &mine.held_weights);
+    for (auto* list : {&mine.owned_weights, &mine.held_weights})
+      for (EdgeWeight& w : *list) {
+        w.i = own_graph.id(static_cast<std::size_t>(w.i));
+        w.j = own_graph.id(static_cast<std::size_t>(w.j));
+      }
+  }
   FillOwnResult(agent, loop, mine.report, &result);
   if (!std::isfinite(run.X_a.sum())) Fail("the iterate diverged (non-finite values): try a smaller --step", &result);
   std::optional<TeamFinal> final_team = team.Gather(mine);
   if (final_team && evaluation != nullptr) {
-    AssembleTeamResult(*evaluation, *final_team, &result);
+    AssembleTeamResult(*evaluation, *final_team, options.robust, &result);
     run.team_result = true;
   }
   return run;
 }
 
-void AssembleTeamResult(const TeamEvaluation& evaluation, const TeamFinal& team, SolveResult* result) {
+void AssembleTeamResult(const TeamEvaluation& evaluation, const TeamFinal& team, const RobustOptions& robust,
+                        SolveResult* result) {
   std::vector<TerminationReason> terminations;
   result->robots.clear();
   result->message.clear();
@@ -184,7 +272,11 @@ void AssembleTeamResult(const TeamEvaluation& evaluation, const TeamFinal& team,
   std::string error;
   if (!AssembleIterate(*evaluation.graph, team, result->robots.empty() ? 0 : team.robots.front().X.rows(), &X, &error))
     return Fail(error, result);
-  FinishResult(*evaluation.graph, *evaluation.partition, *evaluation.problem, X, result);
+  if (robust.enabled) {
+    FinishRobustTeam(evaluation, team, robust, X, result);
+  } else {
+    FinishResult(*evaluation.graph, *evaluation.partition, *evaluation.problem, X, result);
+  }
   result->trace.push_back(EvaluateLifted(*evaluation.problem, X, result->seconds_optimize, result->total_updates));
   result->initial_lifted_cost = result->trace.front().lifted_cost;
   result->initial_gradnorm = result->trace.front().gradnorm;

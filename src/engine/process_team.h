@@ -39,6 +39,8 @@ struct RobotFinal {
   std::string message;                  ///< Why it failed (may be empty).
   std::vector<std::uint64_t> pose_ids;  ///< Vertex ids of its poses.
   Matrix X;                             ///< r x (d+1)k lifted poses, in pose_ids order.
+  /// --robust: its candidate edges' weights, endpoints as vertex ids (RobustWeights::ReportWeights).
+  std::vector<EdgeWeight> owned_weights, held_weights;
 };
 
 /// What robot 0 holds of the team at the end.
@@ -96,8 +98,11 @@ ProcessRobotRun RunProcessRobot(TeamCollectives& team, const RobotView& view, co
 
 /// Robot 0: the SolveResult of a gathered team (FinishResult of the assembled iterate; seconds
 /// from the team-clock times: init until the last robot was ready, optimise until the last
-/// ended). Keeps result->step and the other fields of the own run.
-void AssembleTeamResult(const TeamEvaluation& evaluation, const TeamFinal& team, SolveResult* result);
+/// ended). Keeps result->step and the other fields of the own run. A robust run (`robust`
+/// enabled) takes each edge's weight from its owner's report (FinishRobustResult) and counts the
+/// shared edges whose other end reported a different weight.
+void AssembleTeamResult(const TeamEvaluation& evaluation, const TeamFinal& team, const RobustOptions& robust,
+                        SolveResult* result);
 
 /// The team's termination from the robots': failed, then interrupted, win; converged only if all
 /// converged; else time limit, then iteration limit.

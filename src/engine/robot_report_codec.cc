@@ -31,6 +31,11 @@ void ForEachReportField(R& r, F&& f) {
   f(r.ready_time);
   f(r.first_update_time);
   f(r.own_poses);
+  f(r.gnc_stage);
+  f(r.gnc_settled);
+  f(r.gnc_refactorizations);
+  f(r.gnc_refactorize_seconds);
+  f(r.gnc_threshold_sq);
 }
 
 struct Encoder {

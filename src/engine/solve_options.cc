@@ -122,9 +122,6 @@ bool SolveOptions::IsValid(std::string* error) const {
     return Fail(error, "--chordal-solver krylov runs in rounds with team sums: sim or threads only (mpi and lcm use "
                        "jacobi; leave it at auto)");
   if (robust.enabled) {
-    if (executor == ExecutorKind::kMpi || executor == ExecutorKind::kLcm)
-      return Fail(error, "--robust gnc-tls runs on --transport sim and threads for now (the MPI and LCM messages "
-                         "do not carry edge weights yet)");
     std::string why;
     if (!robust.IsValid(&why)) return Fail(error, "--robust gnc-tls: " + why);
   }

@@ -18,6 +18,28 @@ std::size_t RobustCandidates(const PoseGraph& graph, bool robust_odometry) {
   return n;
 }
 
+void FinishRobustResult(const PoseGraph& graph, const Partition& partition, const std::vector<double>& weights,
+                        double weight_floor, const Matrix& X, SolveResult* result) {
+  RobustReport& r = result->robust;
+  const Measurements& ms = graph.measurements();
+  r.weights = weights;
+  r.owners.clear();
+  r.inliers.clear();
+  r.edges_rejected = 0;
+  Measurements weighted = ms;
+  for (std::size_t e = 0; e < ms.size(); ++e) {
+    r.owners.push_back(std::min(partition.robot_of_pose[ms[e].i], partition.robot_of_pose[ms[e].j]));
+    r.inliers.push_back(weights[e] >= 0.5);
+    r.edges_rejected += weights[e] >= 0.5 ? 0 : 1;
+    const double floored = std::max(weights[e], weight_floor);
+    weighted[e].kappa *= floored;
+    weighted[e].tau *= floored;
+  }
+  const PoseGraph weighted_graph(graph.dim(), graph.ids(), weighted);
+  FinishResult(weighted_graph, partition, LiftedProblem(weighted_graph), X, result);
+  r.residuals_sq = EdgeResidualsSq(ms, result->poses);
+}
+
 void Team::FinishRobust(const Matrix& X, SolveResult* result) const {
   RobustReport& r = result->robust;
   r = RobustReport{};
@@ -41,20 +63,11 @@ void Team::FinishRobust(const Matrix& X, SolveResult* result) const {
     r.refactorize_seconds += agent->telemetry().robust_refactorize_seconds;
   }
   r.threshold_sq = agents_.front()->robust().threshold_sq();
-  Measurements weighted = ms;
+  std::vector<double> weights;
   for (std::size_t e = 0; e < ms.size(); ++e) {
-    const int owner = std::min(partition_.robot_of_pose[ms[e].i], partition_.robot_of_pose[ms[e].j]);
-    const auto k = static_cast<std::size_t>(owner);
+    const auto k = static_cast<std::size_t>(std::min(partition_.robot_of_pose[ms[e].i], partition_.robot_of_pose[ms[e].j]));
     const std::pair<std::size_t, std::size_t> key{ms[e].i, ms[e].j};
-    const std::size_t local = slots[k].at(key).at(used[k][key]++);
-    const double w = agents_[k]->robust().weights()[local];
-    r.weights.push_back(w);
-    r.owners.push_back(owner);
-    r.inliers.push_back(w >= 0.5);
-    r.edges_rejected += w >= 0.5 ? 0 : 1;
-    const double floored = std::max(w, options_.robust.weight_floor);
-    weighted[e].kappa *= floored;
-    weighted[e].tau *= floored;
+    weights.push_back(agents_[k]->robust().weights()[slots[k].at(key).at(used[k][key]++)]);
   }
   // The owner rule's invariant: the other end of every shared edge uses the owner's weight.
   for (std::size_t a = 0; a < agents_.size(); ++a) {
@@ -72,9 +85,7 @@ void Team::FinishRobust(const Matrix& X, SolveResult* result) const {
       if (agents_[owner]->robust().weights()[at_owner] != w.weights()[local]) ++r.shared_weight_mismatches;
     }
   }
-  const PoseGraph weighted_graph(graph_.dim(), graph_.ids(), weighted);
-  FinishResult(weighted_graph, partition_, LiftedProblem(weighted_graph), X, result);
-  r.residuals_sq = EdgeResidualsSq(ms, result->poses);
+  FinishRobustResult(graph_, partition_, weights, options_.robust.weight_floor, X, result);
 }
 
 }  // namespace asapp

@@ -2,7 +2,8 @@
 // small graph with planted outliers the sim executor (deterministic) rejects exactly the planted
 // edges and ends at the certified optimum of the graph without them, every shared edge's two ends
 // agree on the owner's weight, a clean graph keeps every edge; threads reject the planted edges
-// (every planted edge, precision bounded); MPI and LCM refuse the flag until their messages carry weights.
+// (every planted edge, precision bounded). MPI and LCM runs: tests/mpi/mpi_solve_test.cc and
+// tests/transport/lcm_robust_test.cc.
 #include <gtest/gtest.h>
 
 #include <set>
@@ -93,12 +94,11 @@ TEST(RobustSolve, ThreadsRejectThePlantedOutliers) {
   EXPECT_LE(rejected.size(), corrupted.planted.size() + 2);
 }
 
-TEST(RobustSolve, ProcessExecutorsRefuseItForNow) {
-  for (ExecutorKind e : {ExecutorKind::kMpi, ExecutorKind::kLcm}) {
+TEST(RobustSolve, EveryExecutorTakesItAndBadOptionsAreRefused) {
+  for (ExecutorKind e : {ExecutorKind::kSim, ExecutorKind::kThreads, ExecutorKind::kMpi, ExecutorKind::kLcm}) {
     SolveOptions o = RobustOptionsFor(e);
     std::string why;
-    EXPECT_FALSE(o.IsValid(&why));
-    EXPECT_NE(why.find("--robust gnc-tls runs on --transport sim and threads"), std::string::npos) << why;
+    EXPECT_TRUE(o.IsValid(&why)) << why;
   }
   SolveOptions bad = RobustOptionsFor(ExecutorKind::kSim);
   bad.robust.mu_factor = 1.0;

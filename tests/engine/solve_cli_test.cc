@@ -74,10 +74,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"UnknownRobust", {"--robust", "huber"}, "tiny_2d.g2o", {"--robust", "huber"}},
         BadCase{"GncFlagWithoutRobust", {"--gnc-threshold", "5"}, "tiny_2d.g2o", {"--gnc-threshold", "--robust gnc-tls"}},
         BadCase{"ZeroGncThreshold", {"--robust", "gnc-tls", "--gnc-threshold", "0"}, "tiny_2d.g2o", {"--gnc-threshold"}},
-        BadCase{"GncMuFactorOne", {"--robust", "gnc-tls", "--gnc-mu-factor", "1"}, "tiny_2d.g2o", {"mu_factor"}},
-        BadCase{"RobustOverLcm", {"--transport", "lcm", "--robot", "0", "--robots", "2", "--lcm-url", "memq://",
-                                  "--robust", "gnc-tls"},
-                "tiny_2d.g2o", {"--robust gnc-tls", "sim and threads"}}),
+        BadCase{"GncMuFactorOne", {"--robust", "gnc-tls", "--gnc-mu-factor", "1"}, "tiny_2d.g2o", {"mu_factor"}}),
     [](const ::testing::TestParamInfo<BadCase>& info) { return info.param.name; });
 
 TEST(SolveCli, MissingGraphFileIsBadInput) {

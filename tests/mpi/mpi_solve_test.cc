@@ -1,7 +1,8 @@
 // `mpiexec -n N asapp solve ... --transport mpi` end to end: convergence to the sim executor's
 // optimum (and the certified f*) on 2, 3 and 5 ranks oversubscribed on 2 cores, summary.json
 // with the in-process keys, per-robot graph files, the straggler ratio, --comm-period/--latency,
-// ranks != robots, a missing file on one rank, and Ctrl-C. Every run has a deadline.
+// ranks != robots, a missing file on one rank, Ctrl-C, and --robust gnc-tls rejecting planted
+// outliers on 3 ranks. Every run has a deadline.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -19,6 +20,7 @@
 #include "asapp/graph/robot_graph.h"
 #include "asapp/solver/certifying_solver.h"
 #include "mpi_test_util.h"
+#include "testing/robust_test_util.h"
 
 namespace asapp {
 namespace {
@@ -292,6 +294,33 @@ TEST(MpiSolve, StopSignalOnOneRankStopsEveryRankWithExit130) {
   const testing::CommandResult r = testing::WaitMpi(job, 30.0);
   EXPECT_EQ(r.exit_code, 130) << r.err;
   ExpectInterruptedSolution(out, r);
+}
+
+// --robust gnc-tls on 3 ranks: the owners' weights travel in the separator windows, the GNC
+// fields in the status windows, and rank 0 gathers every owner's weights for outliers.csv.
+TEST(MpiSolve, RobustRunRejectsThePlantedOutliers) {
+  ASAPP_MPI_OR_SKIP();
+  const std::string dir = testing::TempDir();
+  std::set<std::size_t> planted;
+  const std::string graph = testing::WritePlantedSurvey(dir, &planted);
+  const testing::CommandResult r = testing::RunMpi(
+      3, {"solve", graph, "--transport", "mpi", "--robots", "3", "--robust", "gnc-tls", "--grad-tol", "1e-4",
+          "--time-limit", "60", "--out", dir + "/out", "--quiet"},
+      kDeadlineS);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json s = Summary(dir + "/out");
+  EXPECT_EQ(s["termination"], "converged") << s.dump(1);
+  EXPECT_EQ(s["robust"], "gnc-tls");
+  EXPECT_EQ(s["gnc_settled"], true);
+  EXPECT_EQ(s["gnc_shared_weight_mismatches"], 0) << "both ends of a shared edge must hold the owner's weight";
+  EXPECT_GT(s["gnc_stages"].get<int>(), 0);
+  EXPECT_GT(s["gnc_refactorizations"].get<int>(), 0);
+  std::size_t rows = 0;
+  const std::set<std::size_t> rejected = testing::RejectedInCsv(dir + "/out/outliers.csv", &rows);
+  EXPECT_EQ(rows, ReadG2o(graph).num_measurements());
+  for (std::size_t e : planted) EXPECT_EQ(rejected.count(e), 1u) << "planted edge " << e << " kept";
+  EXPECT_LE(rejected.size(), planted.size() + 2) << "inliers rejected with the outliers";
+  EXPECT_EQ(s["edges_rejected"].get<std::size_t>(), rejected.size());
 }
 
 }  // namespace

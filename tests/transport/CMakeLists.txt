@@ -36,4 +36,5 @@ if(ASAPP_WITH_LCM)
   target_compile_definitions(transport_lcm_multiprocess_test PRIVATE
     ASAPP_LCM_LISTEN_PATH="$<TARGET_FILE:asapp_lcm_listen>")
   add_dependencies(transport_lcm_multiprocess_test asapp_lcm_listen)
+  asapp_add_test(transport_lcm_robust_test SOURCES lcm_robust_test.cc netns_util.cc LABELS lcm TIMEOUT 180)
 endif()

@@ -100,6 +100,10 @@ class RobustWeights {
   /// edge with this robot that the sender does not own or that does not exist, or has a weight
   /// outside [0, 1].
   bool OnWeights(int sender, const std::vector<EdgeWeight>& entries);
+  /// Its candidate edges' current weights, for the end-of-run gather of a process executor:
+  /// `owned` the ones it sets (private, then shared), `held` the owners' weights it uses for the
+  /// shared edges another robot owns. Edges named as in the view (global pose indices).
+  void ReportWeights(std::vector<EdgeWeight>* owned, std::vector<EdgeWeight>* held) const;
 
   /// Own GNC ended (or nothing to reweigh): the owned weights are final.
   bool settled() const { return settled_; }

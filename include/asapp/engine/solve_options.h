@@ -106,7 +106,7 @@ struct SolveOptions {
   int straggle_robot = -1;        ///< --straggle K:F: robot K's updates are slowed ...
   double straggle_factor = 1.0;   ///< ... by the factor F >= 1 (tests, benchmarks)
   /// --robust gnc-tls (enabled), --gnc-threshold, --gnc-mu-factor, --robust-odometry: the robots'
-  /// asynchronous GNC-TLS (agent/robust_weights.h); sim and threads for now.
+  /// asynchronous GNC-TLS (agent/robust_weights.h), on every executor.
   RobustOptions robust;
 
   /// False with a reason when a value is out of range or a combination is unsupported.

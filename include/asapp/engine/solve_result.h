@@ -51,6 +51,10 @@ struct RobotReport {
   std::optional<double> ready_time;         ///< End of its initialisation.
   std::optional<double> first_update_time;  ///< Its first update.
   std::uint64_t own_poses = 0;              ///< Poses it owns.
+  /// --robust gnc-tls: its GNC stage at the end, whether its weights were final (0 / 1), its
+  /// local problem rebuilds for new weights and their seconds, and the cbar2 it used.
+  std::uint64_t gnc_stage = 0, gnc_settled = 1, gnc_refactorizations = 0;
+  double gnc_refactorize_seconds = 0, gnc_threshold_sq = 0;
 };
 
 /// What the team refinement in rounds did (SolveOptions::refine; empty `method` when it did not run).

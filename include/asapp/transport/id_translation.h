@@ -3,8 +3,9 @@
 /// processes (mpi, lcm). Agents name poses by index into their process's PoseGraph; processes
 /// that read different files (--robot-graph) index differently, so on the wire poses are named by
 /// vertex id (the g2o id or symbol key). Outgoing separators are translated index -> id, incoming
-/// ones id -> index. A sender's separators can include poses this process's graph does not hold
-/// (shared with a third robot only); those become kUnknownPose, which the cache skips.
+/// ones id -> index (pose lists and the endpoints of edge weights). A sender's separators can
+/// include poses this process's graph does not hold (shared with a third robot only); those
+/// become kUnknownPose, which the cache skips, and edge weights naming them are dropped.
 #ifndef ASAPP_TRANSPORT_ID_TRANSLATION_H_
 #define ASAPP_TRANSPORT_ID_TRANSLATION_H_
 

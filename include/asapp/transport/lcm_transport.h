@@ -119,6 +119,9 @@ struct LcmPoseSet {
   /// The robot's record, encoded by the engine (at most kMaxReportValues finite numbers; the
   /// transport checks only that, the engine decodes and validates the rest).
   std::vector<double> report;
+  /// Final sets of robust runs: the sender's candidate edges' weights (vertex ids), the ones it
+  /// set and the owners' weights it used for the others.
+  std::vector<EdgeWeight> owned_weights, held_weights;
 };
 
 /// See file comment.

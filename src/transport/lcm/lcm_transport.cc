@@ -445,7 +445,11 @@ class LcmTransport::Impl {
     set.values.resize(o_.r, cols);
     set.pose_ids.clear();
     Index at = 0;
+    set.owned_weights.clear();
+    set.held_weights.clear();
     for (const auto& x : p.gather_parts) {
+      set.owned_weights.insert(set.owned_weights.end(), x->owned_weights.begin(), x->owned_weights.end());
+      set.held_weights.insert(set.held_weights.end(), x->held_weights.begin(), x->held_weights.end());
       set.pose_ids.insert(set.pose_ids.end(), x->pose_ids.begin(), x->pose_ids.end());
       set.values.middleCols(at, x->values.cols()) = x->values;
       at += x->values.cols();

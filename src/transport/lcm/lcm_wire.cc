@@ -85,6 +85,20 @@ Matrix ToMatrix(const std::vector<double>& v, int rows, int cols) {
 
 std::vector<double> FromMatrix(const Matrix& m) { return std::vector<double>(m.data(), m.data() + m.size()); }
 
+/// Edge weights from the wire's parallel arrays: counts agree, every weight in [0, 1].
+bool ReadWeights(std::int32_t count, const std::vector<std::int64_t>& i, const std::vector<std::int64_t>& j,
+                 const std::vector<double>& weights, std::vector<EdgeWeight>* out, std::string* why) {
+  const auto n = static_cast<std::size_t>(count);
+  if (count < 0 || i.size() != n || j.size() != n || weights.size() != n) return Fail(why, "edge weight counts disagree");
+  out->clear();
+  out->reserve(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!(weights[k] >= 0.0 && weights[k] <= 1.0)) return Fail(why, "edge weight outside [0, 1]");
+    out->push_back({static_cast<std::uint64_t>(i[k]), static_cast<std::uint64_t>(j[k]), weights[k]});
+  }
+  return true;
+}
+
 }  // namespace
 
 double SystemSeconds() {
@@ -100,10 +114,11 @@ bool CheckLayout(WireType type, const void* data, std::size_t size) {
       w.Skip(4 + 4 + 8 + 8 + 8 + 8 + 1 + 1 + 2 + 2 + 2 + 1 + 2);
       w.Array(8);
       w.Array(8);
+      w.Array(8 + 8 + 8);  // weight_i, weight_j, weights share one count
       break;
     case WireType::kStatus:
       if (!HashMatches<asapp_lcm::status_t>(w)) return false;
-      w.Skip(4 + 4 + 8 + 8 + 8 + 8 + 8 + 1 + 1);
+      w.Skip(4 + 4 + 8 + 8 + 8 + 8 + 8 + 1 + 1 + 1 + 8 + 2);
       break;
     case WireType::kHello:
       if (!HashMatches<asapp_lcm::hello_t>(w)) return false;
@@ -126,6 +141,7 @@ bool CheckLayout(WireType type, const void* data, std::size_t size) {
       w.Array(8);  // pose ids
       w.Array(8);  // values
       w.Array(8);  // report
+      w.Array(8 + 8 + 8 + 1);  // weight_i, weight_j, weights, weight_owned share one count
       break;
   }
   return w.Done();
@@ -166,6 +182,15 @@ std::vector<asapp_lcm::separators_t> EncodeSeparators(const SeparatorMessage& m,
     const Matrix block = m.values.middleCols(static_cast<Index>(first) * b, static_cast<Index>(count) * b);
     w.values = FromMatrix(block);
     w.num_values = static_cast<std::int32_t>(w.values.size());
+    w.num_weights = 0;
+    if (c == 0) {  // edge weights ride on the first chunk
+      for (const EdgeWeight& e : m.edge_weights) {
+        w.weight_i.push_back(static_cast<std::int64_t>(e.i));
+        w.weight_j.push_back(static_cast<std::int64_t>(e.j));
+        w.weights.push_back(e.weight);
+      }
+      w.num_weights = static_cast<std::int32_t>(w.weights.size());
+    }
   }
   return out;
 }
@@ -183,6 +208,8 @@ bool ValidateSeparators(const asapp_lcm::separators_t& w, const Expect& e, Separ
       w.values.size() != static_cast<std::size_t>(w.num_values))
     return Fail(why, "sizes disagree (" + std::to_string(w.num_poses) + " poses, " + std::to_string(w.num_values) + " values)");
   if (!std::isfinite(w.send_time) || !AllFinite(w.values)) return Fail(why, "non-finite values");
+  if (!ReadWeights(w.num_weights, w.weight_i, w.weight_j, w.weights, &out->edge_weights, why)) return false;
+  if (w.chunk != 0 && !out->edge_weights.empty()) return Fail(why, "edge weights on a chunk other than the first");
   out->robot = w.robot;
   out->sequence = static_cast<std::uint64_t>(w.sequence);
   out->send_time = w.send_time;
@@ -209,6 +236,9 @@ asapp_lcm::status_t EncodeStatus(const StatusMessage& m, int num_robots, std::ui
   w.gradnorm = m.gradnorm;
   w.ready = m.ready ? 1 : 0;
   w.done = m.done ? 1 : 0;
+  w.settled = m.settled ? 1 : 0;
+  w.gnc_max_r2 = m.gnc_max_r2;
+  w.gnc_stage = static_cast<std::int16_t>(std::clamp(m.gnc_stage, 0, 32767));
   return w;
 }
 
@@ -217,6 +247,7 @@ bool ValidateStatus(const asapp_lcm::status_t& w, const Expect& e, StatusMessage
   if (w.boot <= 0 || w.sequence < 0 || w.iteration < 0) return Fail(why, "negative counters");
   // gradnorm is +inf before the first update; NaN or negative is never valid.
   if (!std::isfinite(w.send_time) || std::isnan(w.gradnorm) || w.gradnorm < 0.0) return Fail(why, "bad gradnorm or time");
+  if (!std::isfinite(w.gnc_max_r2) || w.gnc_stage < 0) return Fail(why, "bad GNC fields");
   out->robot = w.robot;
   out->sequence = static_cast<std::uint64_t>(w.sequence);
   out->send_time = w.send_time;
@@ -224,6 +255,9 @@ bool ValidateStatus(const asapp_lcm::status_t& w, const Expect& e, StatusMessage
   out->gradnorm = w.gradnorm;
   out->ready = w.ready != 0;
   out->done = w.done != 0;
+  out->settled = w.settled != 0;
+  out->gnc_max_r2 = w.gnc_max_r2;
+  out->gnc_stage = w.gnc_stage;
   return true;
 }
 
@@ -307,13 +341,26 @@ bool ValidateTeam(const asapp_lcm::team_t& w, const Expect& e, LcmTeamRecord* ou
 std::vector<asapp_lcm::gather_t> EncodePoseSet(const LcmPoseSet& s, const Expect& self, std::uint64_t boot,
                                                std::size_t max_poses) {
   const std::size_t n = s.pose_ids.size();
-  const std::size_t chunks = std::max<std::size_t>(1, (n + max_poses - 1) / max_poses);
+  // Edge weights (25 bytes each) are sliced max_poses per chunk, which keeps a chunk in budget.
+  std::vector<std::pair<EdgeWeight, bool>> weights;
+  for (const EdgeWeight& e : s.owned_weights) weights.emplace_back(e, true);
+  for (const EdgeWeight& e : s.held_weights) weights.emplace_back(e, false);
+  const std::size_t nw = weights.size();
+  const std::size_t chunks = std::max<std::size_t>({1, (n + max_poses - 1) / max_poses, (nw + max_poses - 1) / max_poses});
   const Index b = self.d + 1;
   std::vector<asapp_lcm::gather_t> out(chunks);
   const double now = SystemSeconds();
   for (std::size_t c = 0; c < chunks; ++c) {
     asapp_lcm::gather_t& w = out[c];
-    const std::size_t first = c * max_poses, count = std::min(max_poses, n - first);
+    const std::size_t first = std::min(n, c * max_poses), count = std::min(max_poses, n - first);
+    const std::size_t first_w = std::min(nw, c * max_poses), count_w = std::min(max_poses, nw - first_w);
+    for (std::size_t k = first_w; k < first_w + count_w; ++k) {
+      w.weight_i.push_back(static_cast<std::int64_t>(weights[k].first.i));
+      w.weight_j.push_back(static_cast<std::int64_t>(weights[k].first.j));
+      w.weights.push_back(weights[k].first.weight);
+      w.weight_owned.push_back(weights[k].second ? 1 : 0);
+    }
+    w.num_weights = static_cast<std::int32_t>(count_w);
     w.robot = self.robot;
     w.num_robots = self.num_robots;
     w.boot = static_cast<std::int64_t>(boot);
@@ -350,6 +397,13 @@ bool ValidatePoseChunk(const asapp_lcm::gather_t& w, const Expect& e, LcmPoseSet
       w.report.size() > LcmPoseSet::kMaxReportValues)
     return Fail(why, "bad report size");
   if (!AllFinite(w.report)) return Fail(why, "non-finite report");
+  std::vector<EdgeWeight> weights;
+  if (!ReadWeights(w.num_weights, w.weight_i, w.weight_j, w.weights, &weights, why)) return false;
+  if (w.weight_owned.size() != weights.size()) return Fail(why, "edge weight counts disagree");
+  out->owned_weights.clear();
+  out->held_weights.clear();
+  for (std::size_t k = 0; k < weights.size(); ++k)
+    (w.weight_owned[k] ? out->owned_weights : out->held_weights).push_back(weights[k]);
   out->robot = w.robot;
   out->boot = static_cast<std::uint64_t>(w.boot);
   out->sequence = static_cast<std::uint64_t>(w.sequence);

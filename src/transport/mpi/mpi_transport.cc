@@ -1,5 +1,7 @@
 #include "transport/mpi/mpi_transport.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 
 #include "transport/mpi/mpi_env.h"
@@ -8,7 +10,7 @@ namespace asapp::mpi {
 namespace {
 
 constexpr std::size_t kSeparatorHeaderWords = 10;
-constexpr std::size_t kStatusWords = 8;
+constexpr std::size_t kStatusWords = 11;
 constexpr std::size_t kMaxPending = 1024;  // messages held back by --latency
 
 // Every field travels as one 8-byte word (unsigned, or the bits of a double).
@@ -80,6 +82,18 @@ bool DecodeSeparators(const std::vector<unsigned char>& in, int size, SeparatorM
   for (std::uint64_t& id : m->poses) id = r.U();
   m->values.resize(static_cast<Index>(rank), static_cast<Index>(cols));
   r.Doubles(m->values.data(), static_cast<std::size_t>(rank * cols));
+  // Edge weights: a count, then (i, j, weight) words; checked like the poses.
+  m->edge_weights.clear();
+  if (!r.Has(1)) return false;
+  const std::uint64_t n = r.U();
+  if (n > (in.size() / 8) || !r.Has(3 * n)) return false;
+  m->edge_weights.resize(n);
+  for (EdgeWeight& w : m->edge_weights) {
+    w.i = r.U();
+    w.j = r.U();
+    w.weight = r.D();
+    if (!(w.weight >= 0.0 && w.weight <= 1.0)) return false;
+  }
   return true;
 }
 
@@ -96,13 +110,19 @@ bool DecodeStatus(const std::vector<unsigned char>& in, int size, StatusMessage*
   m->ready = r.U() != 0;
   m->done = r.U() != 0;
   *stop = r.U() != 0;
+  m->settled = r.U() != 0;
+  m->gnc_max_r2 = r.D();
+  const std::uint64_t stage = r.U();
+  if (std::isnan(m->gnc_max_r2) || stage > (1u << 20)) return false;
+  m->gnc_stage = static_cast<int>(stage);
   return true;
 }
 
 }  // namespace
 
-std::size_t SeparatorWireBytes(std::size_t poses, int r, int d) {
-  return 8 * (kSeparatorHeaderWords + poses + static_cast<std::size_t>(r) * static_cast<std::size_t>(d + 1) * poses);
+std::size_t SeparatorWireBytes(std::size_t poses, int r, int d, std::size_t edge_weights) {
+  return 8 * (kSeparatorHeaderWords + poses + static_cast<std::size_t>(r) * static_cast<std::size_t>(d + 1) * poses +
+              1 + 3 * edge_weights);
 }
 
 MpiTransport::MpiTransport(MPI_Comm comm, std::vector<int> neighbours, std::size_t max_separator_poses, int r, int d,
@@ -114,7 +134,8 @@ MpiTransport::MpiTransport(MPI_Comm comm, std::vector<int> neighbours, std::size
     MPI_Comm_rank(comm_, &rank_);
     MPI_Comm_size(comm_, &size_);
   }
-  separators_ = std::make_unique<SeqlockWindow>(comm_, SeparatorWireBytes(max_separator_poses, r, d));
+  separators_ =
+      std::make_unique<SeqlockWindow>(comm_, SeparatorWireBytes(max_separator_poses, r, d, options_.max_edge_weights));
   status_ = std::make_unique<SeqlockWindow>(comm_, 8 * kStatusWords);
   // Shared-memory windows (every rank on one node) are read by loads and need nobody's progress.
   const bool shared = separators_->shared() && status_->shared();
@@ -152,6 +173,13 @@ void MpiTransport::PublishSeparators(const SeparatorMessage& m) {
   w.U(static_cast<std::uint64_t>(m.values.cols()));
   for (std::uint64_t id : m.poses) w.U(id);
   w.Doubles(m.values.data(), static_cast<std::size_t>(m.values.size()));
+  const std::size_t n = std::min(m.edge_weights.size(), options_.max_edge_weights);  // the window's room
+  w.U(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    w.U(m.edge_weights[k].i);
+    w.U(m.edge_weights[k].j);
+    w.D(m.edge_weights[k].weight);
+  }
   separators_->Write(buffer_.data(), buffer_.size());
 }
 
@@ -176,6 +204,9 @@ void MpiTransport::WriteStatus() {
   w.U(last_status_.ready ? 1 : 0);
   w.U(last_status_.done ? 1 : 0);
   w.U(stop_requested_ ? 1 : 0);
+  w.U(last_status_.settled ? 1 : 0);
+  w.D(last_status_.gnc_max_r2);
+  w.U(static_cast<std::uint64_t>(std::max(0, last_status_.gnc_stage)));
   status_->Write(out.data(), out.size());
 }
 

@@ -7,7 +7,8 @@
 /// reads each neighbour's separator block when the neighbour's version moved (one round trip when
 /// it did not) and, every status_poll_period, every peer's status block; a read that keeps
 /// overlapping writes gives up after max_read_attempts and the receiver keeps its stale copy,
-/// which the asynchronous algorithm tolerates by design. --latency holds each newly read message
+/// which the asynchronous algorithm tolerates by design. A separator block ends with the sender's
+/// edge weights (robust runs: a count, then i, j and the weight per edge). --latency holds each newly read message
 /// for `latency` seconds before it is handed over. A stop request (Ctrl-C on any rank) travels in
 /// the status block and is seen by every peer's next status poll.
 ///
@@ -40,10 +41,14 @@ struct MpiTransportOptions {
   /// Run the progress thread even when every window is shared memory (one node), where reads
   /// are plain loads and need no progress; off by default.
   bool progress_when_shared = false;
+  /// The most edge weights one of its separator publications carries (--robust: its shared
+  /// edges); sizes the window with the poses.
+  std::size_t max_edge_weights = 0;
 };
 
-/// Encoded size of a separator message of `poses` poses at rank r, dimension d.
-std::size_t SeparatorWireBytes(std::size_t poses, int r, int d);
+/// Encoded size of a separator message of `poses` poses at rank r, dimension d, with
+/// `edge_weights` edge weights.
+std::size_t SeparatorWireBytes(std::size_t poses, int r, int d, std::size_t edge_weights = 0);
 
 class MpiTransport : public Transport {
  public:

@@ -1,0 +1,44 @@
+// Helpers of the robust (--robust gnc-tls) end-to-end tests of the process executors: a small
+// graph with planted outliers written to a file, and the rejected edges read back from a run's
+// outliers.csv (one row per edge in graph order; docs/INTERFACES.md "asapp solve --robust").
+#ifndef ASAPP_TESTS_TESTING_ROBUST_TEST_UTIL_H_
+#define ASAPP_TESTS_TESTING_ROBUST_TEST_UTIL_H_
+
+#include <set>
+#include <sstream>
+#include <string>
+
+#include "asapp/graph/g2o_io.h"
+#include "asapp/graph/outliers.h"
+#include "solver/solver_test_graphs.h"
+#include "testing/test_util.h"
+
+namespace asapp::testing {
+
+/// An 80-pose survey with 30% of its loop closures replaced by random ones, written to
+/// dir/planted.g2o; the planted edges' indices into *planted.
+inline std::string WritePlantedSurvey(const std::string& dir, std::set<std::size_t>* planted) {
+  const PlantedOutliers corrupted = PlantOutliers(CalibratedSurvey2D(80, 10, 7), 0.3, 1);
+  planted->clear();
+  planted->insert(corrupted.planted.begin(), corrupted.planted.end());
+  const std::string path = dir + "/planted.g2o";
+  WriteG2o(path, corrupted.graph);
+  return path;
+}
+
+/// Row indices (edge order) whose inlier column is 0; *rows the number of edge rows.
+inline std::set<std::size_t> RejectedInCsv(const std::string& path, std::size_t* rows) {
+  std::istringstream in(ReadText(path));
+  std::string line;
+  std::getline(in, line);  // header
+  std::set<std::size_t> rejected;
+  std::size_t e = 0;
+  for (; std::getline(in, line); ++e)
+    if (!line.empty() && line.back() == '0') rejected.insert(e);
+  *rows = e;
+  return rejected;
+}
+
+}  // namespace asapp::testing
+
+#endif  // ASAPP_TESTS_TESTING_ROBUST_TEST_UTIL_H_

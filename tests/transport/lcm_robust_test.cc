@@ -1,0 +1,59 @@
+// `asapp solve --transport lcm --robust gnc-tls`: three robot processes over udpm inside a network
+// namespace made here (lo with a multicast route, ttl=0). The owners' weights ride on their
+// separator messages, the GNC fields on the status messages, and robot 0 gathers every robot's
+// weights (--gather) into outliers.csv: the planted outliers of a small graph must be rejected and
+// both ends of every shared edge must end with the owner's weight.
+#include <gtest/gtest.h>
+
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "netns_util.h"
+#include "testing/robust_test_util.h"
+#include "testing/test_util.h"
+
+namespace asapp::testing {
+namespace {
+
+constexpr int kRobots = 3;
+constexpr double kRunDeadline = 90.0;  // seconds a robot process may take before it is killed
+
+TEST(LcmRobust, ThreeProcessesRejectThePlantedOutliers) {
+  ASAPP_NAMESPACES_OR_SKIP();
+  HostNamespace ns;
+  ASSERT_TRUE(ns.ok()) << "could not set up namespace " << ns.name();
+  const std::string dir = TempDir(), out = dir + "/out", team = "r" + std::to_string(getpid());
+  std::set<std::size_t> planted;
+  const std::string graph = WritePlantedSurvey(dir, &planted);
+  std::vector<std::unique_ptr<Child>> robots;
+  for (int k = kRobots - 1; k >= 0; --k) {  // robot 0 last: the others wait for its lift
+    std::vector<std::string> args = {CliPath(), "solve", graph, "--transport", "lcm", "--robots", std::to_string(kRobots),
+                                     "--robot", std::to_string(k), "--lcm-url", "udpm://239.255.76.67:7667?ttl=0",
+                                     "--team", team, "--out", out, "--time-limit", "60", "--grad-tol", "1e-4",
+                                     "--robust", "gnc-tls"};
+    if (k == 0) args.push_back("--gather");
+    robots.push_back(std::make_unique<Child>(ns.name(), args, dir + "/log" + std::to_string(k)));
+  }
+  std::string logs;
+  for (auto& r : robots) EXPECT_EQ(r->Wait(kRunDeadline), 0);
+  for (int k = 0; k < kRobots; ++k) logs += "--- robot " + std::to_string(k) + "\n" + ReadText(dir + "/log" + std::to_string(k));
+  const std::string text = ReadText(out + "/summary.json");
+  ASSERT_FALSE(text.empty()) << "robot 0 wrote no summary.json\n" << logs;
+  const nlohmann::json s = nlohmann::json::parse(text);
+  EXPECT_EQ(s.value("termination", ""), "converged") << logs;
+  EXPECT_EQ(s.value("robust", ""), "gnc-tls");
+  EXPECT_EQ(s.value("gnc_settled", false), true);
+  EXPECT_EQ(s.value("gnc_shared_weight_mismatches", -1), 0) << "both ends of a shared edge must hold the owner's weight";
+  EXPECT_GT(s.value("gnc_stages", 0), 0);
+  std::size_t rows = 0;
+  const std::set<std::size_t> rejected = RejectedInCsv(out + "/outliers.csv", &rows);
+  EXPECT_GT(rows, planted.size());
+  for (std::size_t e : planted) EXPECT_EQ(rejected.count(e), 1u) << "planted edge " << e << " kept\n" << logs;
+  EXPECT_LE(rejected.size(), planted.size() + 2) << "inliers rejected with the outliers";
+}
+
+}  // namespace
+}  // namespace asapp::testing
