@@ -30,6 +30,7 @@ class RankTeam : public Team {
     MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
     mpi::MpiTransportOptions options;
     options.latency = o.latency;
+    options.max_edge_weights = kMaxEdgeWeights;
     transport_ = std::make_unique<mpi::MpiTransport>(MPI_COMM_WORLD, Line()[static_cast<std::size_t>(rank_)], kMaxPoses,
                                                      kR, kD, options, CommonOrigin());
   }

@@ -67,5 +67,39 @@ TEST(IdTranslatingTransport, PublishesVertexIds) {
   EXPECT_EQ(inner.published[0].poses, (std::vector<std::uint64_t>{graph.id(0), graph.id(4)}));
 }
 
+// Robust runs: the endpoints of the owners' edge weights are translated too; a weight naming a
+// pose this graph lacks (an edge between the sender and a third robot) is dropped.
+TEST(IdTranslatingTransport, TranslatesEdgeWeightEndpointsBothWays) {
+  const PoseGraph graph = ReadG2o(testing::DataPath("sim3_small/graph.g2o"));  // symbol keys: ids are not indices
+  ASSERT_NE(graph.id(1), 1u);
+  Loopback inner;
+  IdTranslatingTransport wire(inner, graph);
+  SeparatorMessage out = Message({0}, 2, 3);
+  out.edge_weights = {{1, 2, 0.25}, {2, 5, 1.0}};
+  wire.PublishSeparators(out);
+  ASSERT_EQ(inner.published.size(), 1u);
+  const auto& sent = inner.published[0].edge_weights;
+  ASSERT_EQ(sent.size(), 2u);
+  EXPECT_EQ(sent[0].i, graph.id(1));
+  EXPECT_EQ(sent[0].j, graph.id(2));
+  EXPECT_EQ(sent[1].j, graph.id(5));
+  EXPECT_EQ(sent[0].weight, 0.25);
+
+  SeparatorMessage in = Message({graph.id(3)}, 2, 3);
+  in.edge_weights = {{graph.id(4), graph.id(6), 0.0}, {graph.id(4), 123456789ULL, 1.0}, {graph.id(7), graph.id(3), 0.5}};
+  inner.incoming.push_back(in);
+  Collect handler;
+  wire.Poll(handler);
+  ASSERT_EQ(handler.got.size(), 1u);
+  const auto& got = handler.got[0].edge_weights;
+  ASSERT_EQ(got.size(), 2u) << "the weight naming an unknown pose must be dropped";
+  EXPECT_EQ(got[0].i, 4u);
+  EXPECT_EQ(got[0].j, 6u);
+  EXPECT_EQ(got[0].weight, 0.0);
+  EXPECT_EQ(got[1].i, 7u);
+  EXPECT_EQ(got[1].j, 3u);
+  EXPECT_EQ(got[1].weight, 0.5);
+}
+
 }  // namespace
 }  // namespace asapp

@@ -236,6 +236,62 @@ TEST(LcmWire, LayoutCheckAgreesWithTheGeneratedEncoders) {
   }
 }
 
+// Robust runs: edge weights ride on a separator set's first chunk only and must lie in [0, 1];
+// a final pose set's weights are sliced over its chunks and put back together in order.
+TEST(LcmWire, EdgeWeightsOnTheFirstChunkAndInPoseSets) {
+  SeparatorMessage m = Separators(1, 7, 1, 0.25);
+  m.edge_weights = {{1000, 1001, 0.0}, {1002, (1ULL << 62) + 3, 1.0}};
+  const auto chunks = lcm_wire::EncodeSeparators(m, 2, 5, 3);
+  ASSERT_EQ(chunks.size(), 3u);
+  lcm_wire::Expect e;
+  e.num_robots = 2;
+  SeparatorMessage got;
+  std::string why;
+  ASSERT_TRUE(lcm_wire::ValidateSeparators(chunks[0], e, &got, &why)) << why;
+  ASSERT_EQ(got.edge_weights.size(), 2u);
+  EXPECT_EQ(got.edge_weights[1].j, (1ULL << 62) + 3);
+  EXPECT_EQ(got.edge_weights[1].weight, 1.0);
+  ASSERT_TRUE(lcm_wire::ValidateSeparators(chunks[1], e, &got, &why)) << why;
+  EXPECT_TRUE(got.edge_weights.empty());
+  auto heavy = chunks[0];
+  heavy.weights[0] = 1.5;
+  EXPECT_FALSE(lcm_wire::ValidateSeparators(heavy, e, &got, &why));
+  heavy.weights[0] = std::nan("");
+  EXPECT_FALSE(lcm_wire::ValidateSeparators(heavy, e, &got, &why));
+  auto misplaced = chunks[1];
+  misplaced.num_weights = 1;
+  misplaced.weight_i = {1};
+  misplaced.weight_j = {2};
+  misplaced.weights = {0.5};
+  EXPECT_FALSE(lcm_wire::ValidateSeparators(misplaced, e, &got, &why)) << "weights on a later chunk";
+  auto short_arrays = chunks[0];
+  short_arrays.weight_j.pop_back();
+  EXPECT_FALSE(lcm_wire::ValidateSeparators(short_arrays, e, &got, &why));
+
+  lcm::LCM bus("memq://");
+  LcmTransportOptions a = Endpoint(0, 3, {1}), b = Endpoint(1, 3, {0});
+  a.max_message_bytes = 1024;
+  auto ta = Make(bus, a), tb = Make(bus, b);
+  ASSERT_TRUE(ta && tb);
+  LcmPoseSet set;
+  set.final = true;
+  set.sequence = 1;
+  set.pose_ids = {1, 2};
+  set.values = Matrix::Random(5, 8);
+  for (std::uint64_t k = 0; k < 120; ++k) (k % 3 ? set.owned_weights : set.held_weights).push_back({k, k + 1, 0.01 * static_cast<double>(k % 101)});
+  tb->PublishPoseSet(set);
+  ta->Drain(0);
+  const auto sets = ta->TakePoseSets();
+  ASSERT_EQ(sets.size(), 1u) << "chunks must be reassembled into one set";
+  ASSERT_EQ(sets[0].owned_weights.size(), set.owned_weights.size());
+  ASSERT_EQ(sets[0].held_weights.size(), set.held_weights.size());
+  for (std::size_t k = 0; k < set.owned_weights.size(); ++k) {
+    EXPECT_EQ(sets[0].owned_weights[k].i, set.owned_weights[k].i);
+    EXPECT_EQ(sets[0].owned_weights[k].weight, set.owned_weights[k].weight);
+  }
+  EXPECT_EQ(sets[0].held_weights.back().j, set.held_weights.back().j);
+}
+
 TEST(LcmTransport, RejectsHostileAndInconsistentMessages) {
   lcm::LCM bus("memq://");
   auto tb = Make(bus, Endpoint(1, 3, {0, 2}));

@@ -208,6 +208,8 @@ SeparatorMessage RichSeparators() {
     for (Index i = 0; i < kR; ++i) m.values(i, j) = sign * std::ldexp(1.0 + 0.1 * static_cast<double>(i), static_cast<int>(j) - 6);
   }
   m.values(0, 0) = std::numeric_limits<double>::denorm_min();
+  // Robust runs' owner weights: ids beyond 2^53 and weights at both ends of [0, 1].
+  m.edge_weights = {{3, (1ULL << 60) + 1, 0.0}, {42, 3, 1.0}, {1000000007ULL, 42, 0.123456789012345}};
   return m;
 }
 
@@ -217,6 +219,9 @@ StatusMessage RichStatus() {
   s.gradnorm = std::numeric_limits<double>::infinity();  // before a robot's first update
   s.ready = true;
   s.done = true;
+  s.settled = false;
+  s.gnc_max_r2 = 1234.5678;
+  s.gnc_stage = 7;
   return s;
 }
 
@@ -235,6 +240,7 @@ TEST_P(TransportContract, PayloadArrivesIntactAsACopy) {
                  t.PublishStatus(status);
                  sent.values.setConstant(-1.0);  // the sender reuses its buffers at once
                  sent.poses.assign(kMaxPoses, 0);
+                 sent.edge_weights.clear();
                  status.gradnorm = 0.0;
                }}});
   const SeparatorMessage want = RichSeparators();
@@ -256,6 +262,12 @@ TEST_P(TransportContract, PayloadArrivesIntactAsACopy) {
                   ASSERT_EQ(m.values.rows(), want.values.rows());
                   ASSERT_EQ(m.values.cols(), want.values.cols());
                   EXPECT_TRUE((m.values.array() == want.values.array()).all()) << "values changed on the way";
+                  ASSERT_EQ(m.edge_weights.size(), want.edge_weights.size()) << "edge weights lost";
+                  for (std::size_t k = 0; k < m.edge_weights.size(); ++k) {
+                    EXPECT_EQ(m.edge_weights[k].i, want.edge_weights[k].i);
+                    EXPECT_EQ(m.edge_weights[k].j, want.edge_weights[k].j);
+                    EXPECT_EQ(m.edge_weights[k].weight, want.edge_weights[k].weight);
+                  }
                   if (promises().sequence_intact) {
                     EXPECT_EQ(m.sequence, want.sequence);
                   }
@@ -268,6 +280,9 @@ TEST_P(TransportContract, PayloadArrivesIntactAsACopy) {
                   EXPECT_EQ(s.gradnorm, want_status.gradnorm);
                   EXPECT_EQ(s.ready, want_status.ready);
                   EXPECT_EQ(s.done, want_status.done);
+                  EXPECT_EQ(s.settled, want_status.settled);
+                  EXPECT_EQ(s.gnc_max_r2, want_status.gnc_max_r2);
+                  EXPECT_EQ(s.gnc_stage, want_status.gnc_stage);
                   if (promises().sequence_intact) {
                     EXPECT_EQ(s.sequence, want_status.sequence);
                   }

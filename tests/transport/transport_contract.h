@@ -13,7 +13,8 @@
 //     increase, so nothing is duplicated either; the last publication eventually arrives while
 //     the robots keep polling. Newest-wins backends (MPI windows, LCM) may drop the ones between.
 //  4. The payload arrives intact (robot, poses, values, d, r, phase, aligned, tree depth,
-//     iteration; status gradnorm and flags), as a copy: the sender may reuse its buffer at once.
+//     iteration, edge weights; status gradnorm, flags and GNC fields), as a copy: the sender may
+//     reuse its buffer at once.
 //     The send time is on the receiver's clock and never ahead of it.
 //  5. Now() is monotonic and counts seconds.
 //  6. Poll never blocks: a poll with nothing pending returns at once (median well under 50 ms).
@@ -46,6 +47,8 @@ constexpr int kD = 2;
 constexpr int kR = 3;
 /// The most poses one separator message of the checks holds.
 constexpr std::size_t kMaxPoses = 4;
+/// The most edge weights one separator message of the checks holds.
+constexpr std::size_t kMaxEdgeWeights = 3;
 
 /// What a backend promises beyond the common contract.
 struct Promises {
