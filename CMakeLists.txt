@@ -37,6 +37,7 @@ if(ASAPP_WITH_MPI)
 endif()
 if(ASAPP_WITH_LCM)
   find_package(LCM REQUIRED)
+  find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # message authentication of LCM teams
 endif()
 
 configure_file(cmake/config.h.in ${PROJECT_BINARY_DIR}/include/asapp/config.h @ONLY)

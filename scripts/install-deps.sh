@@ -8,7 +8,7 @@ PACKAGES=(
   libeigen3-dev libsuitesparse-dev libspectra-dev
   libopenmpi-dev openmpi-bin
   mpich libmpich-dev
-  liblcm-dev liblcm-bin
+  liblcm-dev liblcm-bin libssl-dev
   libcli11-dev nlohmann-json3-dev libgtest-dev libgmock-dev
   python3-matplotlib python3-numpy iproute2
 )

@@ -1,5 +1,10 @@
 #include "solve_lcm.h"
 
+#include <sys/stat.h>
+
+#include <cctype>
+#include <fstream>
+#include <iterator>
 #include <iostream>
 #include <sstream>
 
@@ -30,9 +35,29 @@ void AddLcmFlags(CLI::App* cmd, LcmCliFlags* f) {
   cmd->add_flag("--gather", f->gather,
                 "lcm: robot 0 collects every robot's final poses and writes the full outputs (else each process "
                 "writes its own robot's part)");
+  cmd->add_option("--team-key", f->team_key_file,
+                  "lcm: file holding the team's shared secret (>= 16 bytes, e.g. `head -c 32 /dev/urandom > "
+                  "team.key`); every message is then authenticated (HMAC-SHA256) and unauthenticated ones are "
+                  "dropped. Without a key anyone who reaches the multicast group can inject messages. "
+                  "Default: $ASAPP_TEAM_KEY_FILE")
+      ->envname("ASAPP_TEAM_KEY_FILE");
   cmd->add_flag("--trace-snapshots", f->trace_snapshots,
                 "lcm evaluation mode: robots share lifted snapshots every --trace-period so robot 0 can write a "
                 "global trace.csv (private poses leave the robots)");
+}
+
+std::vector<std::uint8_t> ReadTeamKeyFile(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) throw InvalidInput("--team-key " + path + ": cannot read the file");
+  if ((st.st_mode & (S_IRWXG | S_IRWXO)) != 0)
+    Log(LogLevel::kSummary, "warning: --team-key " + path + " is readable by other users (chmod 600 it)");
+  std::ifstream in(path, std::ios::binary);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (!in && !in.eof()) throw InvalidInput("--team-key " + path + ": cannot read the file");
+  while (!text.empty() && std::isspace(static_cast<unsigned char>(text.back()))) text.pop_back();
+  if (text.size() < 16)
+    throw InvalidInput("--team-key " + path + ": a team key needs at least 16 bytes, found " + std::to_string(text.size()));
+  return std::vector<std::uint8_t>(text.begin(), text.end());
 }
 
 #if ASAPP_WITH_LCM
@@ -44,6 +69,8 @@ nlohmann::json CountersJson(const LcmTransportCounters& c) {
           {"injected_drops", c.injected_drops},       {"malformed", c.malformed},
           {"rejected", c.rejected},                   {"stale", c.stale},
           {"own", c.own},                             {"impostors", c.impostors},
+          {"unauthenticated", c.unauthenticated},     {"implausible", c.implausible},
+          {"unconfirmed", c.unconfirmed},
           {"accepted", c.accepted},                   {"coalesced", c.coalesced},
           {"latency_median_s", c.latency_median_s},
           {"latency_p99_s", c.latency_p99_s}};
@@ -73,6 +100,7 @@ nlohmann::json OwnSummary(const LcmRobotOutcome& o, const SolveOptions& s, const
   j["lcm"]["team"] = f.team;
   j["lcm"]["drop_rate"] = s.drop_rate;
   j["lcm"]["min_publish_interval"] = f.min_interval;
+  j["lcm"]["authenticated"] = !f.team_key_file.empty();
   nlohmann::json peers = nlohmann::json::array();
   for (const LcmHello& h : o.peers) peers.push_back({{"robot", h.robot}, {"poses", h.num_poses}, {"neighbours", h.neighbours}});
   j["peers_heard"] = peers;
@@ -104,6 +132,7 @@ int RunSolveLcm(const LcmSolveInputs& in, const SolveOptions& s, const LcmCliFla
   lo.min_publish_interval = f.min_interval;
   lo.gather = f.gather;
   lo.trace_snapshots = f.trace_snapshots;
+  if (!f.team_key_file.empty()) lo.team_key = ReadTeamKeyFile(f.team_key_file);
   {
     std::ostringstream head;
     head << "asapp solve " << path << " (robot " << s.robot << " of " << s.robots << " over LCM): " << graph.num_poses()

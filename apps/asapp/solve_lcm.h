@@ -4,7 +4,9 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include "asapp/engine/solve_options.h"
 
@@ -17,7 +19,13 @@ struct LcmCliFlags {
   double min_interval = 0.0005;                         ///< --lcm-min-interval
   bool gather = false;                                  ///< --gather
   bool trace_snapshots = false;                         ///< --trace-snapshots
+  std::string team_key_file;                            ///< --team-key (or ASAPP_TEAM_KEY_FILE)
 };
+
+/// The team key in `path`: its bytes without trailing whitespace, at least 16 of them. Throws
+/// InvalidInput naming the file when it cannot be read or is too short; warns when other users
+/// may read it.
+std::vector<std::uint8_t> ReadTeamKeyFile(const std::string& path);
 
 /// Adds --lcm-url, --team, --lcm-min-interval, --gather, --trace-snapshots to `cmd`.
 void AddLcmFlags(CLI::App* cmd, LcmCliFlags* flags);

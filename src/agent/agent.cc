@@ -108,7 +108,8 @@ Agent::Agent(const RobotView& view, int num_robots, const AgentOptions& options,
       robust_(view, options.robust),
       robust_settled_(robust_.settled()),
       peer_status_(static_cast<std::size_t>(num_robots)),
-      peer_status_time_(static_cast<std::size_t>(num_robots), 0.0) {
+      peer_status_time_(static_cast<std::size_t>(num_robots), 0.0),
+      peer_done_streak_(static_cast<std::size_t>(num_robots), 0) {
   ASAPP_CHECK(lift.cols() == view.dim) << "lift must be r x d";
   telemetry_.staleness_updates = SampleReservoir(1 << 15, options.seed * 7919 + static_cast<std::uint64_t>(view.robot));
   telemetry_.staleness_s = SampleReservoir(1 << 15, options.seed * 104729 + static_cast<std::uint64_t>(view.robot));
@@ -218,6 +219,10 @@ void Agent::OnStatus(const StatusMessage& m) {
   }
   auto& slot = peer_status_[static_cast<std::size_t>(m.robot)];
   if (slot && m.sequence <= slot->sequence) return;
+  // A peer's `done` counts once a later status of it says so again (kDoneConfirmations in a row):
+  // one forged or corrupted status cannot stop the team (docs/SECURITY.md).
+  int& streak = peer_done_streak_[static_cast<std::size_t>(m.robot)];
+  streak = m.done ? (slot && slot->done ? streak + 1 : 1) : 0;
   slot = m;
   peer_status_time_[static_cast<std::size_t>(m.robot)] = clock_;
 }
@@ -279,7 +284,7 @@ void Agent::PublishStatus(Transport& transport, double now) {
     for (int b = 0; b < num_robots_ && !done(); ++b) {
       if (b == view_.robot) continue;
       const auto& s = peer_status_[static_cast<std::size_t>(b)];
-      if (s && s->done) {
+      if (s && s->done && peer_done_streak_[static_cast<std::size_t>(b)] >= kDoneConfirmations) {
         done_ = true;
         break;
       }

@@ -63,6 +63,7 @@ LcmTransportOptions TransportOptions(const SolveOptions& options, const LcmRunOp
   to.min_publish_interval = lo.min_publish_interval;
   to.seed = LossOptions(options, options.robot).seed;
   to.max_message_bytes = lo.max_message_bytes;
+  to.team_key = lo.team_key;
   return to;
 }
 

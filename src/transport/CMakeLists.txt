@@ -27,8 +27,12 @@ if(ASAPP_WITH_LCM)
   add_custom_target(asapp_lcm_types DEPENDS ${asapp_lcm_headers})
   add_dependencies(asapp asapp_lcm_types)
   target_sources(asapp PRIVATE
+    lcm/lcm_admission.cc
+    lcm/lcm_auth.cc
     lcm/lcm_transport.cc
     lcm/lcm_wire.cc
   )
   target_include_directories(asapp PRIVATE ${ASAPP_LCM_GEN_DIR})
+  # --team-key: HMAC-SHA256 from OpenSSL's libcrypto (Debian libssl-dev).
+  target_link_libraries(asapp PRIVATE OpenSSL::Crypto)
 endif()

@@ -558,6 +558,10 @@ TEST(AgentTermination, PeerAnnouncingDoneEndsTheRun) {
   done.done = true;
   team.agent(0).OnStatus(done);
   team.agent(0).PublishStatus(team.wire(0), 0.14);
+  EXPECT_FALSE(team.agent(0).done()) << "one done status (maybe forged) must not end the run";
+  done.sequence = 7;  // the sender's next status confirms it
+  team.agent(0).OnStatus(done);
+  team.agent(0).PublishStatus(team.wire(0), 0.16);
   EXPECT_TRUE(team.agent(0).done());
   EXPECT_TRUE(team.wire(0).statuses.back().done) << "the robot passes the announcement on";
   // Robot 0's own gradnorm never passed: only the announcement ended it.

@@ -357,13 +357,19 @@ TEST(LcmTransport, NewestWinsPerIncarnationAndRestartsAreTaken) {
   tb->Poll(inbox);
   ASSERT_EQ(inbox.separators.size(), 1u);
   EXPECT_EQ(inbox.separators[0].values(0, 0), 5.0);
-  send(200, 1, 1.0);  // the peer restarted: its counter starts again
-  send(100, 6, 6.0);  // a late message of the old incarnation
+  // The peer restarted: its counter starts again. A new boot is believed from its third message
+  // on (lcm_admission.h); until then the current incarnation still counts.
+  send(200, 1, 1.0);
+  send(200, 2, 2.0);
+  send(100, 6, 6.0);  // the current incarnation still speaks: taken
+  send(200, 3, 3.0);  // the restart is confirmed
+  send(100, 7, 7.0);  // a late message of the old incarnation
   tb->Poll(inbox);
-  ASSERT_EQ(inbox.separators.size(), 2u);
-  EXPECT_EQ(inbox.separators[1].values(0, 0), 1.0);
+  ASSERT_EQ(inbox.separators.size(), 2u);  // newest per sender and chunk
+  EXPECT_EQ(inbox.separators[1].values(0, 0), 3.0);
   EXPECT_GT(inbox.separators[1].sequence, inbox.separators[0].sequence) << "delivered sequences keep increasing";
   EXPECT_EQ(tb->counters().stale, 3u);
+  EXPECT_EQ(tb->counters().unconfirmed, 2u);
 }
 
 /// Agents of data/sim3_small on one memq bus; every endpoint drops, duplicates and reorders.

@@ -251,6 +251,8 @@ class Agent : public MessageHandler {
   std::uint64_t separator_sequence_ = 0, status_sequence_ = 0;
   std::vector<std::optional<StatusMessage>> peer_status_;  // newest per robot
   std::vector<double> peer_status_time_;                     // local clock at receipt
+  std::vector<int> peer_done_streak_;                        // consecutive statuses with done, per robot
+  static constexpr int kDoneConfirmations = 2;               // a peer's done counts after this many
 
   mutable std::mutex state_mutex_;  // guards X_a_ against concurrent CopyState
   Matrix X_a_;

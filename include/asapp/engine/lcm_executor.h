@@ -47,6 +47,7 @@ struct LcmRunOptions {
   double gather_timeout = 10.0;      ///< Seconds robot 0 waits for the others' final poses.
   double final_linger = 1.0;         ///< Robot 0: seconds of final team records after it finished.
   std::size_t max_message_bytes = 60000;  ///< Split larger separator sets (see LcmTransportOptions).
+  std::vector<std::uint8_t> team_key;  ///< --team-key: authenticate every message (empty: none).
 
   bool IsValid(std::string* error) const;
 };

@@ -60,6 +60,10 @@ struct LcmTransportOptions {
   /// replaces the pending one and leaves with the next Poll after the interval (newest wins, as
   /// on the wire). Bounds packets per robot when the agent publishes after every update. 0 = off.
   double min_publish_interval = 0.0005;
+  /// The team's shared key (--team-key): every datagram carries an HMAC-SHA256 tag under it and
+  /// datagrams without a valid tag are dropped (docs/SECURITY.md). Empty: no authentication.
+  std::vector<std::uint8_t> team_key;
+  static constexpr std::size_t kMinTeamKeyBytes = 16;
 
   bool IsValid(std::string* error) const;
 };
@@ -78,6 +82,9 @@ struct LcmTransportCounters {
   std::uint64_t stale = 0;             ///< Older or duplicate (sequence/boot), dropped.
   std::uint64_t own = 0;               ///< Our own messages looped back by multicast.
   std::uint64_t impostors = 0;         ///< Messages naming our robot from another process.
+  std::uint64_t unauthenticated = 0;   ///< Keyed team: datagrams without a valid tag, dropped first.
+  std::uint64_t implausible = 0;       ///< A boot in the future or a sequence jump beyond the bounds.
+  std::uint64_t unconfirmed = 0;       ///< Messages of a boot change not yet confirmed.
   std::uint64_t accepted = 0;          ///< Passed everything.
   std::uint64_t coalesced = 0;         ///< Separator sets replaced by a newer one before sending (min_publish_interval).
   double latency_median_s = 0.0;       ///< One-way latency of accepted separator messages (system clock).

@@ -15,10 +15,13 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include "asapp/common/logging.h"
+#include "lcm_admission.h"
+#include "lcm_auth.h"
 #include "lcm_wire.h"
 
 namespace asapp {
 
+using lcm_admission::Verdict;
 using lcm_wire::WireType;
 
 std::string LcmSeparatorChannel(const std::string& team, int robot) { return team + "/sep/" + std::to_string(robot); }
@@ -45,6 +48,9 @@ bool LcmTransportOptions::IsValid(std::string* error) const {
     if (n < 0 || n >= num_robots || n == robot) return fail("neighbour " + std::to_string(n) + " out of range");
   if (max_message_bytes < 1024) return fail("max_message_bytes must be >= 1024");
   if (!(min_publish_interval >= 0.0)) return fail("min_publish_interval must be >= 0");
+  if (!team_key.empty() && team_key.size() < kMinTeamKeyBytes)
+    return fail("a team key needs at least " + std::to_string(kMinTeamKeyBytes) + " bytes, found " +
+                std::to_string(team_key.size()));
   return true;
 }
 
@@ -53,6 +59,7 @@ std::ostream& operator<<(std::ostream& os, const LcmTransportOptions& o) {
   if (o.drop_rate > 0.0) os << " drop-rate " << o.drop_rate;
   if (o.duplicate_rate > 0.0) os << " duplicate-rate " << o.duplicate_rate;
   if (o.reorder_rate > 0.0) os << " reorder-rate " << o.reorder_rate;
+  os << (o.team_key.empty() ? " unauthenticated" : " authenticated (team key)");
   return os << " max message " << o.max_message_bytes << " B";
 }
 
@@ -68,6 +75,7 @@ class LcmTransport::Impl {
     self_.r = o.r;
     max_poses_ = lcm_wire::PosesPerChunk(o.max_message_bytes, o.d, o.r);
     peers_.resize(static_cast<std::size_t>(o.num_robots));
+    boots_.resize(peers_.size());
     pending_status_.resize(peers_.size());
     hellos_.resize(peers_.size());
     for (int n : o.neighbours) Subscribe(LcmSeparatorChannel(o.team, n), WireType::kSeparators);
@@ -89,10 +97,11 @@ class LcmTransport::Impl {
   template <typename T>
   void Publish(const std::string& channel, const T& msg) {
     std::lock_guard<std::mutex> lock(send_mutex_);
-    const int size = msg.getEncodedSize();
-    buffer_.resize(static_cast<std::size_t>(size));
-    msg.encode(buffer_.data(), 0, size);
-    if (lcm_->publish(channel, buffer_.data(), static_cast<unsigned int>(size)) == 0) {
+    buffer_.resize(static_cast<std::size_t>(msg.getEncodedSize()));
+    msg.encode(buffer_.data(), 0, static_cast<int>(buffer_.size()));
+    if (!o_.team_key.empty()) lcm_auth::Seal(o_.team_key, channel, &buffer_);
+    const auto size = static_cast<unsigned int>(buffer_.size());
+    if (lcm_->publish(channel, buffer_.data(), size) == 0) {
       std::lock_guard<std::mutex> l(mutex_);
       ++counters_.messages_sent;
       counters_.bytes_sent += static_cast<std::uint64_t>(size);
@@ -200,8 +209,8 @@ class LcmTransport::Impl {
  private:
   struct Peer {
     std::uint64_t boot = 0;
-    std::vector<std::int64_t> separator_seq;  // per chunk, newest wire sequence taken
-    std::int64_t status_seq = -1, hello_seq = -1, team_seq = -1;
+    std::vector<lcm_admission::SequenceGate> separator_seq;  // per chunk, newest wire sequence taken
+    lcm_admission::SequenceGate status_seq, hello_seq, team_seq;
     std::uint64_t delivered_separators = 0, delivered_status = 0;
     // Pose-set reassembly of the newest gather sequence.
     std::int64_t gather_seq = -1;
@@ -227,13 +236,17 @@ class LcmTransport::Impl {
   void OnRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
     const auto t = types_.find(channel);
     if (t == types_.end()) return;  // another endpoint's subscription on a shared instance
-    Raw raw{t->second, std::vector<std::uint8_t>(static_cast<std::uint8_t*>(rbuf->data),
-                                                 static_cast<std::uint8_t*>(rbuf->data) + rbuf->data_size)};
+    const auto* data = static_cast<const std::uint8_t*>(rbuf->data);
+    std::size_t size = rbuf->data_size;
     {
       std::lock_guard<std::mutex> lock(mutex_);
       ++counters_.messages_received;
-      counters_.bytes_received += rbuf->data_size;
+      counters_.bytes_received += size;
     }
+    // A keyed team: nothing without the team's tag goes further (lcm_auth.h).
+    if (!o_.team_key.empty() && !lcm_auth::Open(o_.team_key, channel, data, size, &size))
+      return Count(&LcmTransportCounters::unauthenticated);
+    Raw raw{t->second, std::vector<std::uint8_t>(data, data + size)};
     std::uniform_real_distribution<double> u(0.0, 1.0);
     if (o_.drop_rate > 0.0 && u(rng_) < o_.drop_rate) {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -324,19 +337,44 @@ class LcmTransport::Impl {
       return false;
     }
     Peer& p = peers_[static_cast<std::size_t>(robot)];
-    if (b == p.boot) return true;
-    if (b < p.boot) {
-      ++counters_.stale;  // a late message of an earlier incarnation
-      return false;
+    switch (boots_[static_cast<std::size_t>(robot)].Admit(b, Now(), lcm_wire::SystemSeconds(), admission_)) {
+      case Verdict::kAccept:
+        if (p.boot == b) return true;
+        break;  // the first boot heard of this robot
+      case Verdict::kRestarted:
+        Log(LogLevel::kSummary, "[lcm " + std::to_string(o_.robot) + "] robot " + std::to_string(robot) + " restarted");
+        break;
+      case Verdict::kStale:
+        ++counters_.stale;  // a late message of an earlier incarnation
+        return false;
+      case Verdict::kUnconfirmed:
+        ++counters_.unconfirmed;
+        return false;
+      case Verdict::kImplausible:
+        ++counters_.implausible;
+        return false;
     }
-    if (p.boot != 0)
-      Log(LogLevel::kSummary, "[lcm " + std::to_string(o_.robot) + "] robot " + std::to_string(robot) + " restarted");
     const std::uint64_t delivered_sep = p.delivered_separators, delivered_status = p.delivered_status;
     p = Peer{};
     p.boot = b;
     p.delivered_separators = delivered_sep;
     p.delivered_status = delivered_status;
     return true;
+  }
+
+  /// Newest-wins with the admission bounds (under mutex_); false when the message must be dropped.
+  bool TakeSequence(lcm_admission::SequenceGate& gate, std::int64_t sequence, std::uint64_t boot) {
+    switch (gate.Take(sequence, boot, Now(), lcm_wire::SystemSeconds(), admission_)) {
+      case Verdict::kAccept:
+      case Verdict::kRestarted:
+        return true;
+      case Verdict::kImplausible:
+        ++counters_.implausible;
+        return false;
+      default:
+        ++counters_.stale;
+        return false;
+    }
   }
 
   void OnSeparators(const asapp_lcm::separators_t& w) {
@@ -347,13 +385,8 @@ class LcmTransport::Impl {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!Admit(w.robot, w.boot)) return;
     Peer& p = peers_[static_cast<std::size_t>(w.robot)];
-    if (p.separator_seq.size() != static_cast<std::size_t>(w.chunks)) p.separator_seq.assign(static_cast<std::size_t>(w.chunks), -1);
-    std::int64_t& last = p.separator_seq[static_cast<std::size_t>(w.chunk)];
-    if (w.sequence <= last) {
-      ++counters_.stale;
-      return;
-    }
-    last = w.sequence;
+    if (p.separator_seq.size() != static_cast<std::size_t>(w.chunks)) p.separator_seq.assign(static_cast<std::size_t>(w.chunks), {});
+    if (!TakeSequence(p.separator_seq[static_cast<std::size_t>(w.chunk)], w.sequence, p.boot)) return;
     ++counters_.accepted;
     const double age = std::max(0.0, now_sys - w.send_time);
     if (latencies_.size() < kLatencySamples) {
@@ -374,11 +407,7 @@ class LcmTransport::Impl {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!Admit(w.robot, w.boot)) return;
     Peer& p = peers_[static_cast<std::size_t>(w.robot)];
-    if (w.sequence <= p.status_seq) {
-      ++counters_.stale;
-      return;
-    }
-    p.status_seq = w.sequence;
+    if (!TakeSequence(p.status_seq, w.sequence, p.boot)) return;
     ++counters_.accepted;
     m.send_time = now - age;
     m.sequence = ++p.delivered_status;
@@ -392,11 +421,7 @@ class LcmTransport::Impl {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!Admit(w.robot, w.boot)) return;
     Peer& p = peers_[static_cast<std::size_t>(w.robot)];
-    if (w.sequence <= p.hello_seq) {
-      ++counters_.stale;
-      return;
-    }
-    p.hello_seq = w.sequence;
+    if (!TakeSequence(p.hello_seq, w.sequence, p.boot)) return;
     ++counters_.accepted;
     h.received_at = Now();
     hellos_[static_cast<std::size_t>(w.robot)] = h;
@@ -409,11 +434,7 @@ class LcmTransport::Impl {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!Admit(0, w.boot)) return;
     Peer& p = peers_[0];
-    if (w.sequence <= p.team_seq) {
-      ++counters_.stale;
-      return;
-    }
-    p.team_seq = w.sequence;
+    if (!TakeSequence(p.team_seq, w.sequence, p.boot)) return;
     ++counters_.accepted;
     team_ = std::move(t);
   }
@@ -426,6 +447,10 @@ class LcmTransport::Impl {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!Admit(w.robot, w.boot)) return;
     Peer& p = peers_[static_cast<std::size_t>(w.robot)];
+    if (!lcm_admission::PlausibleGridSequence(w.sequence, lcm_wire::SystemSeconds(), admission_)) {
+      ++counters_.implausible;
+      return;
+    }
     if (w.sequence < p.gather_seq || (w.sequence == p.gather_seq && p.gather_complete)) {
       ++counters_.stale;
       return;
@@ -481,6 +506,8 @@ class LcmTransport::Impl {
 
   mutable std::mutex mutex_;  // guards everything below
   std::vector<Peer> peers_;
+  std::vector<lcm_admission::BootGate> boots_;  // which incarnation of each robot is believed
+  lcm_admission::AdmissionOptions admission_;
   std::map<std::pair<int, int>, SeparatorMessage> pending_separators_;  // newest per (robot, chunk)
   std::vector<std::optional<StatusMessage>> pending_status_;
   std::optional<LcmTeamRecord> team_;
