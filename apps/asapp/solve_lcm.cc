@@ -162,7 +162,7 @@ int RunSolveLcm(const LcmSolveInputs& in, const SolveOptions& s, const LcmCliFla
 
   // Robot 0 with a complete gather: the full outputs.
   nlohmann::json summary = own;
-  if (o.robot == 0 && o.gathered) {
+  if (o.robot == 0 && o.gathered && !r.poses.empty()) {
     const Partition partition = PartitionGraph(graph, graph.HasSymbolKeys() ? 0 : options.robots);
     summary = SolveSummaryJson(graph, options, r, reference.empty() ? nullptr : &reference);
     summary["lcm"] = own["lcm"];

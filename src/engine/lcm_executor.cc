@@ -133,6 +133,7 @@ LcmRobotOutcome RunLcmRobot(const PoseGraph& graph, const SolveOptions& options,
   if (K == 0 && layout.full_graph && (lo.trace_snapshots || lo.gather)) problem.emplace(graph);
   TeamEvaluation evaluation{&graph, &layout.partition, problem ? &*problem : nullptr};
   LcmTeam team(std::move(lcm), graph, layout.facts, options, lo, evaluation.problem, interrupt);
+  if (K == 0 && layout.full_graph) team.SetPoseOwners(&layout.partition);
   ProcessRobotRun run = RunProcessRobot(team, layout.view, graph, K, options, warm_start,
                                         K == 0 && lo.gather ? &evaluation : nullptr);
   out.result = std::move(run.result);

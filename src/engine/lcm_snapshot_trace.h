@@ -12,6 +12,7 @@
 
 #include "asapp/agent/agent.h"
 #include "engine/agent_setup.h"
+#include "asapp/graph/partition.h"
 #include "asapp/problem/lifted_problem.h"
 #include "asapp/transport/lcm_transport.h"
 
@@ -74,11 +75,33 @@ class LcmSnapshotTrace {
     if (same && g > evaluated_) {
       evaluated_ = g;
       samples_.push_back(EvaluateLifted(*problem_, X_, static_cast<double>(g) * period, 0));
+      last_X_ = X_;
     }
   }
 
   std::uint64_t grid() const { return grid_; }
   const std::vector<TraceSample>& samples() const { return samples_; }
+
+  /// Robot 0 with the whole graph: snapshots naming poses of another robot than their sender are
+  /// ignored (docs/SECURITY.md). Must outlive the trace.
+  void SetPoseOwners(const Partition* owners) { owners_ = owners; }
+
+  /// A final set that, put into the last evaluated instant, raises its lifted cost by more than
+  /// `tolerance` (relative) does not fit: the robots only descend from there. *cost gets the cost
+  /// with it. True when nothing was evaluated yet.
+  bool FinalFits(const LcmPoseSet& s, double tolerance, double* cost) const {
+    if (samples_.empty() || problem_ == nullptr) return true;
+    Matrix X = last_X_;
+    const Index b = graph_.dim() + 1;
+    for (std::size_t k = 0; k < s.pose_ids.size(); ++k) {
+      const long index = graph_.IndexOf(s.pose_ids[k]);
+      if (index < 0) return false;
+      X.middleCols(static_cast<Index>(index) * b, b) = s.values.middleCols(static_cast<Index>(k) * b, b);
+    }
+    *cost = problem_->Cost(X);
+    const double last = samples_.back().lifted_cost;
+    return *cost <= last + tolerance * std::abs(last) + 1e-9;
+  }
 
  private:
   void Add(const LcmPoseSet& s) {
@@ -87,6 +110,7 @@ class LcmSnapshotTrace {
     for (std::uint64_t id : s.pose_ids) {
       index.push_back(graph_.IndexOf(id));
       if (index.back() < 0) return;  // names a pose the graph lacks: ignored
+      if (owners_ != nullptr && owners_->robot_of_pose[static_cast<std::size_t>(index.back())] != s.robot) return;
     }
     for (std::size_t k = 0; k < index.size(); ++k) {
       X_.middleCols(static_cast<Index>(index[k]) * b, b) = s.values.middleCols(static_cast<Index>(k) * b, b);
@@ -97,8 +121,9 @@ class LcmSnapshotTrace {
 
   const PoseGraph& graph_;
   const LiftedProblem* problem_;
+  const Partition* owners_ = nullptr;
   std::vector<std::optional<std::uint64_t>> sets_;  // newest instant per robot
-  Matrix X_, state_;
+  Matrix X_, state_, last_X_;
   std::vector<bool> have_;
   std::uint64_t grid_ = 0, evaluated_ = 0;
   std::vector<TraceSample> samples_;  // system-clock times

@@ -86,7 +86,10 @@ Transport* LcmTeam::BeginLoop(Agent& agent, std::string* /*error*/) {
   t_loop_ = lcm_->Now();
   clock_offset_ = SystemNow() - t_loop_;
   for (std::size_t p : agent.view().own_poses) own_ids_.push_back(graph_.id(p));
-  if (trace_snapshots_) trace_ = std::make_unique<LcmSnapshotTrace>(graph_, options_.robots, options_.rank, problem_);
+  if (trace_snapshots_) {
+    trace_ = std::make_unique<LcmSnapshotTrace>(graph_, options_.robots, options_.rank, problem_);
+    trace_->SetPoseOwners(owners_);
+  }
   return &*wire_;
 }
 

@@ -55,6 +55,9 @@ class LcmTeam : public TeamCollectives {
   /// Robot 0 with --gather: robots whose final poses did not arrive.
   const std::vector<int>& missing() const { return missing_; }
   const LcmTransport& transport() const { return *lcm_; }
+  /// Robot 0 with the whole graph: who owns which pose, so that a final set naming another
+  /// robot's poses is refused (docs/SECURITY.md). Must outlive the team.
+  void SetPoseOwners(const Partition* owners) { owners_ = owners; }
 
  private:
   void MaybeHello(double now);
@@ -69,6 +72,7 @@ class LcmTeam : public TeamCollectives {
   const SolveOptions& options_;
   const LcmRunOptions& lo_;
   const LiftedProblem* problem_;
+  const Partition* owners_ = nullptr;
   const std::atomic<bool>* interrupt_;
   int robot_ = 0;
   std::optional<FaultInjectingTransport> delayed_;

@@ -14,17 +14,33 @@ namespace {
 
 void Sleep(double seconds) { std::this_thread::sleep_for(std::chrono::duration<double>(std::max(0.0, seconds))); }
 
+/// --trace-snapshots: relative rise of the last evaluated cost above which a final set is ignored.
+constexpr double kFinalCostTolerance = 0.01;
+
 std::string Prefix(int robot) { return "[lcm robot " + std::to_string(robot) + "] "; }
 
-/// A final set robot 0 can use: a record that decodes and poses the graph has.
-std::optional<RobotFinal> AcceptFinal(const LcmPoseSet& s, const PoseGraph& graph, std::string* why) {
+/// A final set robot 0 can use: a record that decodes, poses the graph has and (with `owners`)
+/// that belong to the sender, every one of them.
+std::optional<RobotFinal> AcceptFinal(const LcmPoseSet& s, const PoseGraph& graph, const Partition* owners,
+                                      std::string* why) {
   RobotFinal f;
   if (!DecodeRobotReport(s.report.data(), s.report.size(), &f.report, why)) return std::nullopt;
   for (std::uint64_t id : s.pose_ids) {
-    if (graph.IndexOf(id) < 0) {
+    const long index = graph.IndexOf(id);
+    if (index < 0) {
       *why = "pose " + std::to_string(id) + " is not in the whole graph";
       return std::nullopt;
     }
+    if (owners != nullptr && owners->robot_of_pose[static_cast<std::size_t>(index)] != s.robot) {
+      *why = "pose " + std::to_string(id) + " belongs to robot " +
+             std::to_string(owners->robot_of_pose[static_cast<std::size_t>(index)]);
+      return std::nullopt;
+    }
+  }
+  if (owners != nullptr && s.pose_ids.size() != owners->poses_of_robot[static_cast<std::size_t>(s.robot)].size()) {
+    *why = std::to_string(s.pose_ids.size()) + " poses, the robot owns " +
+           std::to_string(owners->poses_of_robot[static_cast<std::size_t>(s.robot)].size());
+    return std::nullopt;
   }
   f.pose_ids = s.pose_ids;
   f.X = s.values;
@@ -47,6 +63,7 @@ std::optional<TeamFinal> LcmTeam::GatherAsRobotZero(const RobotFinal& mine) {
   const double t_end = lcm_->Now();
   const double deadline = lo_.gather ? lo_.gather_timeout + lo_.final_linger : lo_.final_linger;
   std::optional<double> complete_at;
+  int ignored = 0;  // final sets refused (logged the first few)
   for (;;) {
     const double now = lcm_->Now();
     if (lo_.gather) {
@@ -56,11 +73,18 @@ std::optional<TeamFinal> LcmTeam::GatherAsRobotZero(const RobotFinal& mine) {
       for (const LcmPoseSet& s : sets) {
         if (!s.final || finals[static_cast<std::size_t>(s.robot)]) continue;
         std::string why;
-        finals[static_cast<std::size_t>(s.robot)] = AcceptFinal(s, graph_, &why);
+        finals[static_cast<std::size_t>(s.robot)] = AcceptFinal(s, graph_, owners_, &why);
+        double cost = 0.0;
+        if (finals[static_cast<std::size_t>(s.robot)] && trace_ && !trace_->FinalFits(s, kFinalCostTolerance, &cost)) {
+          finals[static_cast<std::size_t>(s.robot)].reset();  // wait for another set of that robot
+          why = "they raise the team's last evaluated lifted cost from " + std::to_string(trace_->samples().back().lifted_cost) +
+                " to " + std::to_string(cost) + " (forged or corrupted?)";
+        }
         if (finals[static_cast<std::size_t>(s.robot)]) {
           record_.gathered.push_back(s.robot);
         } else {
-          Log(LogLevel::kSummary, Prefix(0) + "ignored robot " + std::to_string(s.robot) + "'s final poses: " + why);
+          if (++ignored <= 5)
+            Log(LogLevel::kSummary, Prefix(0) + "ignored robot " + std::to_string(s.robot) + "'s final poses: " + why);
         }
       }
       std::sort(record_.gathered.begin(), record_.gathered.end());

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <sstream>
 #include <random>
 
 #include "asapp/common/logging.h"
@@ -96,6 +97,9 @@ bool AssembleIterate(const PoseGraph& graph, const TeamFinal& team, Index r, Mat
   }
   return true;
 }
+
+/// Relative rise over the last trace snapshot's cost above which a gathered set is refused.
+constexpr double kGatherCostTolerance = 0.01;
 
 /// Edge weights named by vertex ids -> graph edges: the n-th entry of a pair is the pair's n-th
 /// edge. Entries that name no edge of `graph` are counted in *unknown.
@@ -276,6 +280,19 @@ void AssembleTeamResult(const TeamEvaluation& evaluation, const TeamFinal& team,
     FinishRobustTeam(evaluation, team, robust, X, result);
   } else {
     FinishResult(*evaluation.graph, *evaluation.partition, *evaluation.problem, X, result);
+    // The gathered set must not cost more than the team's last evaluated snapshot (the robots
+    // only descend from there): a set that does was forged or corrupted on its way.
+    if (!team.trace.empty() && std::isfinite(result->lifted_cost)) {
+      const double last = team.trace.back().lifted_cost;
+      if (result->lifted_cost > last + kGatherCostTolerance * std::abs(last) + 1e-9) {
+        std::ostringstream m;
+        m << "refusing the gathered estimate: its lifted cost " << result->lifted_cost
+          << " is above the team's last evaluated cost " << last << " (a forged or corrupted final set?)";
+        result->poses.clear();  // nothing of it is written
+        result->X.resize(0, 0);
+        return Fail(m.str(), result);
+      }
+    }
   }
   result->trace.push_back(EvaluateLifted(*evaluation.problem, X, result->seconds_optimize, result->total_updates));
   result->initial_lifted_cost = result->trace.front().lifted_cost;

@@ -41,4 +41,13 @@ if(ASAPP_WITH_LCM)
     ASAPP_LCM_LISTEN_PATH="$<TARGET_FILE:asapp_lcm_listen>")
   add_dependencies(transport_lcm_multiprocess_test asapp_lcm_listen)
   asapp_add_test(transport_lcm_robust_test SOURCES lcm_robust_test.cc netns_util.cc LABELS lcm TIMEOUT 180)
+
+  # A hostile peer: forgeries of every kind on a team's channels (the hostile-peer test's forger).
+  add_executable(asapp_lcm_forge lcm_forge_tool.cc)
+  add_dependencies(asapp_lcm_forge asapp_lcm_types)
+  target_include_directories(asapp_lcm_forge PRIVATE ${ASAPP_LCM_GEN_DIR} ${PROJECT_SOURCE_DIR}/src/transport/lcm)
+  target_link_libraries(asapp_lcm_forge PRIVATE asapp_internal LCM::lcm)
+  asapp_add_test(transport_lcm_hostile_test SOURCES lcm_hostile_test.cc netns_util.cc LABELS lcm TIMEOUT 240)
+  target_compile_definitions(transport_lcm_hostile_test PRIVATE ASAPP_LCM_FORGE_PATH="$<TARGET_FILE:asapp_lcm_forge>")
+  add_dependencies(transport_lcm_hostile_test asapp_lcm_forge)
 endif()
