@@ -87,11 +87,16 @@ class LcmSnapshotTrace {
   void SetPoseOwners(const Partition* owners) { owners_ = owners; }
 
   /// A final set that, put into the last evaluated instant, raises its lifted cost by more than
-  /// `tolerance` (relative) does not fit: the robots only descend from there. *cost gets the cost
-  /// with it. True when nothing was evaluated yet.
-  bool FinalFits(const LcmPoseSet& s, double tolerance, double* cost) const {
-    if (samples_.empty() || problem_ == nullptr) return true;
-    Matrix X = last_X_;
+  /// `tolerance` (relative) does not fit: the robots only descend from there. Before any instant
+  /// was complete, the newest snapshot of every robot stands in for it, with the looser
+  /// kMixedTolerance (its robots' states are up to a trace period apart). *cost gets the cost
+  /// with the set; *base the one without. True when there is nothing to compare with.
+  bool FinalFits(const LcmPoseSet& s, double tolerance, double* cost, double* base) const {
+    if (problem_ == nullptr) return true;
+    const bool evaluated = !samples_.empty();
+    if (!evaluated && !std::all_of(have_.begin(), have_.end(), [](bool h) { return h; })) return true;
+    Matrix X = evaluated ? last_X_ : X_;
+    *base = evaluated ? samples_.back().lifted_cost : problem_->Cost(X_);
     const Index b = graph_.dim() + 1;
     for (std::size_t k = 0; k < s.pose_ids.size(); ++k) {
       const long index = graph_.IndexOf(s.pose_ids[k]);
@@ -99,9 +104,9 @@ class LcmSnapshotTrace {
       X.middleCols(static_cast<Index>(index) * b, b) = s.values.middleCols(static_cast<Index>(k) * b, b);
     }
     *cost = problem_->Cost(X);
-    const double last = samples_.back().lifted_cost;
-    return *cost <= last + tolerance * std::abs(last) + 1e-9;
+    return *cost <= *base + (evaluated ? tolerance : kMixedTolerance) * std::abs(*base) + 1e-9;
   }
+  static constexpr double kMixedTolerance = 0.5;
 
  private:
   void Add(const LcmPoseSet& s) {

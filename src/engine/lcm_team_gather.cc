@@ -74,11 +74,12 @@ std::optional<TeamFinal> LcmTeam::GatherAsRobotZero(const RobotFinal& mine) {
         if (!s.final || finals[static_cast<std::size_t>(s.robot)]) continue;
         std::string why;
         finals[static_cast<std::size_t>(s.robot)] = AcceptFinal(s, graph_, owners_, &why);
-        double cost = 0.0;
-        if (finals[static_cast<std::size_t>(s.robot)] && trace_ && !trace_->FinalFits(s, kFinalCostTolerance, &cost)) {
+        double cost = 0.0, base = 0.0;
+        if (finals[static_cast<std::size_t>(s.robot)] && trace_ &&
+            !trace_->FinalFits(s, kFinalCostTolerance, &cost, &base)) {
           finals[static_cast<std::size_t>(s.robot)].reset();  // wait for another set of that robot
-          why = "they raise the team's last evaluated lifted cost from " + std::to_string(trace_->samples().back().lifted_cost) +
-                " to " + std::to_string(cost) + " (forged or corrupted?)";
+          why = "they raise the team's last evaluated lifted cost from " + std::to_string(base) + " to " +
+                std::to_string(cost) + " (forged or corrupted?)";
         }
         if (finals[static_cast<std::size_t>(s.robot)]) {
           record_.gathered.push_back(s.robot);
