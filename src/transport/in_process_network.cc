@@ -1,6 +1,8 @@
 #include "asapp/transport/in_process_network.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <deque>
 
 #include "asapp/common/check.h"
@@ -9,15 +11,22 @@ namespace asapp {
 
 struct InProcessNetwork::Mailbox {
   struct Item {
-    double at = 0.0;
+    double at = 0.0;          // delivery time
+    std::uint64_t stamp = 0;  // arrival order in this mailbox
     std::shared_ptr<const SeparatorMessage> separators;  // one copy per publication, shared
     StatusMessage status;                                 // when separators is null
   };
-  std::mutex mutex;
-  std::deque<Item> items;  // guarded by mutex; ascending `at` (constant latency)
-  std::deque<Item> due;    // owner thread only
-  std::vector<char> newest;  // owner thread only: due[k] is its sender's newest separators
-  std::vector<int> senders;  // owner thread only
+  /// One sender's messages of one kind, in delivery order (coalescing mode).
+  using Slot = std::deque<Item>;
+
+  explicit Mailbox(std::size_t robots) : separators_from(robots), status_from(robots) {}
+
+  mutable std::mutex mutex;
+  std::uint64_t next_stamp = 0;     // guarded by mutex
+  std::deque<Item> items;           // guarded by mutex; every-message mode, ascending `at`
+  std::vector<Slot> separators_from;  // guarded by mutex; coalescing mode, per sender
+  std::vector<Slot> status_from;      // guarded by mutex; coalescing mode, per sender
+  std::vector<Item> due;            // owner thread only
 };
 
 class InProcessNetwork::EndpointImpl : public Transport {
@@ -26,12 +35,13 @@ class InProcessNetwork::EndpointImpl : public Transport {
   void PublishSeparators(const SeparatorMessage& m) override {
     const double at = network_->Now() + network_->options_.latency;
     const auto shared = std::make_shared<const SeparatorMessage>(m);
-    for (int to : network_->neighbours_[static_cast<std::size_t>(robot_)]) network_->Deliver(to, shared, nullptr, at);
+    for (int to : network_->neighbours_[static_cast<std::size_t>(robot_)])
+      network_->Deliver(to, robot_, shared, nullptr, at);
   }
   void PublishStatus(const StatusMessage& s) override {
     const double at = network_->Now() + network_->options_.latency;
     for (int to = 0; to < static_cast<int>(network_->mailboxes_.size()); ++to)
-      if (to != robot_) network_->Deliver(to, nullptr, &s, at);
+      if (to != robot_) network_->Deliver(to, robot_, nullptr, &s, at);
   }
   void Poll(MessageHandler& handler) override { network_->Drain(robot_, handler); }
   double Now() const override { return network_->Now(); }
@@ -43,7 +53,8 @@ class InProcessNetwork::EndpointImpl : public Transport {
 
 InProcessNetwork::InProcessNetwork(std::vector<std::vector<int>> neighbours, const InProcessNetworkOptions& options)
     : neighbours_(std::move(neighbours)), options_(options), start_(std::chrono::steady_clock::now()) {
-  for (std::size_t k = 0; k < neighbours_.size(); ++k) mailboxes_.push_back(std::make_unique<Mailbox>());
+  for (std::size_t k = 0; k < neighbours_.size(); ++k)
+    mailboxes_.push_back(std::make_unique<Mailbox>(neighbours_.size()));
 }
 
 InProcessNetwork::~InProcessNetwork() = default;
@@ -57,45 +68,71 @@ double InProcessNetwork::Now() const {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
 }
 
-void InProcessNetwork::Deliver(int to, std::shared_ptr<const SeparatorMessage> sep, const StatusMessage* status,
-                               double at) {
+std::size_t InProcessNetwork::Held(int robot) const {
+  const Mailbox& box = *mailboxes_.at(static_cast<std::size_t>(robot));
+  std::lock_guard<std::mutex> lock(box.mutex);
+  std::size_t n = box.items.size();
+  for (const Mailbox::Slot& slot : box.separators_from) n += slot.size();
+  for (const Mailbox::Slot& slot : box.status_from) n += slot.size();
+  return n;
+}
+
+void InProcessNetwork::Deliver(int to, int from, std::shared_ptr<const SeparatorMessage> sep,
+                               const StatusMessage* status, double at) {
   Mailbox& box = *mailboxes_[static_cast<std::size_t>(to)];
   Mailbox::Item item;
   item.at = at;
   item.separators = std::move(sep);
   if (status) item.status = *status;
+  const double now = Now();
   std::lock_guard<std::mutex> lock(box.mutex);
-  box.items.push_back(std::move(item));
+  item.stamp = box.next_stamp++;
+  if (!options_.coalesce) {
+    box.items.push_back(std::move(item));
+    return;
+  }
+  Mailbox::Slot& slot = (item.separators ? box.separators_from : box.status_from)[static_cast<std::size_t>(from)];
+  // In flight, one message per latency / kLatencySlots: a newer one in the same interval
+  // replaces the one there (it would only ever be handed on in its place, a little later).
+  const double width = options_.latency / InProcessNetworkOptions::kLatencySlots;
+  const bool same_interval = width > 0.0 && !slot.empty() && slot.back().at > now &&
+                             std::floor(slot.back().at / width) == std::floor(item.at / width);
+  if (same_interval) {
+    slot.back() = std::move(item);
+  } else {
+    slot.push_back(std::move(item));
+  }
+  // Of the due messages only the newest can ever be handed on.
+  while (slot.size() >= 2 && slot[1].at <= now) slot.pop_front();
 }
 
 void InProcessNetwork::Drain(int robot, MessageHandler& handler) {
   Mailbox& box = *mailboxes_[static_cast<std::size_t>(robot)];
   const double now = Now();
+  box.due.clear();
   {
     std::lock_guard<std::mutex> lock(box.mutex);
     while (!box.items.empty() && box.items.front().at <= now) {
       box.due.push_back(std::move(box.items.front()));
       box.items.pop_front();
     }
+    for (auto* slots : {&box.separators_from, &box.status_from}) {
+      for (Mailbox::Slot& slot : *slots) {
+        if (slot.empty() || slot.front().at > now) continue;
+        while (slot.size() >= 2 && slot[1].at <= now) slot.pop_front();
+        box.due.push_back(std::move(slot.front()));
+        slot.pop_front();
+      }
+    }
   }
-  // Separators a later due message of the same sender supersedes are skipped: the receiver
-  // keeps the newest anyway, and a robot back from a descheduled time slice finds many.
-  box.newest.assign(box.due.size(), 0);
-  box.senders.clear();
-  for (std::size_t k = box.due.size(); k-- > 0;) {
-    if (!box.due[k].separators) continue;
-    const int from = box.due[k].separators->robot;
-    if (std::find(box.senders.begin(), box.senders.end(), from) != box.senders.end()) continue;
-    box.senders.push_back(from);
-    box.newest[k] = 1;
-  }
-  if (!options_.coalesce) box.newest.assign(box.due.size(), 1);
-  for (std::size_t k = 0; k < box.due.size(); ++k) {
-    const Mailbox::Item& item = box.due[k];
-    if (!item.separators) {
-      handler.OnStatus(item.status);
-    } else if (box.newest[k]) {
+  // Across senders and kinds, in the order they arrived.
+  std::sort(box.due.begin(), box.due.end(),
+            [](const Mailbox::Item& a, const Mailbox::Item& b) { return a.stamp < b.stamp; });
+  for (const Mailbox::Item& item : box.due) {
+    if (item.separators) {
       handler.OnSeparators(*item.separators);
+    } else {
+      handler.OnStatus(item.status);
     }
   }
   box.due.clear();
