@@ -17,6 +17,7 @@ add_executable(asapp_cli
   asapp/solve_lcm.cc
   asapp/solve_output.cc
   asapp/solve_robust.cc
+  asapp/stop_signals.cc
 )
 set_target_properties(asapp_cli PROPERTIES OUTPUT_NAME asapp)
 target_link_libraries(asapp_cli PRIVATE asapp_internal CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -1,9 +1,7 @@
 // `asapp certify GRAPH [--rank r0] [--max-rank r] [--out DIR] [--json] [--robust gnc-tls]`: the
 // centralized certifiably correct solver (Riemannian staircase + optimality certificate), and its
 // outlier-robust form by GNC-TLS (solver/gnc.h), docs/INTERFACES.md.
-#include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cmath>
 #include <iomanip>
 #include <iostream>
@@ -20,12 +18,10 @@
 #include "certify_robust.h"
 #include "robust_flags.h"
 #include "cli_common.h"
+#include "stop_signals.h"
 
 namespace asapp::cli {
 namespace {
-
-std::atomic<bool> g_interrupted{false};
-void OnSigint(int) { g_interrupted = true; }
 
 struct CertifyCommandOptions {
   std::string graph;
@@ -140,7 +136,7 @@ int RunCertify(const CertifyCommandOptions& o, const GlobalOptions& global) {
          << p.rtr.inner_iterations << ", " << std::setprecision(3) << p.elapsed_s << " s";
       Log(LogLevel::kSummary, os.str());
     }
-    return !g_interrupted.load();
+    return !StopSignalScope::Requested();
   };
 
   if (robust) {
@@ -153,8 +149,8 @@ int RunCertify(const CertifyCommandOptions& o, const GlobalOptions& global) {
     };
   }
 
-  g_interrupted = false;
-  std::signal(SIGINT, OnSigint);
+  // Until the outputs are written, a stop signal only asks the solver to stop (a second one too).
+  const StopSignalScope stop_signals;
   GncResult robust_result;
   CertifySummary plain;
   if (robust) {
@@ -162,7 +158,6 @@ int RunCertify(const CertifyCommandOptions& o, const GlobalOptions& global) {
   } else {
     plain = SolveCertified(graph, options, initial.empty() ? nullptr : &initial);
   }
-  std::signal(SIGINT, SIG_DFL);
   const CertifySummary& s = robust ? robust_result.final_solve : plain;
   if (s.termination == CertifyTerminationReason::kInitializationFailed || (robust && robust_result.poses.empty())) {
     std::cerr << "asapp: certify failed: " << (robust ? robust_result.message : s.message) << std::endl;
@@ -199,7 +194,7 @@ int RunCertify(const CertifyCommandOptions& o, const GlobalOptions& global) {
   }
   const bool stopped = robust ? robust_result.termination == GncTermination::kUserStopped
                               : s.termination == CertifyTerminationReason::kUserStopped;
-  return stopped && g_interrupted ? kExitInterrupted : kExitSuccess;
+  return stopped && StopSignalScope::Requested() ? kExitInterrupted : kExitSuccess;
 }
 
 }  // namespace

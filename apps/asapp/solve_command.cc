@@ -1,7 +1,5 @@
 // `asapp solve GRAPH --robots N [options]`: the distributed ASAPP solve (docs/INTERFACES.md "asapp solve options").
-#include <atomic>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -19,13 +17,10 @@
 #include "solve_lcm.h"
 #include "robust_flags.h"
 #include "solve_output.h"
+#include "stop_signals.h"
 
 namespace asapp::cli {
 namespace {
-
-std::atomic<bool> g_interrupted{false};
-
-extern "C" void OnSigint(int) { g_interrupted.store(true); }
 
 struct SolveCliOptions {
   std::string graph;
@@ -141,11 +136,8 @@ int RunSolve(SolveCliOptions& o) {
   const SolveOptions s = Resolve(o);
   if (s.executor == ExecutorKind::kMpi) return RunSolveMpi({o.graph, o.initial, o.reference, o.out, o.certify, o.json, s, o.mpi});
   if (s.executor == ExecutorKind::kLcm) {
-    g_interrupted.store(false);
-    std::signal(SIGINT, OnSigint);
-    const int code = RunSolveLcm({o.graph, o.initial, o.reference, o.out, o.certify, o.json}, s, o.lcm, &g_interrupted);
-    std::signal(SIGINT, SIG_DFL);
-    return code;
+    const StopSignalScope stop_signals;
+    return RunSolveLcm({o.graph, o.initial, o.reference, o.out, o.certify, o.json}, s, o.lcm, StopSignalScope::Flag());
   }
   const PoseGraph graph = ReadG2o(o.graph);
   Poses initial, reference;
@@ -171,12 +163,11 @@ int RunSolve(SolveCliOptions& o) {
          << " edges, " << graph.dim() << "D, " << partition.num_robots << " robots\n  " << s;
     Log(LogLevel::kSummary, head.str());
   }
-  g_interrupted.store(false);
-  std::signal(SIGINT, OnSigint);
+  // Until the outputs are written, a stop signal only asks the solve to stop (a second one too).
+  const StopSignalScope stop_signals;
   const SolveResult result = SolveInProcess(graph, s_final, o.initial.empty() ? nullptr : &initial,
                                             [&](const SolveProgress& p) { PrintProgress(p, s_final, partition.num_robots); },
-                                            &g_interrupted);
-  std::signal(SIGINT, SIG_DFL);
+                                            StopSignalScope::Flag());
   const nlohmann::json summary = SolveSummaryJson(graph, s_final, result, have_reference ? &reference : nullptr);
   if (result.termination == TerminationReason::kFailed && result.poses.empty()) {
     std::cerr << "asapp: solve failed: " << result.message << std::endl;

@@ -1,7 +1,5 @@
 #include "solve_mpi.h"
 
-#include <atomic>
-#include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -15,6 +13,7 @@
 #include "asapp/solver/certifying_solver.h"
 #include "cli_common.h"
 #include "solve_output.h"
+#include "stop_signals.h"
 #if ASAPP_WITH_MPI
 #include "engine/mpi_executor.h"
 #include "transport/mpi/mpi_env.h"
@@ -45,8 +44,6 @@ int RunSolveMpi(const MpiSolveRequest&) {
 #else
 namespace {
 
-std::atomic<bool> g_stop{false};
-extern "C" void OnStopSignal(int) { g_stop.store(true); }
 
 /// `--robot-graph` under mpirun: every rank gets the same argument, so "{robot}" stands for the rank.
 std::string RobotGraphPath(std::string pattern, int rank) {
@@ -124,10 +121,9 @@ int RunOnRank(const MpiSolveRequest& q, int rank) {
   MpiExecutorOptions mpi_options;
   mpi_options.transport.latency = s.latency;
   mpi_options.transport.progress_period = q.flags.progress_period;
-  g_stop.store(false);
-  // mpirun turns Ctrl-C into SIGTERM for the ranks; a terminal sends SIGINT to local ranks too.
-  std::signal(SIGINT, OnStopSignal);
-  std::signal(SIGTERM, OnStopSignal);
+  // mpirun turns Ctrl-C into SIGTERM for the ranks; a terminal sends SIGINT to local ranks too,
+  // and SIGHUP when it closes. Any of them on any rank stops the team.
+  const StopSignalScope stop_signals;
   SolveResult result;
   try {
     result = SolveMpi(MPI_COMM_WORLD, input, s, mpi_options,
@@ -138,7 +134,7 @@ int RunOnRank(const MpiSolveRequest& q, int rank) {
                                       p.robots_done, s.robots);
                         Log(LogLevel::kSummary, buf);
                       },
-                      &g_stop);
+                      StopSignalScope::Flag());
   } catch (const MpiUsageError& e) {
     if (rank == 0) std::cerr << "asapp: error: " << e.what() << std::endl;
     return kExitBadInput;
@@ -148,8 +144,6 @@ int RunOnRank(const MpiSolveRequest& q, int rank) {
   }
   int code = rank == 0 ? Report(q, *graph, s, result, reference.empty() ? nullptr : &reference) : ExitCode(result);
   MPI_Bcast(&code, 1, MPI_INT, 0, MPI_COMM_WORLD);
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
   return code;
 }
 

@@ -1,6 +1,6 @@
 // The `threads` executor (real clocks, one thread per robot): it converges to the same optimum as
-// the simulation, runs with --rate 0, and a Ctrl-C ends `asapp solve` with exit code 130 after
-// writing a valid solution. These tests use wall time by nature; every wait is bounded.
+// the simulation, runs with --rate 0, and a Ctrl-C (SIGINT), SIGTERM or SIGHUP ends `asapp solve`
+// with exit code 130 after writing a valid solution. These tests use wall time by nature; every wait is bounded.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -139,7 +139,11 @@ pid_t Spawn(const std::vector<std::string>& args, const std::string& out_file, c
   return pid;
 }
 
-TEST(ThreadsExecutor, CtrlCWritesTheCurrentSolutionAndExits130) {
+/// Every stop signal (docs/INTERFACES.md "Exit codes") ends the run the same way.
+class StopSignal : public ::testing::TestWithParam<int> {};
+
+TEST_P(StopSignal, WritesTheCurrentSolutionAndExits130) {
+  const int stop_signal = GetParam();
   const std::string dir = testing::TempDir();
   const std::string out = dir + "/out", err_file = dir + "/stderr.txt";
   const std::string graph_path = testing::DataPath("sim5/graph.g2o");
@@ -147,8 +151,8 @@ TEST(ThreadsExecutor, CtrlCWritesTheCurrentSolutionAndExits130) {
   const pid_t pid = Spawn({"solve", graph_path, "--robots", "5", "--time-limit", "60", "--grad-tol", "0", "--out", out},
                           dir + "/stdout.txt", err_file);
   ASSERT_GT(pid, 0);
-  // Interrupt once the solve is optimising (its first progress line is printed after the SIGINT
-  // handler is installed) and at least kInterruptAfterS after the start.
+  // Interrupt once the solve is optimising (its first progress line is printed after the signal
+  // handlers are installed) and at least kInterruptAfterS after the start.
   bool optimising = false;
   while (Seconds(start) < kChildDeadlineS) {
     optimising = ReadText(err_file).find("[asapp] t=") != std::string::npos;
@@ -156,7 +160,7 @@ TEST(ThreadsExecutor, CtrlCWritesTheCurrentSolutionAndExits130) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   EXPECT_TRUE(optimising) << "no progress line within " << kChildDeadlineS << " s: " << ReadText(err_file);
-  ::kill(pid, SIGINT);
+  ::kill(pid, stop_signal);
   const auto interrupted_at = std::chrono::steady_clock::now();
   int status = 0;
   pid_t done = 0;
@@ -165,13 +169,13 @@ TEST(ThreadsExecutor, CtrlCWritesTheCurrentSolutionAndExits130) {
   if (done == 0) {
     ::kill(pid, SIGKILL);
     ::waitpid(pid, &status, 0);
-    FAIL() << "asapp solve did not stop after SIGINT";
+    FAIL() << "asapp solve did not stop after signal " << stop_signal;
   }
   const double stop_latency = Seconds(interrupted_at);
   ::testing::Test::RecordProperty("seconds_from_sigint_to_exit", std::to_string(stop_latency));
   ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
   EXPECT_EQ(WEXITSTATUS(status), kExitInterrupted) << ReadText(err_file);
-  EXPECT_LT(stop_latency, 10.0) << "Ctrl-C took long to take effect";
+  EXPECT_LT(stop_latency, 10.0) << "signal " << stop_signal << " took long to take effect";
 
   const PoseGraph graph = ReadG2o(graph_path);
   const Poses solution = ReadG2oEstimate(out + "/solution.g2o", graph);
@@ -182,6 +186,12 @@ TEST(ThreadsExecutor, CtrlCWritesTheCurrentSolutionAndExits130) {
   EXPECT_NEAR(MleCost(graph, solution), s["cost"].get<double>(), 1e-9 * s["cost"].get<double>());
   EXPECT_LT(s["lifted_cost"].get<double>(), s["initial_lifted_cost"].get<double>()) << "it did optimise";
 }
+
+INSTANTIATE_TEST_SUITE_P(ThreadsExecutor, StopSignal, ::testing::Values(SIGINT, SIGTERM, SIGHUP),
+                         [](const ::testing::TestParamInfo<int>& info) {
+                           if (info.param == SIGINT) return std::string("SIGINT");
+                           return std::string(info.param == SIGTERM ? "SIGTERM" : "SIGHUP");
+                         });
 
 }  // namespace
 }  // namespace asapp
