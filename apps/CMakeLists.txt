@@ -10,6 +10,7 @@ add_executable(asapp_cli
   asapp/certify_robust.cc
   asapp/cli_common.cc
   asapp/eval_command.cc
+  asapp/output_set.cc
   asapp/robust_flags.cc
   asapp/simulate_command.cc
   asapp/solve_command.cc

@@ -9,7 +9,6 @@
 #include <sstream>
 
 #include "asapp/common/errors.h"
-#include "asapp/common/file_util.h"
 #include "asapp/common/logging.h"
 #include "asapp/geometry/rounding.h"
 #include "asapp/graph/g2o_io.h"
@@ -18,6 +17,7 @@
 #include "certify_robust.h"
 #include "robust_flags.h"
 #include "cli_common.h"
+#include "output_set.h"
 #include "stop_signals.h"
 
 namespace asapp::cli {
@@ -164,14 +164,19 @@ int RunCertify(const CertifyCommandOptions& o, const GlobalOptions& global) {
     return kExitSolverFailed;
   }
 
-  CreateDirectories(o.out);
-  WriteG2o(o.out + "/solution.g2o", graph, robust ? robust_result.poses : s.poses);
+  OutputSet outputs(o.out);
+  {
+    std::ostringstream g2o;
+    g2o << outputs.CommentLine();
+    WriteG2o(g2o, graph, robust ? robust_result.poses : s.poses);
+    outputs.Add("solution.g2o", g2o.str());
+  }
   nlohmann::json summary = SummaryJson(s, parse_s, o.graph);
   if (robust) {
     AddRobustKeys(graph, robust_result, parse_s, &summary);
-    WriteFileAtomically(o.out + "/outliers.csv", OutliersCsv(graph, robust_result));
+    outputs.Add("outliers.csv", OutliersCsv(graph, robust_result));
   }
-  WriteFileAtomically(o.out + "/summary.json", summary.dump(2) + "\n");
+  outputs.Commit(&summary);
 
   if (o.json) {
     std::cout << summary.dump(2) << std::endl;

@@ -168,12 +168,12 @@ int RunSolve(SolveCliOptions& o) {
   const SolveResult result = SolveInProcess(graph, s_final, o.initial.empty() ? nullptr : &initial,
                                             [&](const SolveProgress& p) { PrintProgress(p, s_final, partition.num_robots); },
                                             StopSignalScope::Flag());
-  const nlohmann::json summary = SolveSummaryJson(graph, s_final, result, have_reference ? &reference : nullptr);
+  nlohmann::json summary = SolveSummaryJson(graph, s_final, result, have_reference ? &reference : nullptr);
   if (result.termination == TerminationReason::kFailed && result.poses.empty()) {
     std::cerr << "asapp: solve failed: " << result.message << std::endl;
     return kExitSolverFailed;
   }
-  WriteSolveOutputs(o.out, graph, partition, s_final, result, summary);
+  WriteSolveOutputs(o.out, graph, partition, s_final, result, &summary);
   {
     std::ostringstream tail;
     tail << "step: " << DescribeChosenStep(result)

@@ -137,7 +137,7 @@ int RunSolveLcm(const LcmSolveInputs& in, const SolveOptions& s, const LcmCliFla
     const Partition partition = PartitionGraph(graph, graph.HasSymbolKeys() ? 0 : options.robots);
     summary = SolveSummaryJson(graph, options, r, reference.empty() ? nullptr : &reference);
     summary["lcm"] = own["lcm"];
-    WriteSolveOutputs(in.out, graph, partition, options, r, summary);
+    WriteSolveOutputs(in.out, graph, partition, options, r, &summary);
     wrote += ", " + in.out + "/{solution.g2o,robot_K.tum,trace.csv,summary.json}";
   } else if (o.robot == 0 && f.trace_snapshots && !r.trace.empty()) {
     WriteFileAtomically(in.out + "/trace.csv", TraceCsv(r, options.f_star));

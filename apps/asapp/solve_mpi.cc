@@ -61,13 +61,13 @@ int ExitCode(const SolveResult& result) {
 /// Rank 0: summary.json, output files, the same report as the in-process solve.
 int Report(const MpiSolveRequest& q, const PoseGraph& graph, const SolveOptions& s, const SolveResult& result,
            const Poses* reference) {
-  const nlohmann::json summary = SolveSummaryJson(graph, s, result, reference);
+  nlohmann::json summary = SolveSummaryJson(graph, s, result, reference);
   if (result.termination == TerminationReason::kFailed && result.poses.empty()) {
     std::cerr << "asapp: solve failed: " << result.message << std::endl;
     return kExitSolverFailed;
   }
   const Partition partition = PartitionGraph(graph, graph.HasSymbolKeys() ? 0 : s.robots);
-  WriteSolveOutputs(q.out, graph, partition, s, result, summary);
+  WriteSolveOutputs(q.out, graph, partition, s, result, &summary);
   std::ostringstream tail;
   tail << "step: " << DescribeChosenStep(result)
        << "\nfactorize " << result.seconds_factorize << " s, init " << result.seconds_init << " s\nwrote " << q.out

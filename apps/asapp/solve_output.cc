@@ -6,13 +6,13 @@
 #include <iostream>
 #include <sstream>
 
-#include "asapp/common/file_util.h"
 #include "asapp/geometry/alignment.h"
 #include "asapp/geometry/rotation.h"
 #include "asapp/graph/g2o_io.h"
 #include "asapp/graph/symbol_key.h"
 #include "asapp/common/logging.h"
 #include "cli_common.h"
+#include "output_set.h"
 
 namespace asapp::cli {
 namespace {
@@ -127,20 +127,21 @@ nlohmann::json SolveSummaryJson(const PoseGraph& graph, const SolveOptions& opti
 }
 
 void WriteSolveOutputs(const std::string& dir, const PoseGraph& graph, const Partition& partition,
-                       const SolveOptions& options, const SolveResult& result, const nlohmann::json& summary) {
-  CreateDirectories(dir);
+                       const SolveOptions& options, const SolveResult& result, nlohmann::json* summary) {
+  OutputSet set(dir);
   if (!result.poses.empty()) {
     std::ostringstream g2o;
+    g2o << set.CommentLine();
     WriteG2o(g2o, graph, result.poses);
-    WriteFileAtomically(dir + "/solution.g2o", g2o.str());
+    set.Add("solution.g2o", g2o.str());
     for (int a = 0; a < partition.num_robots; ++a)
-      WriteFileAtomically(dir + "/robot_" + std::to_string(a) + ".tum",
-                          TumLines(graph, partition.poses_of_robot[static_cast<std::size_t>(a)], result.poses));
+      set.Add("robot_" + std::to_string(a) + ".tum",
+              TumLines(graph, partition.poses_of_robot[static_cast<std::size_t>(a)], result.poses));
   }
   if (result.robust.method != "none" && !result.robust.weights.empty())
-    WriteFileAtomically(dir + "/outliers.csv", SolveOutliersCsv(graph, result.robust));
-  WriteFileAtomically(dir + "/trace.csv", TraceCsv(result, options.f_star));
-  WriteFileAtomically(dir + "/summary.json", summary.dump(2) + "\n");
+    set.Add("outliers.csv", SolveOutliersCsv(graph, result.robust));
+  set.Add("trace.csv", TraceCsv(result, options.f_star));
+  set.Commit(summary);
 }
 
 nlohmann::json RobotTelemetryJson(const RobotReport& t) {

@@ -16,10 +16,10 @@ namespace asapp::cli {
 nlohmann::json SolveSummaryJson(const PoseGraph& graph, const SolveOptions& options, const SolveResult& result,
                                 const Poses* reference);
 
-/// Writes solution.g2o, robot_K.tum, trace.csv and summary.json into `dir` (created; files
-/// replaced atomically).
+/// Writes solution.g2o, robot_K.tum, trace.csv (and outliers.csv) and, last, `summary` as
+/// summary.json into `dir`, as one set (output_set.h): `summary` gains `run_id` and `files`.
 void WriteSolveOutputs(const std::string& dir, const PoseGraph& graph, const Partition& partition,
-                       const SolveOptions& options, const SolveResult& result, const nlohmann::json& summary);
+                       const SolveOptions& options, const SolveResult& result, nlohmann::json* summary);
 
 /// TUM lines (`index tx ty tz qx qy qz qw`) of `poses` (indices into graph and estimate).
 std::string TumLines(const PoseGraph& graph, const std::vector<std::size_t>& poses, const Poses& estimate);
