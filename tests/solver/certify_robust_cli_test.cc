@@ -79,9 +79,12 @@ TEST(CertifyRobustCli, NoneLeavesTheOutputsUnchanged) {
   nlohmann::json a = nlohmann::json::parse(plain.out), b = nlohmann::json::parse(none.out);
   EXPECT_FALSE(a.contains("robust"));
   EXPECT_FALSE(std::filesystem::exists(dir + "/none/outliers.csv"));
-  for (nlohmann::json* j : {&a, &b}) {  // timings differ run to run
+  EXPECT_EQ(a["files"]["solution.g2o"]["bytes"], b["files"]["solution.g2o"]["bytes"]);
+  for (nlohmann::json* j : {&a, &b}) {  // timings and the run id (in solution.g2o too) differ per run
     j->erase("seconds");
     j->erase("stages");
+    j->erase("run_id");
+    j->erase("files");
   }
   EXPECT_EQ(a, b);
 }
