@@ -4,6 +4,7 @@ add_library(asapp
   common/errors.cc
   common/file_util.cc
   common/logging.cc
+  common/quote.cc
   common/statistics.cc
   common/worker_pool.cc
   geometry/alignment.cc

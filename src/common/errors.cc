@@ -1,6 +1,7 @@
 #include "asapp/common/errors.h"
 
 #include "asapp/common/check.h"
+#include "asapp/common/quote.h"
 
 #include <cstdio>
 #include <cstdlib>
@@ -9,11 +10,15 @@
 namespace asapp {
 namespace {
 
+constexpr std::size_t kMaxQuotedPathChars = 1024;
+
 std::string FormatParseError(const std::string& path, std::size_t line, const std::string& expected,
                              const std::string& found) {
-  std::string where = path;
+  // The path is quoted with a generous bound (it names the file, cutting it would hide which);
+  // the found text is a field or line of the input and gets the usual short bound.
+  std::string where = QuoteInput(path, kMaxQuotedPathChars);
   if (line > 0) where += ":" + std::to_string(line);
-  return where + ": expected " + expected + ", found '" + found + "'";
+  return where + ": expected " + expected + ", found '" + QuoteInput(found) + "'";
 }
 
 }  // namespace

@@ -22,7 +22,9 @@ class InvalidInput : public std::runtime_error {
 /// A file that does not parse, with its position. line == 0 means "the file as a whole".
 class ParseError : public InvalidInput {
  public:
-  /// Builds `path:line: expected <expected>, found '<found>'`.
+  /// Builds `path:line: expected <expected>, found '<found>'`. `found` (input text) is quoted
+  /// with QuoteInput (quote.h): printable, at most ~80 characters; the path has its non-printable
+  /// bytes escaped. `expected` is the program's own text and is used as given.
   ParseError(const std::string& path, std::size_t line, const std::string& expected,
              const std::string& found);
 
