@@ -43,9 +43,23 @@ double Angle2D(const Matrix& R) {
   return angle == -kPi ? kPi : angle;
 }
 
+bool NormalizeQuaternion(const Eigen::Quaterniond& q, Eigen::Quaterniond* unit, double* norm) {
+  const Eigen::Vector4d c = q.coeffs();
+  if (!c.allFinite()) return false;
+  const double largest = c.cwiseAbs().maxCoeff();
+  if (!(largest > 0.0)) return false;
+  // After the division the largest component is exactly 1, so the norm is in [1, 2].
+  const Eigen::Vector4d scaled = c / largest;
+  const double scaled_norm = scaled.norm();
+  unit->coeffs() = scaled / scaled_norm;
+  if (norm != nullptr) *norm = largest * scaled_norm;
+  return true;
+}
+
 Matrix RotationFromQuaternion(const Eigen::Quaterniond& q) {
-  ASAPP_CHECK(q.norm() > 0.0) << "zero quaternion";
-  return q.normalized().toRotationMatrix();
+  Eigen::Quaterniond unit;
+  ASAPP_CHECK(NormalizeQuaternion(q, &unit)) << "zero or non-finite quaternion " << q.coeffs().transpose();
+  return unit.toRotationMatrix();
 }
 
 Eigen::Quaterniond QuaternionFromRotation(const Matrix& R) {

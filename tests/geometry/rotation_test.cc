@@ -5,6 +5,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <string>
 
@@ -171,6 +172,43 @@ TEST(Quaternion, NormalisesNonUnitInput) {
   const Eigen::Quaterniond p(0.9, 0.1, -0.3, 0.2);  // norm != 1
   EXPECT_TRUE(IsRotation(RotationFromQuaternion(p), kTolerance));
   EXPECT_LE((RotationFromQuaternion(p) - p.normalized().toRotationMatrix()).norm(), kTolerance);
+}
+
+// Any finite non-zero quaternion normalises, however large or small its components: a plain
+// q.norm() overflows to inf above ~1e154 (and underflows to 0 for denormal components).
+TEST(Quaternion, NormalisesWithoutOverflowOrUnderflow) {
+  const double a = 0.7;
+  const Eigen::Quaterniond rotation_z(std::cos(a / 2), 0.0, 0.0, std::sin(a / 2));
+  for (double scale : {1e300, 1.7e308, 1e160, 1e-160, 1e-300, 1e-320}) {
+    const Eigen::Quaterniond q(rotation_z.coeffs() * scale);
+    Eigen::Quaterniond unit;
+    double norm = 0.0;
+    ASSERT_TRUE(NormalizeQuaternion(q, &unit, &norm)) << "scale " << scale;
+    // Denormal components keep only a few significant digits.
+    const double tol = scale < 1e-307 ? 1e-3 : kTolerance;
+    EXPECT_LE((unit.coeffs() - rotation_z.coeffs()).norm(), tol) << "scale " << scale;
+    EXPECT_NEAR(unit.norm(), 1.0, kTolerance) << "scale " << scale;
+    EXPECT_LE(std::abs(norm / scale - 1.0), tol) << "scale " << scale;
+    EXPECT_TRUE(IsRotation(RotationFromQuaternion(q), kTolerance)) << "scale " << scale;
+  }
+  // A component at the largest double: the norm itself is beyond the range and reported as inf.
+  Eigen::Quaterniond unit;
+  double norm = 0.0;
+  ASSERT_TRUE(NormalizeQuaternion(Eigen::Quaterniond(1.7e308, 1.7e308, 0.0, 0.0), &unit, &norm));
+  EXPECT_NEAR(unit.w(), std::sqrt(0.5), kTolerance);
+  EXPECT_EQ(norm, std::numeric_limits<double>::infinity());
+}
+
+TEST(Quaternion, ZeroOrNonFiniteDoesNotNormalise) {
+  const double inf = std::numeric_limits<double>::infinity(), nan = std::numeric_limits<double>::quiet_NaN();
+  const Eigen::Quaterniond untouched(0.5, 0.5, 0.5, 0.5);
+  for (const Eigen::Quaterniond& q : {Eigen::Quaterniond(0, 0, 0, 0), Eigen::Quaterniond(-0.0, 0, -0.0, 0),
+                                      Eigen::Quaterniond(1, inf, 0, 0), Eigen::Quaterniond(nan, 0, 0, 1),
+                                      Eigen::Quaterniond(1, 0, -inf, 0)}) {
+    Eigen::Quaterniond unit = untouched;
+    EXPECT_FALSE(NormalizeQuaternion(q, &unit)) << q.coeffs().transpose();
+    EXPECT_EQ(unit.coeffs(), untouched.coeffs()) << "left alone on failure";
+  }
 }
 
 // Rotations by (nearly) pi have w near 0: the round trip must still give the same rotation, with

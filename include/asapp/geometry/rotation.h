@@ -23,7 +23,14 @@ Matrix Rotation2D(double theta);
 /// The angle of a 2 x 2 rotation in (-pi, pi].
 double Angle2D(const Matrix& R);
 
-/// The 3 x 3 rotation of the unit quaternion q (normalised here; q must be non-zero).
+/// Scales q to unit length without overflow or underflow: the components are divided by the
+/// largest magnitude first, so any finite q works (components near 1e308 or denormal ones).
+/// Returns false, leaving *unit alone, when q is zero or has a non-finite component. When `norm`
+/// is given it receives |q| (inf if |q| itself is beyond the double range).
+bool NormalizeQuaternion(const Eigen::Quaterniond& q, Eigen::Quaterniond* unit, double* norm = nullptr);
+
+/// The 3 x 3 rotation of the quaternion q, normalised with NormalizeQuaternion (q must be finite
+/// and non-zero: input is checked by the caller, e.g. the g2o reader).
 Matrix RotationFromQuaternion(const Eigen::Quaterniond& q);
 
 /// The unit quaternion (w >= 0) of a 3 x 3 rotation.
