@@ -13,12 +13,20 @@
 
 #include "asapp/common/errors.h"
 #include "asapp/common/logging.h"
+#include "asapp/common/quote.h"
 #include "asapp/geometry/rotation.h"
 #include "asapp/graph/g2o_io.h"
 #include "asapp/graph/symbol_key.h"
 
 namespace asapp {
 namespace {
+
+/// "1e+30" style text of a limit for messages.
+std::string FormatLimit(double v) {
+  std::ostringstream out;
+  out << v;
+  return out.str();
+}
 
 constexpr const char* kKnownTags = "a g2o tag (VERTEX_SE2, EDGE_SE2, VERTEX_SE3:QUAT, EDGE_SE3:QUAT, FIX)";
 
@@ -77,6 +85,10 @@ class LineParser {
     if (s.empty() || end != s.c_str() + s.size())
       throw ParseError(path_, line_, std::string("a number for ") + what, s);
     if (!std::isfinite(v)) throw ParseError(path_, line_, std::string("a finite number for ") + what, s);
+    if (!(std::abs(v) <= kG2oMaxMagnitude)) {
+      throw ParseError(path_, line_,
+                       std::string("a number of magnitude at most ") + FormatLimit(kG2oMaxMagnitude) + " for " + what, s);
+    }
     return v;
   }
 
@@ -84,12 +96,13 @@ class LineParser {
   Eigen::Quaterniond Quaternion(std::size_t k) const {
     const double qx = Number(k, "qx"), qy = Number(k + 1, "qy"), qz = Number(k + 2, "qz"),
                  qw = Number(k + 3, "qw");
-    Eigen::Quaterniond q(qw, qx, qy, qz);
-    if (!(q.norm() > 1e-12)) {
+    Eigen::Quaterniond unit;
+    double norm = 0.0;
+    if (!NormalizeQuaternion(Eigen::Quaterniond(qw, qx, qy, qz), &unit, &norm) || !(norm > 1e-12)) {
       throw ParseError(path_, line_, "a non-zero quaternion (qx qy qz qw)",
                        fields_[k] + " " + fields_[k + 1] + " " + fields_[k + 2] + " " + fields_[k + 3]);
     }
-    return q.normalized();
+    return unit;
   }
 
   /// Reads the upper triangle of a size x size symmetric matrix starting at field k, row-major.
@@ -114,13 +127,17 @@ class LineParser {
     }
   }
 
-  /// kappa or tau: finite and positive (a block can pass the Cholesky test and still give 0 or
-  /// inf, e.g. with denormal entries).
+  /// kappa or tau: finite, positive and in [kG2oMinWeight, kG2oMaxWeight]. A block can pass the
+  /// Cholesky test and still give 0, inf or a denormal weight (e.g. with denormal entries); the
+  /// range keeps the cost and its derivatives finite for any poses the reader accepts.
   double Weight(double w, const char* which) const {
-    if (!(w > 0.0) || !std::isfinite(w)) {
+    if (!(w >= kG2oMinWeight && w <= kG2oMaxWeight)) {  // also false for nan
       std::ostringstream found;
       found << which << " = " << w;
-      throw ParseError(path_, line_, std::string("an information matrix giving a finite positive ") + which, found.str());
+      throw ParseError(path_, line_,
+                       std::string("an information matrix giving a finite positive ") + which + " in [" +
+                           FormatLimit(kG2oMinWeight) + ", " + FormatLimit(kG2oMaxWeight) + "]",
+                       found.str());
     }
     return w;
   }
@@ -233,7 +250,8 @@ RawG2o ParseRaw(std::istream& in, const std::string& path, const G2oReadOptions&
     } else if (tag == "FIX") {
       continue;
     } else if (options.allow_unknown_tags) {
-      const std::string msg = path + ":" + std::to_string(line) + ": warning: skipping unknown tag '" + tag + "'";
+      const std::string msg = QuoteInput(path) + ":" + std::to_string(line) + ": warning: skipping unknown tag '" +
+                              QuoteInput(tag) + "'";
       if (options.warn) options.warn(msg); else Log(LogLevel::kSummary, msg);
     } else {
       p.Fail(kKnownTags, tag);
@@ -242,7 +260,7 @@ RawG2o ParseRaw(std::istream& in, const std::string& path, const G2oReadOptions&
   if (in.bad()) throw ParseError(path, line, "a readable file", "a read error");
   raw.num_lines = line;
   if (raw.indefinite_information > 0) {
-    const std::string msg = path + ":" + std::to_string(raw.first_indefinite_line) + ": warning: " +
+    const std::string msg = QuoteInput(path) + ":" + std::to_string(raw.first_indefinite_line) + ": warning: " +
                             std::to_string(raw.indefinite_information) + " of " + std::to_string(raw.edges.size()) +
                             " edges have an information matrix that is not positive definite (first at this line); "
                             "their rotation and translation blocks are, and only those blocks give the weights "

@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <string>
@@ -148,7 +149,90 @@ TEST(ReadG2o, SingularRotationBlockIsRejected) {
 TEST(ReadG2o, DenormalInformationIsRejectedAsANonFiniteWeight) {
   // The 3x3 block passes a Cholesky test, but tau = 3 / tr(inv) = 3 / inf = 0.
   EXPECT_THAT(ReadError("EDGE_SE3:QUAT 0 1 1 0 0 0 0 0 1 1e-320 0 0 0 0 0 1e-320 0 0 0 0 1e-320 0 0 0 1 0 0 1 0 1\n"),
-              StartsWith("name.g2o:1: expected an information matrix giving a finite positive tau, found 'tau = "));
+              StartsWith("name.g2o:1: expected an information matrix giving a finite positive tau in [1e-30, 1e+30], "
+                         "found 'tau = "));
+}
+
+// Regression: in 2D kappa is I33 itself, so a denormal I33 passed the Cholesky test and gave a
+// denormal kappa (asapp eval printed "cost: -"). Now the weight range rejects it at its line.
+TEST(ReadG2o, Denormal2dInformationIsRejectedWithItsLine) {
+  EXPECT_EQ(ReadError(kEdge2 + "\nEDGE_SE2 1 2 1 0 0 1 0 0 1 0 1e-320\n"),
+            "name.g2o:2: expected an information matrix giving a finite positive kappa in [1e-30, 1e+30], "
+            "found 'kappa = 9.99989e-321'");
+  EXPECT_THAT(ReadError("EDGE_SE2 0 1 1 0 0 1e-320 0 0 1e-320 0 1\n"),
+              StartsWith("name.g2o:1: expected an information matrix giving a finite positive tau in"));
+  // Denormal and tiny rotation blocks in 3D, and a weight beyond the upper limit.
+  EXPECT_THAT(ReadError(kEdge3 + "\nEDGE_SE3:QUAT 1 2 1 0 0 0 0 0 1 1 0 0 0 0 0 1 0 0 0 0 1 0 0 0 1e-320 0 0 1e-320 0 1e-320\n"),
+              StartsWith("name.g2o:2: expected an information matrix giving a finite positive kappa in"));
+  EXPECT_THAT(ReadError("EDGE_SE2 0 1 1 0 0 1 0 0 1 0 1e-31\n"), StartsWith("name.g2o:1: expected an information"));
+  EXPECT_THAT(ReadError("EDGE_SE2 0 1 1 0 0 1e-31 0 0 1e-31 0 1\n"),
+              StartsWith("name.g2o:1: expected an information matrix giving a finite positive tau in"));
+  // Inside the limits is accepted.
+  const PoseGraph g = Read("EDGE_SE2 0 1 1 0 0 2e-30 0 0 2e-30 0 1e30\n");
+  EXPECT_EQ(g.measurements()[0].kappa, 1e30);
+  EXPECT_NEAR(g.measurements()[0].tau, 2e-30, 1e-44);
+}
+
+// Regression: a quaternion component above ~1e154 made q.norm() overflow and an internal check
+// abort the process. It is now an ordinary parse error at the line (the magnitude limit), and the
+// normalisation of the components that are allowed cannot overflow.
+TEST(ReadG2o, HugeQuaternionIsAParseErrorNotAnAbort) {
+  EXPECT_EQ(ReadError("VERTEX_SE3:QUAT 0 0 0 0 1e200 0 0 1\n" + kEdge3 + "\n"),
+            "name.g2o:1: expected a number of magnitude at most 1e+30 for qx, found '1e200'");
+  EXPECT_EQ(ReadError(kEdge3 + "\nEDGE_SE3:QUAT 1 2 1 0 0 0 0 1.7e308 1.7e308 " + kIdentityInfo6 + "\n"),
+            "name.g2o:2: expected a number of magnitude at most 1e+30 for qz, found '1.7e308'");
+  // The largest allowed components give the right rotation: (0, 0, 1, 1) / sqrt(2), 90 degrees about z.
+  const PoseGraph g = Read("EDGE_SE3:QUAT 0 1 1 0 0 0 0 1e30 1e30 " + kIdentityInfo6 + "\n");
+  Matrix expected = Matrix::Identity(3, 3);
+  expected.topLeftCorner(2, 2) = Rotation2D(std::acos(-1.0) / 2);
+  EXPECT_LE((g.measurements()[0].R - expected).norm(), kTolerance);
+}
+
+TEST(ReadG2o, NumbersBeyondTheMagnitudeLimitAreRejected) {
+  EXPECT_EQ(ReadError("EDGE_SE2 0 1 1e31 0 0 1 0 0 1 0 1\n"),
+            "name.g2o:1: expected a number of magnitude at most 1e+30 for dx, found '1e31'");
+  EXPECT_EQ(ReadError("VERTEX_SE2 0 0 -1e300 0\n" + kEdge2 + "\n"),
+            "name.g2o:1: expected a number of magnitude at most 1e+30 for y, found '-1e300'");
+  EXPECT_EQ(ReadError("EDGE_SE2 0 1 1 0 0 1 0 0 1 1e100 1\n"),
+            "name.g2o:1: expected a number of magnitude at most 1e+30 for an information matrix entry, found '1e100'");
+}
+
+bool AllPrintable(const std::string& s) {
+  return std::all_of(s.begin(), s.end(), [](char c) { return c >= 0x20 && c <= 0x7e; });
+}
+
+// Regression: errors echoed raw input bytes, so a file could send terminal escapes or an 8 MB
+// field into the message. The quoted text is now printable and at most ~80 characters.
+TEST(ReadG2o, ErrorsQuoteShortPrintableText) {
+  const std::string escape_tag = "\x1b]0;owned\x07\x1b[2J";
+  const std::string e1 = ReadError(kEdge2 + "\n" + escape_tag + " 1 2\n");
+  EXPECT_TRUE(AllPrintable(e1)) << e1;
+  EXPECT_THAT(e1, HasSubstr("name.g2o:2: expected a g2o tag"));
+  EXPECT_THAT(e1, HasSubstr("found '\\x1b]0;owned\\x07\\x1b[2J'"));
+
+  const std::string huge(8 * 1024 * 1024, '9');
+  for (const std::string& text : {"EDGE_SE2 0 1 " + huge + " 0 0 1 0 0 1 0 1\n",   // a number
+                                  kEdge2 + "\n" + huge + "\n",                      // a tag
+                                  "EDGE_SE2 0 " + huge + " 1 0 0 1 0 0 1 0 1\n"}) {  // an id
+    const std::string e = ReadError(text);
+    EXPECT_TRUE(AllPrintable(e)) << e.substr(0, 300);
+    EXPECT_LT(e.size(), 250u) << e.substr(0, 300);
+    EXPECT_THAT(e, HasSubstr("... (8388608 bytes)'"));
+    EXPECT_THAT(e, StartsWith("name.g2o:"));
+  }
+  EXPECT_THAT(ReadError("EDGE_SE2 0 1 " + huge + " 0 0 1 0 0 1 0 1\n"),
+              StartsWith("name.g2o:1: expected a finite number for dx, found '9999"));
+
+  // Warnings quote the same way.
+  std::vector<std::string> warnings;
+  G2oReadOptions options;
+  options.allow_unknown_tags = true;
+  options.warn = [&warnings](const std::string& w) { warnings.push_back(w); };
+  Read(kEdge2 + "\n" + escape_tag + huge + "\n", options);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_TRUE(AllPrintable(warnings[0]));
+  EXPECT_LT(warnings[0].size(), 200u);
+  EXPECT_THAT(warnings[0], StartsWith("name.g2o:2: warning: skipping unknown tag '\\x1b]0;owned"));
 }
 
 // Cross terms between translation and rotation can make the whole matrix indefinite while both

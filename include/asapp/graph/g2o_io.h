@@ -14,7 +14,11 @@
 /// (file, count, first line). Quaternions are normalised. Blank lines and lines starting with '#' are skipped; `FIX` lines
 /// are accepted and ignored (asapp fixes the gauge itself). Every edge line is one measurement
 /// (duplicates are kept). VERTEX lines are optional and form the initial estimate.
-/// Every malformed input throws ParseError `path:line: expected X, found 'Y'`.
+/// Numbers: every number must be finite with magnitude at most kG2oMaxMagnitude, and each edge's
+/// kappa and tau must lie in [kG2oMinWeight, kG2oMaxWeight]; within these limits the cost, its
+/// gradient and the connection Laplacian stay finite for every graph the reader accepts.
+/// Every malformed input throws ParseError `path:line: expected X, found 'Y'`, where Y quotes at
+/// most ~80 printable characters of the input (common/quote.h).
 #ifndef ASAPP_GRAPH_G2O_IO_H_
 #define ASAPP_GRAPH_G2O_IO_H_
 
@@ -25,6 +29,13 @@
 #include "asapp/graph/pose_graph.h"
 
 namespace asapp {
+
+/// Largest magnitude of a number in a g2o file (coordinates, angles, quaternion components and
+/// information entries); far beyond any real map, small enough that squares of sums stay finite.
+constexpr double kG2oMaxMagnitude = 1e30;
+/// Range of the weights kappa and tau derived from an information matrix.
+constexpr double kG2oMinWeight = 1e-30;
+constexpr double kG2oMaxWeight = 1e30;  ///< See kG2oMinWeight.
 
 /// Options of the g2o reader.
 struct G2oReadOptions {
