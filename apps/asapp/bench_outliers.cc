@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "asapp/common/errors.h"
+#include "asapp/common/quote.h"
 #include "asapp/geometry/alignment.h"
 #include "asapp/graph/g2o_io.h"
 #include "asapp/graph/odometry.h"
@@ -87,7 +88,7 @@ void CheckOptions(const OutlierBenchOptions& o) {
   if (o.methods.empty()) throw InvalidInput("--methods: expected at least one of none, certify-gnc, async-gnc");
   for (const std::string& m : o.methods)
     if (m != "none" && m != "certify-gnc" && m != "async-gnc")
-      throw InvalidInput("--methods: expected none, certify-gnc or async-gnc, found '" + m + "'");
+      throw InvalidInput("--methods: expected none, certify-gnc or async-gnc, found '" + QuoteInput(m) + "'");
   if (o.graphs.empty()) throw InvalidInput("--graphs: expected at least one graph name");
 }
 
@@ -166,7 +167,7 @@ std::vector<bool> ReadRejections(const std::string& path, const PoseGraph& graph
   const std::vector<std::string> header = SplitComma(line);
   const auto column = [&](const char* name) {
     const auto it = std::find(header.begin(), header.end(), name);
-    if (it == header.end()) throw std::runtime_error(path + ": no column '" + name + "' in '" + line + "'");
+    if (it == header.end()) throw std::runtime_error(path + ": no column '" + name + "' in '" + QuoteInput(line) + "'");
     return static_cast<std::size_t>(it - header.begin());
   };
   const std::size_t ci = column("i"), cj = column("j"), cw = column("weight");
@@ -178,10 +179,10 @@ std::vector<bool> ReadRejections(const std::string& path, const PoseGraph& graph
     const std::size_t e = rejected.size();
     if (f.size() != header.size() || e >= ms.size())
       throw std::runtime_error(path + ":" + std::to_string(e + 2) + ": expected one row of " + std::to_string(header.size()) +
-                               " cells per edge, found '" + line + "'");
+                               " cells per edge, found '" + QuoteInput(line) + "'");
     const std::string a = std::to_string(graph.id(ms[e].i)), b = std::to_string(graph.id(ms[e].j));
     if (!((f[ci] == a && f[cj] == b) || (f[ci] == b && f[cj] == a)))
-      throw std::runtime_error(path + ":" + std::to_string(e + 2) + ": expected edge " + a + "-" + b + ", found '" + line + "'");
+      throw std::runtime_error(path + ":" + std::to_string(e + 2) + ": expected edge " + a + "-" + b + ", found '" + QuoteInput(line) + "'");
     rejected.push_back(std::stod(f[cw]) < kRejectedBelow);
   }
   if (rejected.size() != ms.size())

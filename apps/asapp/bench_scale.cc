@@ -19,6 +19,7 @@
 #include <sstream>
 
 #include "asapp/common/errors.h"
+#include "asapp/common/quote.h"
 #include "asapp/common/statistics.h"
 #include "asapp/graph/g2o_io.h"
 #include "asapp/graph/partition.h"
@@ -100,7 +101,7 @@ std::optional<double> ParseNumber(const std::string& text) {
 /// `strict` (a file the user named) turns an unreadable line into InvalidInput.
 std::map<std::string, double> ParseFStarTable(const std::string& path, bool strict) {
   std::ifstream in(path);
-  if (!in) throw InvalidInput("cannot read f* file '" + path + "'");
+  if (!in) throw InvalidInput("cannot read f* file '" + QuoteInput(path, 1024) + "'");
   std::map<std::string, double> table;
   int f_column = -1, line_no = 0;
   for (std::string line; std::getline(in, line);) {
@@ -130,7 +131,7 @@ std::map<std::string, double> ParseFStarTable(const std::string& path, bool stri
     if (v) {
       table[StemOf(Trim(name))] = *v;
     } else if (strict) {
-      throw InvalidInput(path + ":" + std::to_string(line_no) + ": expected 'NAME F' or 'NAME,F', found '" + t + "'");
+      throw InvalidInput(path + ":" + std::to_string(line_no) + ": expected 'NAME F' or 'NAME,F', found '" + QuoteInput(t) + "'");
     }
   }
   return table;

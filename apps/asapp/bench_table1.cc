@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "asapp/common/errors.h"
+#include "asapp/common/quote.h"
 #include "asapp/geometry/alignment.h"
 #include "asapp/graph/g2o_io.h"
 #include "asapp/solver/certifying_solver.h"
@@ -143,7 +144,7 @@ int RunTable1(TableOptions& o) {
     const TableDataset* found = nullptr;
     for (const TableDataset& d : Datasets())
       if (d.key == name) found = &d;
-    if (found == nullptr) throw InvalidInput("expected --only csail, intel, garage or sphere, found '" + name + "'");
+    if (found == nullptr) throw InvalidInput("expected --only csail, intel, garage or sphere, found '" + QuoteInput(name) + "'");
     chosen.push_back(found);
   }
   if (chosen.empty())

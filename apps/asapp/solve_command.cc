@@ -9,6 +9,7 @@
 
 #include "asapp/common/errors.h"
 #include "asapp/common/logging.h"
+#include "asapp/common/quote.h"
 #include "asapp/config.h"
 #include "engine/agent_setup.h"
 #include "asapp/engine/executors.h"
@@ -56,7 +57,7 @@ struct SolveCliOptions {
 SolveOptions Resolve(SolveCliOptions& o) {
   SolveOptions s = o.solve;
   const auto executor = ParseExecutor(o.transport);
-  if (!executor) throw InvalidInput("expected --transport sim, threads, mpi or lcm, found '" + o.transport + "'");
+  if (!executor) throw InvalidInput("expected --transport sim, threads, mpi or lcm, found '" + QuoteInput(o.transport) + "'");
   s.executor = *executor;
   if (s.executor == ExecutorKind::kMpi && !ASAPP_WITH_MPI)
     throw InvalidInput("this build of asapp has no MPI transport (configured with -DASAPP_WITH_MPI=OFF)");
@@ -74,22 +75,22 @@ SolveOptions Resolve(SolveCliOptions& o) {
     const double f = colon == std::string::npos ? 0.0 : std::strtod(o.straggle.c_str() + colon + 1, &end_f);
     if (colon == std::string::npos || end_k != o.straggle.c_str() + colon || colon == 0 || k < 0 ||
         end_f != o.straggle.c_str() + o.straggle.size() || !(f >= 1.0))
-      throw InvalidInput("expected --straggle K:F (robot K, slow-down factor F >= 1, e.g. 2:10), found '" + o.straggle + "'");
+      throw InvalidInput("expected --straggle K:F (robot K, slow-down factor F >= 1, e.g. 2:10), found '" + QuoteInput(o.straggle) + "'");
     s.straggle_robot = static_cast<int>(k);
     s.straggle_factor = f;
   }
   const auto init = ParseInitMethod(o.init);
   if (!init || *init == InitMethod::kWarmStart)
-    throw InvalidInput("expected --init odometry, spanning-tree or chordal, found '" + o.init + "'");
+    throw InvalidInput("expected --init odometry, spanning-tree or chordal, found '" + QuoteInput(o.init) + "'");
   s.init = *init;
   const auto chordal_solver = ParseChordalSolver(o.chordal_solver);
-  if (!chordal_solver) throw InvalidInput("expected --chordal-solver auto, krylov or jacobi, found '" + o.chordal_solver + "'");
+  if (!chordal_solver) throw InvalidInput("expected --chordal-solver auto, krylov or jacobi, found '" + QuoteInput(o.chordal_solver) + "'");
   s.chordal_solver = *chordal_solver;
   const auto refine = ParseTeamRefine(o.refine);
-  if (!refine) throw InvalidInput("expected --refine auto, rtr or none, found '" + o.refine + "'");
+  if (!refine) throw InvalidInput("expected --refine auto, rtr or none, found '" + QuoteInput(o.refine) + "'");
   s.refine = *refine;
   if (o.accel != "none" && o.accel != "momentum")
-    throw InvalidInput("expected --accel none or momentum, found '" + o.accel + "'");
+    throw InvalidInput("expected --accel none or momentum, found '" + QuoteInput(o.accel) + "'");
   s.momentum = o.accel == "momentum";
   if (o.step == "auto") {
     s.step_rule = StepRule::kAuto;
@@ -99,11 +100,11 @@ SolveOptions Resolve(SolveCliOptions& o) {
     char* end = nullptr;
     const double v = std::strtod(o.step.c_str(), &end);
     if (o.step.empty() || end != o.step.c_str() + o.step.size() || !(v > 0.0) || !std::isfinite(v))
-      throw InvalidInput("expected --step auto, theorem1 or a positive number, found '" + o.step + "'");
+      throw InvalidInput("expected --step auto, theorem1 or a positive number, found '" + QuoteInput(o.step) + "'");
     s.step = v;
   }
   const auto local_solver = ParseLocalSolver(o.local_solver);
-  if (!local_solver) throw InvalidInput("expected --local-solver gradient or rtr, found '" + o.local_solver + "'");
+  if (!local_solver) throw InvalidInput("expected --local-solver gradient or rtr, found '" + QuoteInput(o.local_solver) + "'");
   s.local_solver = *local_solver;
   s.precondition = !o.no_precond;
   s.safeguard = !o.no_safeguard;
