@@ -13,6 +13,7 @@
 
 #include "asapp/common/check.h"
 #include "asapp/common/errors.h"
+#include "asapp/graph/g2o_io.h"
 #include "asapp/graph/symbol_key.h"
 
 namespace asapp {
@@ -121,6 +122,9 @@ std::vector<std::pair<std::size_t, std::size_t>> LoopClosureCandidates(const Sim
   return pairs;
 }
 
+/// True when w is a weight (or an information entry derived from one) that the g2o reader accepts.
+bool InG2oWeightRange(double w) { return w >= kG2oMinWeight && w <= kG2oMaxWeight && w <= kG2oMaxMagnitude; }
+
 }  // namespace
 
 bool SimulationOptions::IsValid(std::string* error) const {
@@ -145,6 +149,14 @@ bool SimulationOptions::IsValid(std::string* error) const {
     why << "rotation_noise_deg must be in (0, " << kMaxRotationNoiseDeg << "], got " << rotation_noise_deg;
   } else if (!(translation_noise_m > 0.0) || !std::isfinite(translation_noise_m)) {
     why << "translation_noise_m must be positive, got " << translation_noise_m;
+  } else if (!InG2oWeightRange(2.0 * LangevinConcentration(rotation_noise_deg * kDegToRad))) {
+    // The weights must be ones the g2o reader accepts back from graph.g2o (3D: the written
+    // rotation information is 2 kappa I), and a denormal or infinite kappa breaks the sampler.
+    why << "rotation_noise_deg gives a rotation weight kappa outside what a g2o file can hold, got "
+        << rotation_noise_deg;
+  } else if (!InG2oWeightRange(1.0 / (translation_noise_m * translation_noise_m))) {
+    why << "translation_noise_m gives a translation weight tau outside what a g2o file can hold, got "
+        << translation_noise_m;
   } else {
     return true;
   }

@@ -106,6 +106,11 @@ TEST(SimulationOptions, RejectsOutOfRangeFields) {
       {"rotation_noise_deg", [](SimulationOptions& o) { o.rotation_noise_deg = 120.0; }},
       {"translation_noise_m", [](SimulationOptions& o) { o.translation_noise_m = -1.0; }},
       {"translation_noise_m", [](SimulationOptions& o) { o.translation_noise_m = std::nan(""); }},
+      // Regression: tiny noise gave kappa = inf (an internal check aborted the sampler) or tau =
+      // inf (written to graph.g2o, which then did not read back).
+      {"rotation_noise_deg", [](SimulationOptions& o) { o.rotation_noise_deg = 1e-200; }},
+      {"translation_noise_m", [](SimulationOptions& o) { o.translation_noise_m = 1e-200; }},
+      {"translation_noise_m", [](SimulationOptions& o) { o.translation_noise_m = 1e-16; }},  // tau = 1e32
   };
   for (const auto& [field, spoil] : cases) {
     SimulationOptions o;
@@ -394,6 +399,7 @@ TEST(SimulateCommand, BadFlagsExitTwo) {
       {"simulate", "--poses-per-robot", "1", "--out", dir},
       {"simulate", "--loop-closure-probability", "1.5", "--out", dir},
       {"simulate", "--rotation-noise-deg", "0", "--out", dir},
+      {"simulate", "--rotation-noise-deg", "1e-200", "--out", dir},  // used to abort (rc 134)
       {"simulate", "--robots", "3"},  // --out is required
       {"simulate", "--no-such-flag", "--out", dir},
   };
