@@ -7,3 +7,5 @@ asapp_add_test(graph_simulation_test SOURCES simulation_test.cc)
 asapp_add_test(graph_robot_graph_test SOURCES robot_graph_test.cc)
 asapp_add_test(graph_odometry_test SOURCES odometry_test.cc)
 asapp_add_test(graph_outliers_test SOURCES outliers_test.cc)
+# A few thousand seeded mutations (a few seconds); scripts/fuzz-g2o runs the same loop for longer.
+asapp_add_test(graph_g2o_fuzz_test SOURCES g2o_fuzz_test.cc g2o_fuzz.cc TIMEOUT 240)
