@@ -239,8 +239,11 @@ std::string CheckGraph(const PoseGraph& graph) {
   if (graph.num_measurements() == 0 || graph.num_poses() < 2) return "an accepted graph without edges";
   for (const RelativeMeasurement& m : graph.measurements()) {
     const std::string at = " at line " + std::to_string(m.line);
-    if (!(m.kappa >= kG2oMinWeight && m.kappa <= kG2oMaxWeight)) return "kappa " + std::to_string(m.kappa) + at;
-    if (!(m.tau >= kG2oMinWeight && m.tau <= kG2oMaxWeight)) return "tau " + std::to_string(m.tau) + at;
+    std::ostringstream weights;
+    weights << "kappa " << m.kappa << ", tau " << m.tau << " (outside [" << kG2oMinWeight << ", " << kG2oMaxWeight
+            << "])" << at;
+    if (!(m.kappa >= kG2oMinWeight && m.kappa <= kG2oMaxWeight)) return weights.str();
+    if (!(m.tau >= kG2oMinWeight && m.tau <= kG2oMaxWeight)) return weights.str();
     if (!FiniteRotation(m.R, d)) return "a measured rotation that is not a rotation" + at;
     if (m.t.size() != d || !m.t.allFinite() || m.t.cwiseAbs().maxCoeff() > kG2oMaxMagnitude)
       return "a measured translation out of range" + at;
