@@ -3,6 +3,7 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "asapp/common/check.h"
 
@@ -46,9 +47,18 @@ double Angle2D(const Matrix& R) {
 bool NormalizeQuaternion(const Eigen::Quaterniond& q, Eigen::Quaterniond* unit, double* norm) {
   const Eigen::Vector4d c = q.coeffs();
   if (!c.allFinite()) return false;
+  const double squared = c.squaredNorm();
+  if (squared >= std::numeric_limits<double>::min() && squared <= std::numeric_limits<double>::max()) {
+    // The usual case, computed as Eigen's normalized() does so that results stay bit-identical.
+    const double plain = std::sqrt(squared);
+    unit->coeffs() = c / plain;
+    if (norm != nullptr) *norm = plain;
+    return true;
+  }
   const double largest = c.cwiseAbs().maxCoeff();
   if (!(largest > 0.0)) return false;
-  // After the division the largest component is exactly 1, so the norm is in [1, 2].
+  // The squares overflow or underflow: after dividing by the largest magnitude that component is
+  // exactly 1, so the norm of the scaled vector is in [1, 2].
   const Eigen::Vector4d scaled = c / largest;
   const double scaled_norm = scaled.norm();
   unit->coeffs() = scaled / scaled_norm;

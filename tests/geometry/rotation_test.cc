@@ -199,6 +199,20 @@ TEST(Quaternion, NormalisesWithoutOverflowOrUnderflow) {
   EXPECT_EQ(norm, std::numeric_limits<double>::infinity());
 }
 
+// In the normal range the result is exactly Eigen's normalized(), so reading a g2o file gives
+// the same bits (and costs) as before the overflow-safe path existed.
+TEST(Quaternion, OrdinaryQuaternionsNormaliseExactlyAsEigenDoes) {
+  std::mt19937 rng(90);
+  SCOPED_TRACE(SeedLabel(90));
+  for (int trial = 0; trial < kTrials; ++trial) {
+    const Eigen::Vector4d c = GaussianMatrix(4, 1, rng).col(0) * std::pow(10.0, trial % 21 - 10);
+    const Eigen::Quaterniond q(c(3), c(0), c(1), c(2));
+    Eigen::Quaterniond unit;
+    ASSERT_TRUE(NormalizeQuaternion(q, &unit));
+    EXPECT_EQ(unit.coeffs(), q.normalized().coeffs()) << q.coeffs().transpose();
+  }
+}
+
 TEST(Quaternion, ZeroOrNonFiniteDoesNotNormalise) {
   const double inf = std::numeric_limits<double>::infinity(), nan = std::numeric_limits<double>::quiet_NaN();
   const Eigen::Quaterniond untouched(0.5, 0.5, 0.5, 0.5);

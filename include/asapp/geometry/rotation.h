@@ -23,8 +23,9 @@ Matrix Rotation2D(double theta);
 /// The angle of a 2 x 2 rotation in (-pi, pi].
 double Angle2D(const Matrix& R);
 
-/// Scales q to unit length without overflow or underflow: the components are divided by the
-/// largest magnitude first, so any finite q works (components near 1e308 or denormal ones).
+/// Scales q to unit length without overflow or underflow: when the sum of squares would leave the
+/// normal double range, the components are divided by the largest magnitude first, so any finite
+/// q works (components near 1e308 or denormal ones); otherwise the result is Eigen's normalized().
 /// Returns false, leaving *unit alone, when q is zero or has a non-finite component. When `norm`
 /// is given it receives |q| (inf if |q| itself is beyond the double range).
 bool NormalizeQuaternion(const Eigen::Quaterniond& q, Eigen::Quaterniond* unit, double* norm = nullptr);
