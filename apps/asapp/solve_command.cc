@@ -60,6 +60,9 @@ SolveOptions Resolve(SolveCliOptions& o) {
     throw InvalidInput("this build of asapp has no LCM transport (configured with -DASAPP_WITH_LCM=OFF)");
   if (o.robot >= 0 && s.executor != ExecutorKind::kLcm) throw InvalidInput("--robot is for --transport lcm only");
   s.robot = o.robot;
+  if (o.mpi.checkpoint_period > 0.0 && s.executor != ExecutorKind::kMpi)
+    throw InvalidInput("--checkpoint-period runs with --transport mpi (the other transports write their current "
+                       "solution when stopped; an LCM robot's own part is in robot_K.g2o)");
   if (!s.robot_graph.empty() && s.executor != ExecutorKind::kMpi && s.executor != ExecutorKind::kLcm)
     throw InvalidInput("--robot-graph is for --transport mpi or lcm (one robot per process)");
   if (!o.straggle.empty()) {

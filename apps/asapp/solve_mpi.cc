@@ -6,9 +6,11 @@
 #include <sstream>
 
 #include "asapp/common/errors.h"
+#include "asapp/common/file_util.h"
 #include "asapp/common/logging.h"
 #include "asapp/config.h"
 #include "engine/agent_setup.h"
+#include "asapp/geometry/rounding.h"
 #include "asapp/graph/g2o_io.h"
 #include "asapp/solver/certifying_solver.h"
 #include "cli_common.h"
@@ -25,6 +27,12 @@ void AddMpiFlags(CLI::App* solve, MpiCliFlags* flags) {
   solve->add_option("--mpi-progress-period", flags->progress_period,
                     "mpi: seconds between the progress thread's MPI calls (keeps reads of a busy rank fast "
                     "across hosts); 0 = no thread")
+      ->capture_default_str();
+  solve->add_option("--checkpoint-period", flags->checkpoint_period,
+                    "mpi: every S seconds rank 0 writes the team's newest snapshot, rounded, to DIR/checkpoint.g2o "
+                    "(atomically): if a rank dies, mpirun ends the job and the other ranks' work so far is there; "
+                    "0 = never")
+      ->check(CLI::Range(0.0, 1e6))
       ->capture_default_str();
 }
 
@@ -121,6 +129,21 @@ int RunOnRank(const MpiSolveRequest& q, int rank) {
   MpiExecutorOptions mpi_options;
   mpi_options.transport.latency = s.latency;
   mpi_options.transport.progress_period = q.flags.progress_period;
+  if (rank == 0 && q.flags.checkpoint_period > 0.0) {
+    CreateDirectories(q.out);
+    mpi_options.checkpoint_period = q.flags.checkpoint_period;
+    const PoseGraph& whole = *graph;
+    mpi_options.checkpoint = [&whole, path = q.out + "/checkpoint.g2o"](const Matrix& X, double t, std::uint64_t updates) {
+      std::ostringstream g2o;
+      g2o << "# asapp checkpoint: t=" << t << " s, " << updates << " updates (rounded at robot 0's first pose)\n";
+      WriteG2oPoses(g2o, whole, RoundWithAnchor(X, whole.dim()));
+      try {
+        WriteFileAtomically(path, g2o.str());
+      } catch (const std::exception& e) {
+        Log(LogLevel::kSummary, std::string("checkpoint: ") + e.what());
+      }
+    };
+  }
   // mpirun turns Ctrl-C into SIGTERM for the ranks; a terminal sends SIGINT to local ranks too,
   // and SIGHUP when it closes. Any of them on any rank stops the team.
   const StopSignalScope stop_signals;

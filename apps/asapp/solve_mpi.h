@@ -12,6 +12,7 @@ namespace asapp::cli {
 /// Flags only the mpi transport reads.
 struct MpiCliFlags {
   double progress_period = 1e-3;  ///< --mpi-progress-period S: progress thread period, 0 = none
+  double checkpoint_period = 0.0; ///< --checkpoint-period S: rank 0 writes DIR/checkpoint.g2o, 0 = never
 };
 void AddMpiFlags(CLI::App* solve, MpiCliFlags* flags);
 

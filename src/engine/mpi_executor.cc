@@ -61,6 +61,7 @@ SolveResult SolveMpi(MPI_Comm comm, const MpiSolveInput& input, const SolveOptio
     evaluation = {input.graph, &*partition, &*problem};
   }
   MpiTeam team(comm, input.graph, own_graph, evaluation.problem, options, mpi_options.transport, progress, interrupt);
+  if (rank == 0) team.SetCheckpoint(mpi_options.checkpoint_period, mpi_options.checkpoint);
   ProcessRobotRun run =
       RunProcessRobot(team, view, own_graph, rank, options, input.warm_start, rank == 0 ? &evaluation : nullptr);
   run.result.executor = ExecutorName(ExecutorKind::kMpi);

@@ -11,6 +11,7 @@
 #include <mpi.h>
 
 #include <atomic>
+#include <functional>
 #include <string>
 
 #include "asapp/engine/executors.h"
@@ -31,6 +32,11 @@ struct MpiSolveInput {
 /// Options of the mpi executor beyond SolveOptions.
 struct MpiExecutorOptions {
   mpi::MpiTransportOptions transport;
+  /// Rank 0, every checkpoint_period seconds (0: never): the team's newest complete snapshot
+  /// (lifted, global order), its time and update count, for --checkpoint-period. Called on the
+  /// trace sampler's thread, so a rank that dies later leaves the others' work on disk.
+  double checkpoint_period = 0.0;
+  std::function<void(const Matrix& X, double time_s, std::uint64_t updates)> checkpoint;
 };
 
 /// Thrown (on every rank alike) when the number of ranks differs from options.robots.

@@ -47,9 +47,10 @@ class MpiTraceSampler {
  public:
   MpiTraceSampler(MpiSnapshot& snapshot, const LiftedProblem& problem, const std::vector<std::vector<std::size_t>>& columns,
                   int r, int d, const SolveOptions& options, const ProgressCallback& progress,
-                  const mpi::MpiTransport& clock)
+                  const mpi::MpiTransport& clock, double checkpoint_period, MpiTeam::Checkpoint checkpoint)
       : snapshot_(snapshot), problem_(problem), columns_(columns), d_(d), options_(options), progress_(progress),
-        clock_(clock), X_(Matrix::Zero(r, (d + 1) * static_cast<Index>(problem.num_poses()))) {
+        clock_(clock), checkpoint_period_(checkpoint_period), checkpoint_(std::move(checkpoint)),
+        X_(Matrix::Zero(r, (d + 1) * static_cast<Index>(problem.num_poses()))) {
     thread_ = std::thread([this] { Run(); });
   }
   ~MpiTraceSampler() { Stop(); }
@@ -62,7 +63,7 @@ class MpiTraceSampler {
  private:
   void Run() {
     // Sample() is true once per trace instant that every rank has published (see mpi_snapshot.h).
-    double next_progress = 0.0;
+    double next_progress = 0.0, next_checkpoint = checkpoint_period_;
     while (!stop_.load()) {
       std::uint64_t updates = 0;
       int done = 0;
@@ -79,6 +80,10 @@ class MpiTraceSampler {
           progress_(p);
           next_progress = now + options_.progress_period;
         }
+        if (checkpoint_ && checkpoint_period_ > 0.0 && now >= next_checkpoint) {
+          checkpoint_(X_, now, updates);
+          next_checkpoint = now + checkpoint_period_;
+        }
       }
       std::this_thread::sleep_for(std::chrono::duration<double>(std::min(0.001, 0.1 * options_.trace_period)));
     }
@@ -91,6 +96,8 @@ class MpiTraceSampler {
   const SolveOptions& options_;
   const ProgressCallback& progress_;
   const mpi::MpiTransport& clock_;
+  double checkpoint_period_;
+  MpiTeam::Checkpoint checkpoint_;
   Matrix X_;
   std::vector<TraceSample> samples_;
   std::atomic<bool> stop_{false};
@@ -187,7 +194,7 @@ Transport* MpiTeam::BeginLoop(Agent& agent, std::string* error) {
   wire_.emplace(lossy_ ? static_cast<Transport&>(*lossy_) : *transport_, own_graph_);
   if (rank_ == 0 && tracing && problem_ != nullptr) {
     sampler_ = std::make_unique<MpiTraceSampler>(*snapshot_, *problem_, columns_, options_.rank, own_graph_.dim(),
-                                                 options_, progress_, *transport_);
+                                                 options_, progress_, *transport_, checkpoint_period_, checkpoint_);
   }
   return &*wire_;
 }

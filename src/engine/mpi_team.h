@@ -11,6 +11,7 @@
 #include <mpi.h>
 
 #include <atomic>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -47,6 +48,14 @@ class MpiTeam : public TeamCollectives {
   std::optional<TeamFinal> Gather(const RobotFinal& mine) override;
   bool Interrupted() const override { return interrupt_ != nullptr && interrupt_->load(); }
 
+  /// Rank 0: hand the newest complete snapshot to `checkpoint` every `period` seconds (before
+  /// BeginLoop; see MpiExecutorOptions).
+  using Checkpoint = std::function<void(const Matrix& X, double time_s, std::uint64_t updates)>;
+  void SetCheckpoint(double period, Checkpoint checkpoint) {
+    checkpoint_period_ = period;
+    checkpoint_ = std::move(checkpoint);
+  }
+
  private:
   /// Rank 0: which global columns each rank's poses are (from their vertex ids).
   bool LearnColumns(const Agent& agent, std::string* error);
@@ -62,6 +71,8 @@ class MpiTeam : public TeamCollectives {
   const LiftedProblem* problem_;                   // rank 0
   const SolveOptions& options_;
   mpi::MpiTransportOptions transport_options_;
+  double checkpoint_period_ = 0.0;
+  Checkpoint checkpoint_;
   const ProgressCallback& progress_;
   const std::atomic<bool>* interrupt_;
   std::vector<std::vector<std::size_t>> columns_;  // rank 0

@@ -18,6 +18,7 @@
 #include "asapp/engine/executors.h"
 #include "asapp/graph/g2o_io.h"
 #include "asapp/graph/robot_graph.h"
+#include "asapp/problem/evaluation.h"
 #include "asapp/solver/certifying_solver.h"
 #include "mpi_test_util.h"
 #include "testing/robust_test_util.h"
@@ -294,6 +295,36 @@ TEST(MpiSolve, StopSignalOnOneRankStopsEveryRankWithExit130) {
   const testing::CommandResult r = testing::WaitMpi(job, 30.0);
   EXPECT_EQ(r.exit_code, 130) << r.err;
   ExpectInterruptedSolution(out, r);
+}
+
+// kill -9 of one rank: mpirun ends the whole job (no rank can finish its collectives), so the
+// run's outputs are never written; with --checkpoint-period rank 0 has kept the team's newest
+// snapshot on disk, rounded, and it is a real estimate (every pose, cost far below the start).
+TEST(MpiSolve, ARankKilledMidRunLeavesTheCheckpoint) {
+  ASAPP_MPI_OR_SKIP();
+  const std::string out = testing::TempDir() + "/out";
+  std::vector<std::string> args = LongRun(out);
+  args.insert(args.end(), {"--checkpoint-period", "0.2"});
+  const testing::MpiJob job = testing::SpawnMpi(3, args);
+  std::this_thread::sleep_for(std::chrono::duration<double>(kInterruptAfterS));
+  const std::vector<pid_t> ranks = testing::DescendantsNamed(job.pid, "asapp");
+  ASSERT_EQ(ranks.size(), 3u);
+  ::kill(ranks.back(), SIGKILL);
+  const testing::CommandResult r = testing::WaitMpi(job, 30.0);
+  EXPECT_NE(r.exit_code, 0) << r.err;
+  const PoseGraph graph = ReadG2o(testing::DataPath("sim3_small/graph.g2o"));
+  ASSERT_TRUE(std::filesystem::exists(out + "/checkpoint.g2o")) << r.err;
+  const Poses poses = ReadG2oEstimate(out + "/checkpoint.g2o", graph);
+  ASSERT_EQ(poses.size(), graph.num_poses());
+  const double f_star = SolveCertified(graph, CertifyOptions{}).f_star;
+  EXPECT_LT(MleCost(graph, poses), 1.01 * f_star) << "the checkpoint must hold the team's progress";
+}
+
+TEST(MpiSolve, CheckpointPeriodIsForMpiOnly) {
+  const testing::CommandResult r = testing::RunCli({"solve", testing::DataPath("tiny_2d.g2o"), "--robots", "2",
+                                                    "--checkpoint-period", "1"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--checkpoint-period"), std::string::npos) << r.err;
 }
 
 // --robust gnc-tls on 3 ranks: the owners' weights travel in the separator windows, the GNC
