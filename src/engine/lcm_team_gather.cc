@@ -7,6 +7,8 @@
 
 #include "asapp/common/logging.h"
 #include "lcm_team.h"
+#include "asapp/geometry/rounding.h"
+#include "asapp/solver/tls_weights.h"
 #include "robot_report_codec.h"
 
 namespace asapp {
@@ -16,6 +18,30 @@ void Sleep(double seconds) { std::this_thread::sleep_for(std::chrono::duration<d
 
 /// --trace-snapshots: relative rise of the last evaluated cost above which a final set is ignored.
 constexpr double kFinalCostTolerance = 0.01;
+/// A final set whose edges among its own poses fit this many times worse than robot 0's own do
+/// (mean squared residual per edge) is ignored: it was not optimised (docs/SECURITY.md).
+constexpr double kPrivateResidualFactor = 100.0;
+
+/// Mean squared residual (solver/tls_weights.h) of the graph's edges between poses of one set,
+/// rounded at its first pose (residuals do not depend on the frame); negative without such edges.
+double PrivateResidualMean(const PoseGraph& graph, const std::vector<std::uint64_t>& ids, const Matrix& X) {
+  if (ids.empty() || X.cols() != (graph.dim() + 1) * static_cast<Index>(ids.size())) return -1.0;
+  std::map<std::size_t, std::size_t> local;
+  for (std::size_t k = 0; k < ids.size(); ++k) {
+    const long index = graph.IndexOf(ids[k]);
+    if (index >= 0) local[static_cast<std::size_t>(index)] = k;
+  }
+  const Poses poses = RoundWithAnchor(X, graph.dim());
+  double sum = 0.0;
+  std::size_t edges = 0;
+  for (const RelativeMeasurement& m : graph.measurements()) {
+    const auto i = local.find(m.i), j = local.find(m.j);
+    if (i == local.end() || j == local.end()) continue;
+    sum += EdgeResidualSq(m, poses[i->second], poses[j->second]);
+    ++edges;
+  }
+  return edges > 0 ? sum / static_cast<double>(edges) : -1.0;
+}
 
 std::string Prefix(int robot) { return "[lcm robot " + std::to_string(robot) + "] "; }
 
@@ -64,6 +90,7 @@ std::optional<TeamFinal> LcmTeam::GatherAsRobotZero(const RobotFinal& mine) {
   const double deadline = lo_.gather ? lo_.gather_timeout + lo_.final_linger : lo_.final_linger;
   std::optional<double> complete_at;
   int ignored = 0;  // final sets refused (logged the first few)
+  const double own_mean = PrivateResidualMean(graph_, mine.pose_ids, mine.X);
   for (;;) {
     const double now = lcm_->Now();
     if (lo_.gather) {
@@ -75,11 +102,16 @@ std::optional<TeamFinal> LcmTeam::GatherAsRobotZero(const RobotFinal& mine) {
         std::string why;
         finals[static_cast<std::size_t>(s.robot)] = AcceptFinal(s, graph_, owners_, &why);
         double cost = 0.0, base = 0.0;
+        const double mean = finals[static_cast<std::size_t>(s.robot)] ? PrivateResidualMean(graph_, s.pose_ids, s.values) : -1.0;
         if (finals[static_cast<std::size_t>(s.robot)] && trace_ &&
             !trace_->FinalFits(s, kFinalCostTolerance, &cost, &base)) {
           finals[static_cast<std::size_t>(s.robot)].reset();  // wait for another set of that robot
           why = "they raise the team's last evaluated lifted cost from " + std::to_string(base) + " to " +
                 std::to_string(cost) + " (forged or corrupted?)";
+        } else if (own_mean > 0.0 && mean > kPrivateResidualFactor * own_mean) {
+          finals[static_cast<std::size_t>(s.robot)].reset();
+          why = "their own edges fit " + std::to_string(mean / own_mean) +
+                " times worse than robot 0's (mean squared residual; forged or corrupted?)";
         }
         if (finals[static_cast<std::size_t>(s.robot)]) {
           record_.gathered.push_back(s.robot);

@@ -3,7 +3,8 @@
 // (learning each robot's boot and sequences from its traffic) and for SECONDS publishes, every
 // 20 ms, the forgeries of docs/SECURITY.md "What was tried":
 //   lockout  a status of robot 1 with a boot a year ahead; separators of robot 1 with a sequence
-//            no robot reaches; a "restart" of robot 2 (a fresh boot, one message per period)
+//            no robot reaches; a "restart" of robot 2 (a fresh boot, one message per period); a
+//            team record "of robot 0" (another lift, a boot a minute ahead) in its first 0.3 s
 //   gather   a final pose set "from robot 1" (its poses by the partition of GRAPH, values moved
 //            by metres) before the real one
 //   keyed    everything above plus a forged `done` of robots 1 and 2, separators of robot 2
@@ -90,6 +91,7 @@ int main(int argc, char** argv) {
     msg.encode(b.data(), 0, static_cast<int>(b.size()));
     return b;
   };
+  const std::uint64_t forged_boot0 = NowMicros() + 60ull * 1000000;  // a minute ahead: plausible
   const auto start = Clock::now();
   std::uint64_t round = 0;
   while (std::chrono::duration<double>(Clock::now() - start).count() < seconds) {
@@ -124,6 +126,19 @@ int main(int argc, char** argv) {
     s.sequence = round;
     s.done = false;
     raw(team + "/status", encode(asapp::lcm_wire::EncodeStatus(s, robots, NowMicros())), tag);
+    // A team record "from robot 0" with a lift of its own, at a boot of its own, before the team
+    // starts (a forger that keeps impersonating robot 0 cannot be told from it without a key).
+    if (std::chrono::duration<double>(Clock::now() - start).count() < 0.3) {
+      asapp::LcmTeamRecord t;
+      t.lift = asapp::Matrix::Identity(r, d);
+      t.lift.col(0).swap(t.lift.col(1));  // orthonormal, but not robot 0's draw
+      asapp::lcm_wire::Expect self;
+      self.robot = 0;
+      self.num_robots = robots;
+      self.d = d;
+      self.r = r;
+      raw(team + "/team", encode(asapp::lcm_wire::EncodeTeam(t, self, forged_boot0, round)), tag);
+    }
     // Gather: robot 1's final poses, moved.
     if (boot1 > 0) {
       asapp::LcmPoseSet set;

@@ -10,6 +10,7 @@
 #include <mutex>
 #include <random>
 #include <regex>
+#include <set>
 #include <thread>
 
 #include <lcm/lcm-cpp.hpp>
@@ -216,6 +217,9 @@ class LcmTransport::Impl {
     std::int64_t gather_seq = -1;
     std::vector<std::optional<LcmPoseSet>> gather_parts;
     bool gather_complete = false;
+    // Final sets by sequence: chunks and the time the last one came; sequences handed over.
+    std::map<std::int64_t, std::pair<std::vector<std::optional<LcmPoseSet>>, double>> final_parts;
+    std::set<std::int64_t> finals_done;
   };
 
   struct Raw {
@@ -451,6 +455,7 @@ class LcmTransport::Impl {
       ++counters_.implausible;
       return;
     }
+    if (part.final) return OnFinalChunk(p, w.sequence, chunk, chunks, std::move(part));
     if (w.sequence < p.gather_seq || (w.sequence == p.gather_seq && p.gather_complete)) {
       ++counters_.stale;
       return;
@@ -463,28 +468,45 @@ class LcmTransport::Impl {
     ++counters_.accepted;
     p.gather_parts[static_cast<std::size_t>(chunk)] = std::move(part);
     if (!std::all_of(p.gather_parts.begin(), p.gather_parts.end(), [](const auto& x) { return x.has_value(); })) return;
-    LcmPoseSet set = *p.gather_parts.front();
-    const Index b = o_.d + 1;
-    Index cols = 0;
-    for (const auto& x : p.gather_parts) cols += static_cast<Index>(x->pose_ids.size()) * b;
-    set.values.resize(o_.r, cols);
-    set.pose_ids.clear();
-    Index at = 0;
-    set.owned_weights.clear();
-    set.held_weights.clear();
-    for (const auto& x : p.gather_parts) {
-      set.owned_weights.insert(set.owned_weights.end(), x->owned_weights.begin(), x->owned_weights.end());
-      set.held_weights.insert(set.held_weights.end(), x->held_weights.begin(), x->held_weights.end());
-      set.pose_ids.insert(set.pose_ids.end(), x->pose_ids.begin(), x->pose_ids.end());
-      set.values.middleCols(at, x->values.cols()) = x->values;
-      at += x->values.cols();
-    }
-    set.send_time = Now() - std::max(0.0, lcm_wire::SystemSeconds() - set.send_time);
+    complete_sets_.push_back(Assemble(p.gather_parts));
     p.gather_complete = true;
     p.gather_parts.clear();
-    complete_sets_.push_back(std::move(set));
   }
 
+  // Final sets are not newest-wins: a forger's higher sequences must not hide a robot's real set
+  // (docs/SECURITY.md), so a few sequences are reassembled side by side, each complete one is
+  // handed over once, and robot 0 judges them.
+  void OnFinalChunk(Peer& p, std::int64_t sequence, int chunk, int chunks, LcmPoseSet part) {
+    if (p.finals_done.count(sequence) != 0) {
+      ++counters_.stale;  // a re-send of a set already handed over
+      return;
+    }
+    auto& [parts, updated] = p.final_parts[sequence];
+    if (parts.size() != static_cast<std::size_t>(chunks)) parts.assign(static_cast<std::size_t>(chunks), std::nullopt);
+    updated = Now();
+    ++counters_.accepted;
+    parts[static_cast<std::size_t>(chunk)] = std::move(part);
+    if (std::all_of(parts.begin(), parts.end(), [](const auto& x) { return x.has_value(); })) {
+      complete_sets_.push_back(Assemble(parts));
+      p.final_parts.erase(sequence);
+      p.finals_done.insert(sequence);
+      if (p.finals_done.size() > kFinalsRemembered) p.finals_done.erase(p.finals_done.begin());
+      return;
+    }
+    if (p.final_parts.size() > kFinalsInProgress) {  // drop the one that has waited longest
+      auto oldest = std::min_element(p.final_parts.begin(), p.final_parts.end(),
+                                     [](const auto& a, const auto& b) { return a.second.second < b.second.second; });
+      p.final_parts.erase(oldest);
+    }
+  }
+
+  LcmPoseSet Assemble(const std::vector<std::optional<LcmPoseSet>>& parts) const {
+    LcmPoseSet set = lcm_wire::AssemblePoseSet(parts, o_.r, o_.d);
+    set.send_time = Now() - std::max(0.0, lcm_wire::SystemSeconds() - set.send_time);
+    return set;
+  }
+
+  static constexpr std::size_t kFinalsInProgress = 8, kFinalsRemembered = 64;
   static constexpr std::size_t kLatencySamples = 8192;
 
   LcmTransportOptions o_;

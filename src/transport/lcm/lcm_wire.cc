@@ -417,4 +417,24 @@ bool ValidatePoseChunk(const asapp_lcm::gather_t& w, const Expect& e, LcmPoseSet
   return true;
 }
 
+LcmPoseSet AssemblePoseSet(const std::vector<std::optional<LcmPoseSet>>& parts, int r, int d) {
+  LcmPoseSet set = *parts.front();
+  const Index b = d + 1;
+  Index cols = 0;
+  for (const auto& x : parts) cols += static_cast<Index>(x->pose_ids.size()) * b;
+  set.values.resize(r, cols);
+  set.pose_ids.clear();
+  set.owned_weights.clear();
+  set.held_weights.clear();
+  Index at = 0;
+  for (const auto& x : parts) {
+    set.owned_weights.insert(set.owned_weights.end(), x->owned_weights.begin(), x->owned_weights.end());
+    set.held_weights.insert(set.held_weights.end(), x->held_weights.begin(), x->held_weights.end());
+    set.pose_ids.insert(set.pose_ids.end(), x->pose_ids.begin(), x->pose_ids.end());
+    set.values.middleCols(at, x->values.cols()) = x->values;
+    at += x->values.cols();
+  }
+  return set;
+}
+
 }  // namespace asapp::lcm_wire

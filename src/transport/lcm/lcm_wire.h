@@ -9,6 +9,7 @@
 #define ASAPP_SRC_TRANSPORT_LCM_LCM_WIRE_H_
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -58,6 +59,9 @@ std::vector<asapp_lcm::gather_t> EncodePoseSet(const LcmPoseSet& s, const Expect
 /// Validates one chunk; fills *out with its poses (chunk/chunks through the pointers).
 bool ValidatePoseChunk(const asapp_lcm::gather_t& w, const Expect& e, LcmPoseSet* out, int* chunk, int* chunks,
                        std::string* why);
+
+/// One pose set from its validated chunks (all present), in chunk order; send_time as chunk 0's.
+LcmPoseSet AssemblePoseSet(const std::vector<std::optional<LcmPoseSet>>& parts, int r, int d);
 
 /// Poses per chunk so that one chunk's encoding stays below max_bytes.
 std::size_t PosesPerChunk(std::size_t max_bytes, int d, int r);
