@@ -2,6 +2,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
+#include <vector>
 #include <sstream>
 #include <thread>
 
@@ -19,12 +21,15 @@ void Sleep(double seconds) { std::this_thread::sleep_for(std::chrono::duration<d
 /// --trace-snapshots: relative rise of the last evaluated cost above which a final set is ignored.
 constexpr double kFinalCostTolerance = 0.01;
 /// A final set whose edges among its own poses fit this many times worse than robot 0's own do
-/// (mean squared residual per edge) is ignored: it was not optimised (docs/SECURITY.md).
+/// (median squared residual per edge: outliers of a robust run do not move it) is ignored: it
+/// was not optimised (docs/SECURITY.md).
 constexpr double kPrivateResidualFactor = 100.0;
+/// ... and above this (a squared residual of a few standard deviations; noise-free data fit ~0).
+constexpr double kPrivateResidualFloor = 10.0;
 
-/// Mean squared residual (solver/tls_weights.h) of the graph's edges between poses of one set,
+/// Median squared residual (solver/tls_weights.h) of the graph's edges between poses of one set,
 /// rounded at its first pose (residuals do not depend on the frame); negative without such edges.
-double PrivateResidualMean(const PoseGraph& graph, const std::vector<std::uint64_t>& ids, const Matrix& X) {
+double PrivateResidualMedian(const PoseGraph& graph, const std::vector<std::uint64_t>& ids, const Matrix& X) {
   if (ids.empty() || X.cols() != (graph.dim() + 1) * static_cast<Index>(ids.size())) return -1.0;
   std::map<std::size_t, std::size_t> local;
   for (std::size_t k = 0; k < ids.size(); ++k) {
@@ -32,15 +37,14 @@ double PrivateResidualMean(const PoseGraph& graph, const std::vector<std::uint64
     if (index >= 0) local[static_cast<std::size_t>(index)] = k;
   }
   const Poses poses = RoundWithAnchor(X, graph.dim());
-  double sum = 0.0;
-  std::size_t edges = 0;
+  std::vector<double> r2;
   for (const RelativeMeasurement& m : graph.measurements()) {
     const auto i = local.find(m.i), j = local.find(m.j);
-    if (i == local.end() || j == local.end()) continue;
-    sum += EdgeResidualSq(m, poses[i->second], poses[j->second]);
-    ++edges;
+    if (i != local.end() && j != local.end()) r2.push_back(EdgeResidualSq(m, poses[i->second], poses[j->second]));
   }
-  return edges > 0 ? sum / static_cast<double>(edges) : -1.0;
+  if (r2.empty()) return -1.0;
+  std::nth_element(r2.begin(), r2.begin() + static_cast<std::ptrdiff_t>(r2.size() / 2), r2.end());
+  return r2[r2.size() / 2];
 }
 
 std::string Prefix(int robot) { return "[lcm robot " + std::to_string(robot) + "] "; }
@@ -90,7 +94,7 @@ std::optional<TeamFinal> LcmTeam::GatherAsRobotZero(const RobotFinal& mine) {
   const double deadline = lo_.gather ? lo_.gather_timeout + lo_.final_linger : lo_.final_linger;
   std::optional<double> complete_at;
   int ignored = 0;  // final sets refused (logged the first few)
-  const double own_mean = PrivateResidualMean(graph_, mine.pose_ids, mine.X);
+  const double own_mean = PrivateResidualMedian(graph_, mine.pose_ids, mine.X);
   for (;;) {
     const double now = lcm_->Now();
     if (lo_.gather) {
@@ -102,16 +106,16 @@ std::optional<TeamFinal> LcmTeam::GatherAsRobotZero(const RobotFinal& mine) {
         std::string why;
         finals[static_cast<std::size_t>(s.robot)] = AcceptFinal(s, graph_, owners_, &why);
         double cost = 0.0, base = 0.0;
-        const double mean = finals[static_cast<std::size_t>(s.robot)] ? PrivateResidualMean(graph_, s.pose_ids, s.values) : -1.0;
+        const double mean = finals[static_cast<std::size_t>(s.robot)] ? PrivateResidualMedian(graph_, s.pose_ids, s.values) : -1.0;
         if (finals[static_cast<std::size_t>(s.robot)] && trace_ &&
             !trace_->FinalFits(s, kFinalCostTolerance, &cost, &base)) {
           finals[static_cast<std::size_t>(s.robot)].reset();  // wait for another set of that robot
           why = "they raise the team's last evaluated lifted cost from " + std::to_string(base) + " to " +
                 std::to_string(cost) + " (forged or corrupted?)";
-        } else if (own_mean > 0.0 && mean > kPrivateResidualFactor * own_mean) {
+        } else if (own_mean >= 0.0 && mean > std::max(kPrivateResidualFactor * own_mean, kPrivateResidualFloor)) {
           finals[static_cast<std::size_t>(s.robot)].reset();
           why = "their own edges fit " + std::to_string(mean / own_mean) +
-                " times worse than robot 0's (mean squared residual; forged or corrupted?)";
+                " times worse than robot 0's (median squared residual; forged or corrupted?)";
         }
         if (finals[static_cast<std::size_t>(s.robot)]) {
           record_.gathered.push_back(s.robot);
