@@ -17,6 +17,7 @@
 #include "asapp/graph/g2o_io.h"
 #include "asapp/problem/evaluation.h"
 #include "asapp/solver/certifying_solver.h"
+#include "lcm_test_util.h"
 #include "netns_util.h"
 #include "testing/test_util.h"
 
@@ -28,15 +29,8 @@ constexpr double kRunDeadline = 90.0;
 constexpr double kForgeSeconds = 8.0;  // longer than a run of this graph: forgeries all along
 const char* kUrl = "udpm://239.255.76.67:7667?ttl=0";
 
-const std::string& Graph() {
-  static const std::string path = DataPath("sim3_small/graph.g2o");
-  return path;
-}
-
-double FStar() {
-  static const double f = SolveCertified(ReadG2o(Graph()), CertifyOptions{}).f_star;
-  return f;
-}
+const std::string& Graph() { return Sim3Graph(); }
+double FStar() { return Sim3FStar(); }
 
 struct TeamRun {
   std::vector<int> codes;

@@ -18,6 +18,7 @@
 #include "asapp/graph/robot_graph.h"
 #include "asapp/problem/evaluation.h"
 #include "asapp/solver/certifying_solver.h"
+#include "lcm_test_util.h"
 #include "netns_util.h"
 #include "testing/test_util.h"
 
@@ -27,15 +28,8 @@ namespace {
 constexpr int kRobots = 3;
 constexpr double kRunDeadline = 60.0;  // seconds a robot process may take before it is killed
 
-const std::string& Graph() {
-  static const std::string path = DataPath("sim3_small/graph.g2o");
-  return path;
-}
-
-double FStar() {
-  static const double f = SolveCertified(ReadG2o(Graph()), CertifyOptions{}).f_star;
-  return f;
-}
+const std::string& Graph() { return Sim3Graph(); }
+double FStar() { return Sim3FStar(); }
 
 std::string Team() {
   static int n = 0;

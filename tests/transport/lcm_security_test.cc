@@ -8,17 +8,14 @@
 
 #include "asapp/transport/lcm_transport.h"
 #include "lcm_auth.h"
+#include "lcm_test_util.h"
 #include "lcm_wire.h"
 
 namespace asapp {
 namespace {
 
-struct Inbox : MessageHandler {
-  std::vector<SeparatorMessage> separators;
-  std::vector<StatusMessage> statuses;
-  void OnSeparators(const SeparatorMessage& m) override { separators.push_back(m); }
-  void OnStatus(const StatusMessage& m) override { statuses.push_back(m); }
-};
+using testing::Encode;
+using testing::Inbox;
 
 LcmTransportOptions Endpoint(int robot, std::vector<std::uint8_t> key = {}) {
   LcmTransportOptions o;
@@ -51,13 +48,6 @@ SeparatorMessage Separators(int robot, std::uint64_t sequence, double fill) {
 std::uint64_t NowBoot() {
   return static_cast<std::uint64_t>(
       std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
-}
-
-template <typename T>
-std::vector<std::uint8_t> Encode(const T& msg) {
-  std::vector<std::uint8_t> buf(static_cast<std::size_t>(msg.getEncodedSize()));
-  msg.encode(buf.data(), 0, static_cast<int>(buf.size()));
-  return buf;
 }
 
 TEST(LcmSecurity, AKeyedTeamTakesOnlyMessagesTaggedWithItsKey) {

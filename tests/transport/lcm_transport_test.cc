@@ -18,19 +18,15 @@
 #include "asapp/problem/evaluation.h"
 #include "asapp/solver/certifying_solver.h"
 #include "asapp/transport/lcm_transport.h"
+#include "lcm_test_util.h"
 #include "lcm_wire.h"
 #include "testing/test_util.h"
 
 namespace asapp {
 namespace {
 
-/// Collects what Poll hands over.
-struct Inbox : MessageHandler {
-  std::vector<SeparatorMessage> separators;
-  std::vector<StatusMessage> statuses;
-  void OnSeparators(const SeparatorMessage& m) override { separators.push_back(m); }
-  void OnStatus(const StatusMessage& m) override { statuses.push_back(m); }
-};
+using testing::Encode;
+using testing::Inbox;
 
 LcmTransportOptions Endpoint(int robot, int robots, std::vector<int> neighbours) {
   LcmTransportOptions o;
@@ -63,13 +59,6 @@ SeparatorMessage Separators(int robot, std::size_t poses, std::uint64_t sequence
   m.values = Matrix::Constant(5, 4 * static_cast<Index>(poses), fill);
   for (Index c = 0; c < m.values.cols(); ++c) m.values(c % 5, c) = fill + static_cast<double>(c);
   return m;
-}
-
-template <typename T>
-std::vector<std::uint8_t> Encode(const T& msg) {
-  std::vector<std::uint8_t> buf(static_cast<std::size_t>(msg.getEncodedSize()));
-  msg.encode(buf.data(), 0, static_cast<int>(buf.size()));
-  return buf;
 }
 
 TEST(LcmTransport, RoundTripOfSeparatorsInChunksAndStatus) {
