@@ -3,14 +3,14 @@
 #include <chrono>
 #include <cmath>
 #include <map>
-#include <vector>
 #include <sstream>
 #include <thread>
+#include <vector>
 
 #include "asapp/common/logging.h"
-#include "lcm_team.h"
 #include "asapp/geometry/rounding.h"
 #include "asapp/solver/tls_weights.h"
+#include "lcm_team.h"
 #include "robot_report_codec.h"
 
 namespace asapp {
@@ -18,8 +18,6 @@ namespace {
 
 void Sleep(double seconds) { std::this_thread::sleep_for(std::chrono::duration<double>(std::max(0.0, seconds))); }
 
-/// --trace-snapshots: relative rise of the last evaluated cost above which a final set is ignored.
-constexpr double kFinalCostTolerance = 0.01;
 /// A final set whose edges among its own poses fit this many times worse than robot 0's own do
 /// (median squared residual per edge: outliers of a robust run do not move it) is ignored: it
 /// was not optimised (docs/SECURITY.md).
@@ -48,6 +46,26 @@ double PrivateResidualMedian(const PoseGraph& graph, const std::vector<std::uint
 }
 
 std::string Prefix(int robot) { return "[lcm robot " + std::to_string(robot) + "] "; }
+
+/// Robot 0's judgement of a final set that passed AcceptFinal (docs/SECURITY.md): with a trace,
+/// it must fit the last evaluated snapshot; always, its own edges must fit about as well as robot
+/// 0's do (`own_median`, negative: no comparison). False with *why otherwise.
+bool FinalIsPlausible(const LcmPoseSet& s, const PoseGraph& graph, const LcmSnapshotTrace* trace, double own_median,
+                      std::string* why) {
+  double cost = 0.0, base = 0.0;
+  if (trace != nullptr && !trace->FinalFits(s, kGatheredCostTolerance, &cost, &base)) {
+    *why = "they raise the team's last evaluated lifted cost from " + std::to_string(base) + " to " +
+           std::to_string(cost) + " (forged or corrupted?)";
+    return false;
+  }
+  const double median = PrivateResidualMedian(graph, s.pose_ids, s.values);
+  if (own_median >= 0.0 && median > std::max(kPrivateResidualFactor * own_median, kPrivateResidualFloor)) {
+    *why = "their own edges fit " + std::to_string(median / own_median) +
+           " times worse than robot 0's (median squared residual; forged or corrupted?)";
+    return false;
+  }
+  return true;
+}
 
 /// A final set robot 0 can use: a record that decodes, poses the graph has and (with `owners`)
 /// that belong to the sender, every one of them.
@@ -94,7 +112,7 @@ std::optional<TeamFinal> LcmTeam::GatherAsRobotZero(const RobotFinal& mine) {
   const double deadline = lo_.gather ? lo_.gather_timeout + lo_.final_linger : lo_.final_linger;
   std::optional<double> complete_at;
   int ignored = 0;  // final sets refused (logged the first few)
-  const double own_mean = PrivateResidualMedian(graph_, mine.pose_ids, mine.X);
+  const double own_median = PrivateResidualMedian(graph_, mine.pose_ids, mine.X);
   for (;;) {
     const double now = lcm_->Now();
     if (lo_.gather) {
@@ -104,20 +122,10 @@ std::optional<TeamFinal> LcmTeam::GatherAsRobotZero(const RobotFinal& mine) {
       for (const LcmPoseSet& s : sets) {
         if (!s.final || finals[static_cast<std::size_t>(s.robot)]) continue;
         std::string why;
-        finals[static_cast<std::size_t>(s.robot)] = AcceptFinal(s, graph_, owners_, &why);
-        double cost = 0.0, base = 0.0;
-        const double mean = finals[static_cast<std::size_t>(s.robot)] ? PrivateResidualMedian(graph_, s.pose_ids, s.values) : -1.0;
-        if (finals[static_cast<std::size_t>(s.robot)] && trace_ &&
-            !trace_->FinalFits(s, kFinalCostTolerance, &cost, &base)) {
-          finals[static_cast<std::size_t>(s.robot)].reset();  // wait for another set of that robot
-          why = "they raise the team's last evaluated lifted cost from " + std::to_string(base) + " to " +
-                std::to_string(cost) + " (forged or corrupted?)";
-        } else if (own_mean >= 0.0 && mean > std::max(kPrivateResidualFactor * own_mean, kPrivateResidualFloor)) {
-          finals[static_cast<std::size_t>(s.robot)].reset();
-          why = "their own edges fit " + std::to_string(mean / own_mean) +
-                " times worse than robot 0's (median squared residual; forged or corrupted?)";
-        }
-        if (finals[static_cast<std::size_t>(s.robot)]) {
+        std::optional<RobotFinal>& slot = finals[static_cast<std::size_t>(s.robot)];
+        slot = AcceptFinal(s, graph_, owners_, &why);
+        if (slot && !FinalIsPlausible(s, graph_, trace_.get(), own_median, &why)) slot.reset();  // wait for another
+        if (slot) {
           record_.gathered.push_back(s.robot);
         } else {
           if (++ignored <= 5)

@@ -98,9 +98,6 @@ bool AssembleIterate(const PoseGraph& graph, const TeamFinal& team, Index r, Mat
   return true;
 }
 
-/// Relative rise over the last trace snapshot's cost above which a gathered set is refused.
-constexpr double kGatherCostTolerance = 0.01;
-
 /// Edge weights named by vertex ids -> graph edges: the n-th entry of a pair is the pair's n-th
 /// edge. Entries that name no edge of `graph` are counted in *unknown.
 class EdgeLookup {
@@ -284,7 +281,7 @@ void AssembleTeamResult(const TeamEvaluation& evaluation, const TeamFinal& team,
     // only descend from there): a set that does was forged or corrupted on its way.
     if (!team.trace.empty() && std::isfinite(result->lifted_cost)) {
       const double last = team.trace.back().lifted_cost;
-      if (result->lifted_cost > last + kGatherCostTolerance * std::abs(last) + 1e-9) {
+      if (result->lifted_cost > last + kGatheredCostTolerance * std::abs(last) + 1e-9) {
         std::ostringstream m;
         m << "refusing the gathered estimate: its lifted cost " << result->lifted_cost
           << " is above the team's last evaluated cost " << last << " (a forged or corrupted final set?)";

@@ -74,6 +74,10 @@ class TeamCollectives {
   virtual bool Interrupted() const = 0;
 };
 
+/// Relative rise over the team's last evaluated snapshot cost above which robot 0 refuses a
+/// gathered final set or estimate as forged or corrupted (the robots only descend from there).
+constexpr double kGatheredCostTolerance = 0.01;
+
 /// What robot 0 needs to evaluate the team's estimate (the whole graph).
 struct TeamEvaluation {
   const PoseGraph* graph = nullptr;

@@ -25,6 +25,18 @@ namespace {
 constexpr int kRobots = 3;
 constexpr double kRunDeadline = 90.0;  // seconds a robot process may take before it is killed
 
+/// Robot k's command line for `graph` (robot 0 gathers), plus `extra`.
+std::vector<std::string> RobotArgs(int k, const std::string& graph, const std::string& team, const std::string& out,
+                                   const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> a = {CliPath(), "solve", graph, "--transport", "lcm", "--robots", std::to_string(kRobots),
+                                "--robot", std::to_string(k), "--lcm-url", "udpm://239.255.76.67:7667?ttl=0",
+                                "--team", team, "--out", out, "--time-limit", "60", "--grad-tol", "1e-4",
+                                "--robust", "gnc-tls"};
+  if (k == 0) a.push_back("--gather");
+  a.insert(a.end(), extra.begin(), extra.end());
+  return a;
+}
+
 TEST(LcmRobust, ThreeProcessesRejectThePlantedOutliers) {
   ASAPP_NAMESPACES_OR_SKIP();
   HostNamespace ns;
@@ -33,14 +45,8 @@ TEST(LcmRobust, ThreeProcessesRejectThePlantedOutliers) {
   std::set<std::size_t> planted;
   const std::string graph = WritePlantedSurvey(dir, &planted);
   std::vector<std::unique_ptr<Child>> robots;
-  for (int k = kRobots - 1; k >= 0; --k) {  // robot 0 last: the others wait for its lift
-    std::vector<std::string> args = {CliPath(), "solve", graph, "--transport", "lcm", "--robots", std::to_string(kRobots),
-                                     "--robot", std::to_string(k), "--lcm-url", "udpm://239.255.76.67:7667?ttl=0",
-                                     "--team", team, "--out", out, "--time-limit", "60", "--grad-tol", "1e-4",
-                                     "--robust", "gnc-tls"};
-    if (k == 0) args.push_back("--gather");
-    robots.push_back(std::make_unique<Child>(ns.name(), args, dir + "/log" + std::to_string(k)));
-  }
+  for (int k = kRobots - 1; k >= 0; --k)  // robot 0 last: the others wait for its lift
+    robots.push_back(std::make_unique<Child>(ns.name(), RobotArgs(k, graph, team, out), dir + "/log" + std::to_string(k)));
   std::string logs;
   for (auto& r : robots) EXPECT_EQ(r->Wait(kRunDeadline), 0);
   for (int k = 0; k < kRobots; ++k) logs += "--- robot " + std::to_string(k) + "\n" + ReadText(dir + "/log" + std::to_string(k));
@@ -69,14 +75,8 @@ TEST(LcmRobust, ARestartedRobotRelearnsItsWeights) {
   const std::string dir = TempDir(), out = dir + "/out", team = "rr" + std::to_string(getpid());
   std::set<std::size_t> planted;
   const std::string graph = WritePlantedSurvey(dir, &planted);
-  auto args = [&](int k) {
-    std::vector<std::string> a = {CliPath(), "solve", graph, "--transport", "lcm", "--robots", std::to_string(kRobots),
-                                  "--robot", std::to_string(k), "--lcm-url", "udpm://239.255.76.67:7667?ttl=0",
-                                  "--team", team, "--out", out, "--time-limit", "60", "--grad-tol", "1e-4",
-                                  "--robust", "gnc-tls", "--rate", "500"};  // slow enough to restart mid-run
-    if (k == 0) a.push_back("--gather");
-    return a;
-  };
+  // --rate 500: slow enough to restart robot 2 mid-run.
+  auto args = [&](int k) { return RobotArgs(k, graph, team, out, {"--rate", "500"}); };
   auto r2 = std::make_unique<Child>(ns.name(), args(2), dir + "/log2.first");
   Child r1(ns.name(), args(1), dir + "/log1");
   Child r0(ns.name(), args(0), dir + "/log0");
