@@ -111,8 +111,10 @@ TEST(ThreadsExecutor, ConvergesUnderMessageLoss) {
 TEST(ThreadsExecutor, RunsAsFastAsPossibleWithRateZero) {
   const std::string out = testing::TempDir() + "/out";
   const testing::CommandResult r =
+      // --refine none: this is the asynchronous loop's test; with grad-tol 0 the team refinement
+      // could take the whole time limit on a loaded machine (0 updates, seen in CI).
       testing::RunCli({"solve", testing::DataPath("sim3_small/graph.g2o"), "--robots", "3", "--rate", "0",
-                       "--time-limit", "0.5", "--grad-tol", "0", "--out", out, "--quiet"});
+                       "--refine", "none", "--time-limit", "1", "--grad-tol", "0", "--out", out, "--quiet"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json s = nlohmann::json::parse(ReadText(out + "/summary.json"));
   EXPECT_EQ(s["termination"], "time_limit");
