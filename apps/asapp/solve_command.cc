@@ -186,7 +186,8 @@ int RunSolve(SolveCliOptions& o) {
     if (!result.refine.method.empty())
       tail << "\nrefine: " << result.refine.method << " in rounds, " << result.refine.iterations << " iterations, "
            << result.refine.tcg_iterations << " tCG, " << result.refine.exchanges << " exchanges, "
-           << result.refine.seconds << " s, " << result.refine.termination;
+           << result.refine.seconds << " s, " << result.refine.termination
+           << (result.refine.coarse_levels > 0 ? ", coarse levels " + std::to_string(result.refine.coarse_levels) : "");
     if (result.robust.method != "none")
       tail << "\nrobust: " << result.robust.method << ", " << result.robust.edges_rejected << " of "
            << result.robust.weights.size() << " edges rejected, " << result.robust.stages << " stages, "
@@ -250,6 +251,12 @@ void RegisterSolveCommand(CLI::App& app, const GlobalOptions& /*global*/, Comman
                   "global gradnorm reaches --grad-tol, then the asynchronous loop takes over if needed: rtr (threads), "
                   "none (straight to the asynchronous ASAPP loop), auto (rtr on threads unless --latency, --drop-rate, "
                   "--straggle, --comm-period > 0 or --rate > 0 is given; none elsewhere)")
+      ->capture_default_str();
+  cmd->add_option("--refine-coarse", o->solve.refine_coarse_levels,
+                  "Levels of the refinement's coarse preconditioner: besides its own factor, each robot corrects "
+                  "the rigid motion (level 1) and smooth bends (levels 2..) of whole robots from one small team "
+                  "system, the modes block Jacobi alone is slow on (long trajectories, many robots); 0: block "
+                  "Jacobi alone")
       ->capture_default_str();
   cmd->add_option("--initial", o->initial, "Warm start from an estimate (g2o VERTEX lines)")->check(CLI::ExistingFile);
   cmd->add_option("--step", o->step,

@@ -102,6 +102,7 @@ nlohmann::json SolveSummaryJson(const PoseGraph& graph, const SolveOptions& opti
                  {"iterations", r.refine.iterations},
                  {"tcg_iterations", r.refine.tcg_iterations},
                  {"tangent_from_iteration", r.refine.tangent_from_iteration},
+                 {"coarse_levels", r.refine.coarse_levels},
                  {"exchanges", r.refine.exchanges},
                  {"seconds", r.refine.seconds},
                  {"lifted_cost", JsonNumber(r.refine.method.empty() ? NAN : r.refine.lifted_cost)},

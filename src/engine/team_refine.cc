@@ -59,6 +59,8 @@ std::optional<TerminationReason> RefineInRounds(Team& team, const SolveOptions& 
     return std::nullopt;  // the asynchronous loop still runs on the agents' own factors
   }
   TeamObjective& objective = *owned;
+  objective.UseCoarseLevel(options.refine_coarse_levels);
+  result->refine.coarse_levels = options.refine_coarse_levels;
   Matrix X = GatherTeamVector(team, objective, team.rank());
 
   std::optional<TerminationReason> stop;

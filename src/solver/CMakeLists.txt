@@ -17,6 +17,7 @@ target_sources(asapp PRIVATE
   lobpcg.cc
   team_certificate.cc
   team_objective.cc
+  team_objective_coarse.cc
   tls_weights.cc
   tangent_hessian.cc
 )

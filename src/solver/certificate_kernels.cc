@@ -2,7 +2,6 @@
 #include "certificate_kernels.h"
 
 #include <Eigen/Eigenvalues>
-#include <Eigen/SVD>
 
 #include <algorithm>
 
@@ -69,17 +68,29 @@ bool FactorCertificateBlock(const SparseMatrix& Q, const Matrix& lambda, int d, 
   return false;
 }
 
-Matrix CoarseBasis(const Matrix& X_a, int d) {
-  const Index b = d + 1;
-  Matrix U(X_a.rows() + 1, X_a.cols());
-  U.topRows(X_a.rows()) = X_a;
-  U.row(X_a.rows()).setZero();
-  for (Index k = 0; k < X_a.cols() / b; ++k) U(X_a.rows(), k * b + b - 1) = 1.0;
-  Eigen::JacobiSVD<Matrix> svd(U, Eigen::ComputeThinV);
-  const Vector& sv = svd.singularValues();
-  Index kept = 0;
-  while (kept < sv.size() && sv(kept) > 1e-10 * sv(0)) ++kept;
-  return svd.matrixV().leftCols(kept).transpose();
+Matrix CoarseBasis(const Matrix& X_a, int d, int levels) {
+  const Index b = d + 1, n = X_a.cols() / b, r = X_a.rows();
+  levels = std::max(1, levels);
+  Matrix U = Matrix::Zero((r + 1) * levels, X_a.cols());
+  for (Index k = 0; k < n; ++k) {
+    // Level l weighs pose k by s^l, s running from -1 to 1 along the robot's own pose order.
+    const double s = n > 1 ? 2.0 * static_cast<double>(k) / static_cast<double>(n - 1) - 1.0 : 0.0;
+    double w = 1.0;
+    for (int l = 0; l < levels; ++l, w *= s) {
+      U.block(l * (r + 1), k * b, r, b) = w * X_a.middleCols(k * b, b);
+      U(l * (r + 1) + r, k * b + b - 1) = w;
+    }
+  }
+  // Orthonormal rows spanning U's: from the eigenvectors of the small Gram matrix U U^T.
+  Eigen::SelfAdjointEigenSolver<Matrix> eig(U * U.transpose());
+  const Vector& lambda = eig.eigenvalues();  // ascending
+  const double top = lambda.size() > 0 ? lambda(lambda.size() - 1) : 0.0;
+  Index first = 0;
+  // Singular values below 1e-6 of the largest: dependent up to the eigensolver's rounding.
+  while (first < lambda.size() && !(lambda(first) > 1e-12 * top)) ++first;
+  const Index kept = lambda.size() - first;
+  const Vector scale = lambda.tail(kept).cwiseSqrt().cwiseInverse();
+  return scale.asDiagonal() * eig.eigenvectors().rightCols(kept).transpose() * U;
 }
 
 Matrix FlooredInverse(const Matrix& S0, double floor) {

@@ -42,8 +42,10 @@ bool FactorCertificateBlock(const SparseMatrix& Q_aa, const Matrix& lambda, int 
                             SparseCholesky* factor);
 
 /// The robot's coarse vectors: orthonormal rows spanning X_a's rows and its translation indicator
-/// (directions below 1e-10 of the largest singular value dropped).
-Matrix CoarseBasis(const Matrix& X_a, int d);
+/// (directions below 1e-10 of the largest singular value dropped); with levels > 1 also those
+/// rows with pose k weighted by s_k^l, l < levels, s_k running from -1 to 1 along the robot's own
+/// pose order (smooth bending of a robot's trajectory, not only its rigid motion).
+Matrix CoarseBasis(const Matrix& X_a, int d, int levels = 1);
 
 /// (S_0)^+ with |eigenvalues| floored at `floor` (symmetric, SPD).
 Matrix FlooredInverse(const Matrix& S0, double floor);

@@ -13,39 +13,9 @@
 #include "certificate_kernels.h"
 #include "lifted_kernels.h"
 #include "tangent_hessian.h"
+#include "team_objective_block.h"
 
 namespace asapp {
-
-/// One robot's share: its problem, its edges in local blocks (own 0..n_a-1, then neighbours),
-/// where its neighbour poses sit in a team vector, its factor and its buffers.
-struct TeamObjective::Block {
-  const LocalProblem* problem = nullptr;
-  int robot = 0;
-  Index offset = 0, cols = 0;
-  std::vector<internal::EdgeTerm> incident;  // private and shared edges
-  std::vector<internal::EdgeTerm> owned;     // private edges and the shared ones it owns
-  std::vector<Index> source;                 // team column of each neighbour pose's first column
-  std::vector<int> neighbours;
-  std::vector<std::uint64_t> separators_sent_to;  // separator poses each neighbour receives
-  SparseMatrix Q_sa;
-  SparseCholesky factor;
-  SparseCholesky certificate_factor;  // S_aa + sigma I, or Q_aa + sigma I (FactorCertificateBlocks)
-  bool certificate_ok = false;        // the former
-  Matrix gram;                        // its share of the last Gram
-  Matrix coarse;                      // its coarse vectors (rows, own columns only)
-  Index coarse_offset = 0;            // their first index among the team's coarse vectors
-  // Tangent mode: the exact Hessian block 2 B^T (Q_aa - Lambda_a) B, refactorized per point.
-  std::vector<internal::EdgeTerm> private_local;  // both ends own
-  Matrix shared_diagonal;                         // (d+1) x (d+1)n_a: the shared edges' own blocks
-  std::unique_ptr<internal::TangentHessian> tangent;
-  bool tangent_ok = false;
-  double tangent_delta = 0.0;
-  Matrix Z;          // [X_a | Xhat_s] at the point of the last exchange of values
-  Matrix V_hat;      // neighbour columns of the last exchanged direction
-  Matrix M, lambda, out, X_a;
-  double cost = 0.0;   // its share of the last Cost or Linearize
-  double inner = 0.0;  // its share of the last Inner
-};
 
 namespace {
 
@@ -132,6 +102,7 @@ bool TeamObjective::Setup(double delta_relative, std::string* message, int threa
     const double scale = Q.diagonal().cwiseAbs().maxCoeff();
     SparseMatrix A = Q;
     const double delta = delta_relative * (scale > 0.0 ? scale : 1.0);
+    blk->delta = delta;
     for (Index k = 0; k < A.rows(); ++k) A.coeffRef(k, k) += delta;
     std::string why;
     const bool factorized = blk->factor.Factorize(A, &why);
@@ -218,6 +189,7 @@ double TeamObjective::Linearize(const Matrix& X, Matrix* gradient) {
     blk.X_a = X_a;
     if (blk.tangent) FactorizeTangent(blk);
   });
+  if (using_coarse_level() && !tangent_mode_) BuildRefineCoarseSpace(X);
   double f = 0.0;
   for (auto& blk : blocks_) f += blk->cost;
   return f;
@@ -238,6 +210,7 @@ void TeamObjective::HessianVectorProduct(const Matrix& V, Matrix* HV) {
 }
 
 void TeamObjective::Precondition(const Matrix& V, Matrix* PV) {
+  if (!tangent_mode_ && refine_coarse_inverse_.size() > 0) return PreconditionTwoLevel(V, PV);
   PV->resize(V.rows(), V.cols());
   ForEachRobot([&](Block& blk) {
     if (blk.tangent && blk.tangent_ok) {
@@ -311,45 +284,6 @@ void TeamObjective::CertificateProduct(const Matrix& V, Matrix* SV) {
     internal::CertificateRows(V.middleCols(blk.offset, blk.cols), blk.V_hat, blk.problem->Q_aa(), blk.Q_sa, blk.lambda,
                               d_, &blk.out);
     SV->middleCols(blk.offset, blk.cols) = blk.out;
-  });
-}
-
-Index TeamObjective::BuildCertificateCoarseSpace(const Matrix& X, double floor_relative) {
-  ASAPP_CHECK(X.cols() == total_cols_) << "X is not a team vector";
-  coarse_inverse_.resize(0, 0);
-  ForEachRobot([&](Block& blk) { blk.coarse = internal::CoarseBasis(X.middleCols(blk.offset, blk.cols), d_); });
-  Index total = 0;
-  for (auto& blk : blocks_) {
-    blk->coarse_offset = total;
-    total += blk->coarse.rows();
-  }
-  if (total == 0) return 0;
-  Matrix U = Matrix::Zero(total, total_cols_), SU;
-  for (auto& blk : blocks_) U.block(blk->coarse_offset, blk->offset, blk->coarse.rows(), blk->cols) = blk->coarse;
-  CertificateProduct(U, &SU);
-  const Matrix S0 = Gram(U, SU);
-  coarse_inverse_ = internal::FlooredInverse(S0, floor_relative * CertificateScale());
-  return total;
-}
-
-void TeamObjective::CertificatePrecondition(const Matrix& V, Matrix* TV) {
-  TV->resize(V.rows(), V.cols());
-  const bool coarse = coarse_inverse_.size() > 0;
-  Matrix coefficients;
-  if (coarse) coefficients.setZero(V.rows(), coarse_inverse_.rows());
-  ForEachRobot([&](Block& blk) {
-    blk.certificate_factor.SolveRight(V.middleCols(blk.offset, blk.cols), &blk.out);
-    TV->middleCols(blk.offset, blk.cols) = blk.out;
-    if (coarse)  // its own coefficients: disjoint columns, no race
-      coefficients.middleCols(blk.coarse_offset, blk.coarse.rows()).noalias() =
-          V.middleCols(blk.offset, blk.cols) * blk.coarse.transpose();
-  });
-  if (!coarse) return;
-  ++traffic_.reductions;  // every robot's coefficients to every robot
-  const Matrix weighted = coefficients * coarse_inverse_;
-  ForEachRobot([&](Block& blk) {
-    TV->middleCols(blk.offset, blk.cols).noalias() +=
-        weighted.middleCols(blk.coarse_offset, blk.coarse.rows()) * blk.coarse;
   });
 }
 

@@ -8,6 +8,7 @@ asapp_add_test(solver_certifying_solver_dataset_test SOURCES certifying_solver_d
 asapp_add_test(solver_certify_cli_test SOURCES certify_cli_test.cc)
 asapp_add_test(solver_local_objective_test SOURCES local_objective_test.cc)
 asapp_add_test(solver_team_objective_test SOURCES team_objective_test.cc)
+asapp_add_test(solver_team_coarse_level_test SOURCES team_coarse_level_test.cc)
 asapp_add_test(solver_tls_weights_test SOURCES tls_weights_test.cc)
 asapp_add_test(solver_gnc_test SOURCES gnc_test.cc)
 asapp_add_test(solver_certify_robust_cli_test SOURCES certify_robust_cli_test.cc)

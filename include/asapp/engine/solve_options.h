@@ -72,6 +72,10 @@ struct SolveOptions {
   InitMethod init = InitMethod::kChordal;  ///< --init (kWarmStart with --initial)
   ChordalSolver chordal_solver = ChordalSolver::kAuto;  ///< --chordal-solver
   TeamRefine refine = TeamRefine::kAuto;  ///< --refine
+  /// --refine-coarse: levels of the refinement's coarse preconditioner level (each robot's rigid
+  /// motion and smooth bends along its poses; TeamObjective::UseCoarseLevel); 0: block Jacobi
+  /// alone.
+  int refine_coarse_levels = 4;
   /// The refinement in force: rtr when auto on threads with two robots or more, else as given.
   bool RefineInRounds() const;
   std::optional<double> step;     ///< --step X; nullopt = step_rule

@@ -64,6 +64,7 @@ struct RefineReport {
   int iterations = 0;            ///< Outer trust-region iterations.
   int tcg_iterations = 0;        ///< Inner (tCG) iterations: one separator exchange each.
   int tangent_from_iteration = 0;  ///< First iteration preconditioned by the tangent Hessian blocks (0: none).
+  int coarse_levels = 0;         ///< Levels of the coarse preconditioner level (0: block Jacobi alone).
   std::uint64_t exchanges = 0;   ///< Rounds of separator exchange in all.
   double seconds = 0.0;          ///< Wall-clock time it took.
   double lifted_cost = 0.0;      ///< At its end.

@@ -70,6 +70,20 @@ class TeamObjective : public RiemannianObjective {
   void UseTangentPreconditioner();
   bool using_tangent_preconditioner() const { return tangent_mode_; }
 
+  /// Two-level preconditioning from the next Linearize on (block Jacobi stays the fine level):
+  /// the coarse vectors are each robot's rows of X_a and its translation indicator, weighted by
+  /// s^l (l < levels) along its own poses (internal CoarseBasis): the rigid and smoothly bending
+  /// motions of whole robots, which block Jacobi alone corrects slowly when the team is large or
+  /// its trajectories long. With A = 2 (Q + delta_a I) (whose diagonal blocks block Jacobi
+  /// inverts exactly), P = U^T (U A U^T)^{-1} U and B the block-Jacobi inverse, the
+  /// preconditioner is the balancing one, (I - P A) B (I - A P) + P, then projected: symmetric
+  /// positive definite, and never worse-conditioned than B alone on A. Per Linearize it costs one
+  /// exchange of the coarse vectors and one reduction (U A U^T); per Precondition two reductions
+  /// of coarse coefficients. levels <= 0: block Jacobi alone (the default). docs/DESIGN.md
+  /// "Team refinement" has the measurements.
+  void UseCoarseLevel(int levels);
+  bool using_coarse_level() const { return refine_coarse_levels_ > 0; }
+
   int num_robots() const { return static_cast<int>(blocks_.size()); }
   int dim() const { return d_; }
   /// Robot a's own block as columns [offset(a), offset(a) + cols(a)) of a team vector.
@@ -127,6 +141,18 @@ class TeamObjective : public RiemannianObjective {
   /// (beside its own block), of a direction (`direction`) into its V_hat. Runs on a worker.
   void Receive(const Matrix& V, bool direction, Block& blk) const;
   void FactorizeTangent(Block& blk);
+  /// Every robot's coarse vectors at X (CoarseBasis with `levels`) and their team offsets;
+  /// returns the team's coarse dimension.
+  Index BuildCoarseVectors(const Matrix& X, int levels);
+  /// U A U^T robot by robot, A = Q - Lambda (with_lambda) or Q; counts the exchange and the
+  /// reduction.
+  Matrix CoarseOperator(bool with_lambda);
+  /// The refinement's coarse level at X (UseCoarseLevel).
+  void BuildRefineCoarseSpace(const Matrix& X);
+  /// Precondition with the coarse level (the balancing form, see UseCoarseLevel).
+  void PreconditionTwoLevel(const Matrix& V, Matrix* PV);
+  /// coefficients = V U^T, each robot its own columns (a reduction).
+  void CoarseCoefficients(const Matrix& V, Matrix* coefficients);
   /// fn(block) for every robot, on the workers.
   void ForEachRobot(const std::function<void(Block&)>& fn);
 
@@ -137,6 +163,8 @@ class TeamObjective : public RiemannianObjective {
   bool tangent_mode_ = false;
   std::unique_ptr<internal::WorkerPool> pool_;
   Matrix coarse_inverse_;  // S_0^+ (floored), every robot's copy; empty: no coarse level
+  int refine_coarse_levels_ = 0;  // UseCoarseLevel's; 0: Precondition is block Jacobi alone
+  Matrix refine_coarse_inverse_;  // (U A U^T)^{-1}, every robot's copy; empty: none built
 };
 
 }  // namespace asapp

@@ -1,0 +1,145 @@
+// The coarse levels of the team's two preconditioners (see asapp/solver/team_objective.h): the
+// certificate's (additive, on S = Q - Lambda) and the refinement's (balancing, on 2 (Q + delta I)).
+// docs/DESIGN.md "Team refinement" and "Distributed verification".
+#include <Eigen/Cholesky>
+
+#include <algorithm>
+
+#include "asapp/common/check.h"
+#include "asapp/solver/team_objective.h"
+#include "certificate_kernels.h"
+#include "common/worker_pool.h"
+#include "team_objective_block.h"
+
+namespace asapp {
+namespace {
+
+// |eigenvalues| of the refinement's S_0 below this fraction of max_i Q_ii are raised to it: the
+// team's own gauge directions (all robots' X rows together, the common translation) are null
+// vectors of S at a critical point. Measured on kitti_00 and manhattan (5 robots): 1e-5 and 1e-6
+// alike, 1e-9 and below 2x more tCG iterations, 1e-3 and above no gain over block Jacobi.
+constexpr double kRefineCoarseFloor = 1e-6;
+
+}  // namespace
+
+void TeamObjective::UseCoarseLevel(int levels) {
+  refine_coarse_levels_ = std::max(0, levels);
+  if (!using_coarse_level()) refine_coarse_inverse_.resize(0, 0);
+}
+
+Index TeamObjective::BuildCoarseVectors(const Matrix& X, int levels) {
+  ASAPP_CHECK(X.cols() == total_cols_) << "X is not a team vector";
+  ForEachRobot([&](Block& blk) { blk.coarse = internal::CoarseBasis(X.middleCols(blk.offset, blk.cols), d_, levels); });
+  Index total = 0;
+  for (auto& blk : blocks_) {
+    blk->coarse_offset = total;
+    total += blk->coarse.rows();
+  }
+  return total;
+}
+
+Matrix TeamObjective::CoarseOperator(bool with_lambda) {
+  Index total = 0;
+  for (const auto& blk : blocks_) total += blk->coarse.rows();
+  // Robot a's columns of U A are non-zero only in the rows of its own coarse vectors (U_a A_aa)
+  // and its neighbours' (their separator columns times Q_sa: each robot sends its coarse
+  // vectors' separator columns, one exchange), and column block a of U A U^T is those rows times
+  // U_a^T: every robot writes its own column block.
+  Matrix S0 = Matrix::Zero(total, total);
+  const Index b = d_ + 1;
+  ForEachRobot([&](Block& blk) {
+    const Index own = blk.coarse.rows();
+    const Matrix no_lambda = Matrix::Zero(blk.lambda.rows(), blk.lambda.cols());
+    Matrix rows;
+    internal::CertificateRows(blk.coarse, Matrix(), blk.problem->Q_aa(), blk.Q_sa, with_lambda ? blk.lambda : no_lambda,
+                              d_, &rows);
+    S0.block(blk.coarse_offset, blk.coarse_offset, own, own).noalias() = rows * blk.coarse.transpose();
+    for (int q : blk.neighbours) {
+      const Block& other = *blocks_[static_cast<std::size_t>(q)];
+      Matrix V_hat = Matrix::Zero(other.coarse.rows(), b * static_cast<Index>(blk.source.size()));
+      for (std::size_t k = 0; k < blk.source.size(); ++k) {
+        const Index column = blk.source[k];
+        if (column >= other.offset && column < other.offset + other.cols)
+          V_hat.middleCols(static_cast<Index>(k) * b, b) = other.coarse.middleCols(column - other.offset, b);
+      }
+      const Matrix neighbour_rows = V_hat * blk.Q_sa;
+      S0.block(other.coarse_offset, blk.coarse_offset, other.coarse.rows(), own).noalias() =
+          neighbour_rows * blk.coarse.transpose();
+    }
+  });
+  // The coarse vectors' separator columns travel like one team vector of their rows.
+  ++traffic_.exchanges;
+  for (auto& blk : blocks_)
+    for (std::size_t k = 0; k < blk->neighbours.size(); ++k) {
+      ++traffic_.messages_sent[static_cast<std::size_t>(blk->robot)];
+      traffic_.bytes_sent[static_cast<std::size_t>(blk->robot)] +=
+          blk->separators_sent_to[k] * static_cast<std::uint64_t>(blk->coarse.rows() * (d_ + 1)) * sizeof(double);
+    }
+  ++traffic_.reductions;  // the blocks of U A U^T to every robot
+  return 0.5 * (S0 + S0.transpose());
+}
+
+Index TeamObjective::BuildCertificateCoarseSpace(const Matrix& X, double floor_relative) {
+  coarse_inverse_.resize(0, 0);
+  const Index total = BuildCoarseVectors(X, 1);
+  if (total == 0) return 0;
+  coarse_inverse_ = internal::FlooredInverse(CoarseOperator(/*with_lambda=*/true), floor_relative * CertificateScale());
+  return total;
+}
+
+void TeamObjective::CoarseCoefficients(const Matrix& V, Matrix* coefficients) {
+  Index total = 0;
+  for (const auto& blk : blocks_) total += blk->coarse.rows();
+  coefficients->setZero(V.rows(), total);
+  ForEachRobot([&](Block& blk) {  // its own coefficients: disjoint columns, no race
+    coefficients->middleCols(blk.coarse_offset, blk.coarse.rows()).noalias() =
+        V.middleCols(blk.offset, blk.cols) * blk.coarse.transpose();
+  });
+  ++traffic_.reductions;  // every robot's coefficients to every robot
+}
+
+void TeamObjective::CertificatePrecondition(const Matrix& V, Matrix* TV) {
+  TV->resize(V.rows(), V.cols());
+  ForEachRobot([&](Block& blk) {
+    blk.certificate_factor.SolveRight(V.middleCols(blk.offset, blk.cols), &blk.out);
+    TV->middleCols(blk.offset, blk.cols) = blk.out;
+  });
+  if (coarse_inverse_.size() == 0) return;
+  Matrix coefficients;
+  CoarseCoefficients(V, &coefficients);
+  const Matrix weighted = coefficients * coarse_inverse_;
+  ForEachRobot([&](Block& blk) {
+    TV->middleCols(blk.offset, blk.cols).noalias() +=
+        weighted.middleCols(blk.coarse_offset, blk.coarse.rows()) * blk.coarse;
+  });
+}
+
+void TeamObjective::BuildRefineCoarseSpace(const Matrix& X) {
+  refine_coarse_inverse_.resize(0, 0);
+  const Index total = BuildCoarseVectors(X, refine_coarse_levels_);
+  if (total == 0) return;
+  // U Q U^T is positive semidefinite (Q is); the floor makes it definite for a Cholesky factor.
+  Matrix E = CoarseOperator(/*with_lambda=*/false);
+  E.diagonal().array() += kRefineCoarseFloor * CertificateScale();
+  Eigen::LLT<Matrix> llt(E);
+  if (llt.info() == Eigen::Success) {
+    refine_coarse_inverse_ = llt.solve(Matrix::Identity(total, total));
+  } else {  // rounding made it indefinite: floor the eigenvalues instead
+    refine_coarse_inverse_ = internal::FlooredInverse(E, kRefineCoarseFloor * CertificateScale());
+  }
+}
+
+void TeamObjective::PreconditionTwoLevel(const Matrix& V, Matrix* PV) {
+  PV->resize(V.rows(), V.cols());
+  Matrix weighted;
+  CoarseCoefficients(V, &weighted);
+  weighted = (weighted * refine_coarse_inverse_).eval();
+  ForEachRobot([&](Block& blk) {
+    blk.factor.SolveRight(V.middleCols(blk.offset, blk.cols), &blk.out);
+    blk.out.noalias() += weighted.middleCols(blk.coarse_offset, blk.coarse.rows()) * blk.coarse;
+    internal::ProjectTangentInPlace(blk.X_a, d_, &blk.out);
+    PV->middleCols(blk.offset, blk.cols) = 0.5 * blk.out;
+  });
+}
+
+}  // namespace asapp
