@@ -1,5 +1,5 @@
 // The coarse levels of the team's two preconditioners (see asapp/solver/team_objective.h): the
-// certificate's (additive, on S = Q - Lambda) and the refinement's (balancing, on 2 (Q + delta I)).
+// certificate's (on S = Q - Lambda, eigenvalues floored) and the refinement's (on Q + floor I).
 // docs/DESIGN.md "Team refinement" and "Distributed verification".
 #include <Eigen/Cholesky>
 

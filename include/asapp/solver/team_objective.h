@@ -16,7 +16,8 @@
 ///   lower robot id of the two endpoints), so every edge counts once.
 /// - Preconditioner: block Jacobi, robot a's P_a[V_a] = Proj(1/2 V_a (Q_aa + delta I)^{-1}) with
 ///   its own CHOLMOD factor (the same as its local step's, local_gradient_step.h), or, after
-///   UseTangentPreconditioner, the inverse of its exact Hessian block in tangent coordinates.
+///   UseTangentPreconditioner, the inverse of its exact Hessian block in tangent coordinates;
+///   with UseCoarseLevel, plus a coarse correction over whole robots' motions (two-level).
 /// docs/DESIGN.md "Team refinement" has the measurements behind this choice.
 #ifndef ASAPP_SOLVER_TEAM_OBJECTIVE_H_
 #define ASAPP_SOLVER_TEAM_OBJECTIVE_H_
@@ -70,17 +71,15 @@ class TeamObjective : public RiemannianObjective {
   void UseTangentPreconditioner();
   bool using_tangent_preconditioner() const { return tangent_mode_; }
 
-  /// Two-level preconditioning from the next Linearize on (block Jacobi stays the fine level):
-  /// the coarse vectors are each robot's rows of X_a and its translation indicator, weighted by
-  /// s^l (l < levels) along its own poses (internal CoarseBasis): the rigid and smoothly bending
-  /// motions of whole robots, which block Jacobi alone corrects slowly when the team is large or
-  /// its trajectories long. With A = 2 (Q + delta_a I) (whose diagonal blocks block Jacobi
-  /// inverts exactly), P = U^T (U A U^T)^{-1} U and B the block-Jacobi inverse, the
-  /// preconditioner is the balancing one, (I - P A) B (I - A P) + P, then projected: symmetric
-  /// positive definite, and never worse-conditioned than B alone on A. Per Linearize it costs one
-  /// exchange of the coarse vectors and one reduction (U A U^T); per Precondition two reductions
-  /// of coarse coefficients. levels <= 0: block Jacobi alone (the default). docs/DESIGN.md
-  /// "Team refinement" has the measurements.
+  /// Two-level preconditioning from the next Linearize on (block Jacobi stays the fine level;
+  /// not in tangent mode): the coarse vectors are each robot's rows of X_a and its translation
+  /// indicator, also weighted by s^l (l < levels) along its own poses (internal CoarseBasis): the
+  /// rigid and smoothly bending motions of whole robots, which block Jacobi alone corrects slowly
+  /// when the team is large or its trajectories long. Precondition adds 1/2 ((V U^T) S_0^{-1}) U
+  /// to each robot's block answer before the projection (additive Schwarz), S_0 = U Q U^T +
+  /// 1e-6 max_i Q_ii I. Per Linearize one exchange of the coarse vectors and one reduction; per
+  /// Precondition one reduction of coarse coefficients. levels <= 0: block Jacobi alone.
+  /// docs/DESIGN.md "Team refinement" has the measurements.
   void UseCoarseLevel(int levels);
   bool using_coarse_level() const { return refine_coarse_levels_ > 0; }
 
@@ -149,7 +148,7 @@ class TeamObjective : public RiemannianObjective {
   Matrix CoarseOperator(bool with_lambda);
   /// The refinement's coarse level at X (UseCoarseLevel).
   void BuildRefineCoarseSpace(const Matrix& X);
-  /// Precondition with the coarse level (the balancing form, see UseCoarseLevel).
+  /// Precondition with the coarse level (additive, see UseCoarseLevel).
   void PreconditionTwoLevel(const Matrix& V, Matrix* PV);
   /// coefficients = V U^T, each robot its own columns (a reduction).
   void CoarseCoefficients(const Matrix& V, Matrix* coefficients);
