@@ -10,6 +10,7 @@
 
 #include "engine/executors_internal.h"
 #include "asapp/engine/robot_driver.h"
+#include "engine/team_refine.h"
 
 namespace asapp {
 namespace {
@@ -105,18 +106,35 @@ void RunSimulated(Team& team, const SolveOptions& options, const ProgressCallbac
   std::atomic<std::uint64_t> updates{0};
   AgentLoopHooks hooks;
   hooks.team_updates = &updates;
+  // --refine rtr: the team's rounds first, each exchange costing RoundSeconds of virtual time.
+  const WallTimer wall;
+  double t0 = 0.0;
+  if (options.RefineInRounds()) {
+    const double round = RoundSeconds(options);
+    const auto refined = RefineInRounds(
+        team, options, [round](std::uint64_t exchanges) { return round * static_cast<double>(exchanges); }, progress,
+        interrupt, result);
+    t0 = round * static_cast<double>(result->refine.exchanges + 1);  // + the closing exchange
+    if (refined && !(options.robust.enabled && *refined == TerminationReason::kConverged)) {
+      result->termination = *refined;
+      result->seconds_optimize = std::min(t0, options.time_limit);
+      result->wall_seconds_optimize = wall.Seconds();
+      result->trace.push_back(team.Evaluate(team.Snapshot(), result->seconds_optimize, 0));
+      return;
+    }
+  }
   std::vector<std::unique_ptr<Transport>> endpoints;
   std::vector<std::unique_ptr<RobotDriver>> drivers;
   for (int a = 0; a < n; ++a) {
     endpoints.push_back(std::make_unique<SimWorld::Endpoint>(&world, a));
     drivers.push_back(std::make_unique<RobotDriver>(team.agent(a), *endpoints.back(),
                                                     LoopOptionsFrom(options, a, /*own_stop=*/false), hooks));
-    world.Push(Event{0.0, 0, EventKind::kWake, a, nullptr, nullptr});
+    world.Push(Event{t0, 0, EventKind::kWake, a, nullptr, nullptr});
   }
-  world.Push(Event{0.0, 0, EventKind::kTrace, 0, nullptr, nullptr});
+  world.Push(Event{t0, 0, EventKind::kTrace, 0, nullptr, nullptr});
+  world.now = t0;
 
-  const WallTimer wall;
-  double next_progress = 0.0;
+  double next_progress = t0;
   result->termination = TerminationReason::kTimeLimit;
   while (!world.Empty()) {
     Event e = world.Pop();

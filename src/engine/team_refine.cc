@@ -47,9 +47,15 @@ void ScatterTeamVector(const Matrix& X, const TeamObjective& objective, Team& te
   for (int a = 0; a < team.size(); ++a) team.agent(a).SetState(X.middleCols(objective.offset(a), objective.cols(a)));
 }
 
-std::optional<TerminationReason> RefineInRounds(Team& team, const SolveOptions& options,
-                                                const std::function<double()>& clock, const ProgressCallback& progress,
-                                                const std::atomic<bool>* interrupt, SolveResult* result) {
+double RoundSeconds(const SolveOptions& options) {
+  return (options.Rate() > 0.0 ? 1.0 / options.Rate() : 0.0) + options.latency;
+}
+
+std::optional<TerminationReason> RefineInRounds(Team& team, const SolveOptions& options, const RoundClock& round_clock,
+                                                const ProgressCallback& progress, const std::atomic<bool>* interrupt,
+                                                SolveResult* result) {
+  const TeamObjective* rounds = nullptr;  // the executor's time after the rounds so far
+  const std::function<double()> clock = [&] { return round_clock(rounds ? rounds->traffic().exchanges : 0); };
   const double start = clock();
   std::string message;
   const std::unique_ptr<TeamObjective> owned = MakeTeamObjective(team, &message);
@@ -59,6 +65,7 @@ std::optional<TerminationReason> RefineInRounds(Team& team, const SolveOptions& 
     return std::nullopt;  // the asynchronous loop still runs on the agents' own factors
   }
   TeamObjective& objective = *owned;
+  rounds = &objective;
   objective.UseCoarseLevel(options.refine_coarse_levels);
   result->refine.coarse_levels = options.refine_coarse_levels;
   Matrix X = GatherTeamVector(team, objective, team.rank());
@@ -73,8 +80,9 @@ std::optional<TerminationReason> RefineInRounds(Team& team, const SolveOptions& 
   // The user's target is the gradient norm: no scale-free stop before it (at a tight --grad-tol the
   // decrement test can fire first, and the asynchronous loop then could not finish the job).
   rtr.relative_decrement_tolerance = 0.0;
-  rtr.time_limit_s = options.time_limit - start;
-  if (!(rtr.time_limit_s > 0.0)) return TerminationReason::kTimeLimit;  // the start used it all
+  if (!(options.time_limit - start > 0.0)) return TerminationReason::kTimeLimit;  // the start used it all
+  // Wall-clock bound on threads; sim's time is virtual, checked between steps (the callback).
+  if (options.executor != ExecutorKind::kSim) rtr.time_limit_s = options.time_limit - start;
   // MinimizeTrustRegion updates X in place: each accepted iterate goes to the agents (a stop
   // anywhere keeps it) and, every trace period, to the trace and progress, evaluated like the
   // loop's samples.
@@ -103,6 +111,7 @@ std::optional<TerminationReason> RefineInRounds(Team& team, const SolveOptions& 
       next_trace = now + options.trace_period;
     }
     if (interrupt != nullptr && interrupt->load()) stop = TerminationReason::kInterrupted;
+    if (!stop && now >= options.time_limit) stop = TerminationReason::kTimeLimit;  // sim: virtual time
     return !stop.has_value();
   };
   const RtrSummary summary = MinimizeTrustRegion(objective, rtr, &X);

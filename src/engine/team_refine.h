@@ -8,6 +8,7 @@
 #define ASAPP_ENGINE_TEAM_REFINE_H_
 
 #include <atomic>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
@@ -29,11 +30,18 @@ void ScatterTeamVector(const Matrix& X, const TeamObjective& objective, Team& te
 
 /// Runs the refinement on an initialised team; each robot's state holds its result afterwards
 /// and every neighbour cache its neighbours' new separators. `clock` gives the executor's seconds
-/// (the trace's time axis). Returns the termination when the run should end here (converged at
-/// --grad-tol, interrupted, time limit), or nullopt when the asynchronous loop should go on.
-std::optional<TerminationReason> RefineInRounds(Team& team, const SolveOptions& options,
-                                                const std::function<double()>& clock, const ProgressCallback& progress,
-                                                const std::atomic<bool>* interrupt, SolveResult* result);
+/// (the trace's time axis) after a number of exchange rounds: wall-clock time on threads, a
+/// virtual time per round in sim (RoundSeconds). Returns the termination when the run should end
+/// here (converged at --grad-tol, interrupted, time limit), or nullopt when the asynchronous loop
+/// should go on.
+using RoundClock = std::function<double(std::uint64_t exchanges)>;
+std::optional<TerminationReason> RefineInRounds(Team& team, const SolveOptions& options, const RoundClock& clock,
+                                                const ProgressCallback& progress, const std::atomic<bool>* interrupt,
+                                                SolveResult* result);
+
+/// The sim executor's virtual duration of one exchange round: one update period (1 / rate: each
+/// robot computes its share, as in an update) plus --latency (the separators' flight).
+double RoundSeconds(const SolveOptions& options);
 
 }  // namespace asapp
 

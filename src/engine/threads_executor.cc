@@ -31,7 +31,8 @@ void RunThreads(Team& team, const SolveOptions& options, const ProgressCallback&
   std::atomic<bool> stop{false};
   const WallTimer timer;
   if (options.RefineInRounds()) {
-    const auto refined = RefineInRounds(team, options, [&timer] { return timer.Seconds(); }, progress, interrupt, result);
+    const auto refined =
+        RefineInRounds(team, options, [&timer](std::uint64_t) { return timer.Seconds(); }, progress, interrupt, result);
     // A robust run goes on after a converged refinement: it solved the plain problem, the
     // robots' GNC stages (their own schedule, in the asynchronous loop) come next.
     if (refined && !(options.robust.enabled && *refined == TerminationReason::kConverged)) {

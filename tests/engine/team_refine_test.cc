@@ -1,7 +1,7 @@
 // The team refinement in rounds (--refine rtr on threads, engine/team_refine.h): it ends the run
 // converged at the team's global gradnorm and at the certified optimum, counts its traffic, keeps
 // the trace and honours Ctrl-C and the time limit; `auto` stays out of runs that study the
-// asynchronous loop, and other executors refuse `rtr`.
+// asynchronous loop; sim refines when asked, in virtual time per round; mpi and lcm refuse `rtr`.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -86,12 +86,52 @@ TEST(TeamRefine, AutoRefinesOnlyRunsThatDoNotStudyTheAsynchronousLoop) {
   for (ExecutorKind e : {ExecutorKind::kSim, ExecutorKind::kMpi, ExecutorKind::kLcm}) {
     SolveOptions c = o;
     c.executor = e;
-    EXPECT_FALSE(c.RefineInRounds());
+    EXPECT_FALSE(c.RefineInRounds()) << "auto never refines off threads (sim's loop is the paper's)";
+  }
+  for (ExecutorKind e : {ExecutorKind::kMpi, ExecutorKind::kLcm}) {
+    SolveOptions c = o;
+    c.executor = e;
     c.refine = TeamRefine::kRtr;
     std::string error;
     EXPECT_FALSE(c.IsValid(&error));
     EXPECT_NE(error.find("--refine rtr"), std::string::npos) << error;
   }
+  SolveOptions sim = o;
+  sim.executor = ExecutorKind::kSim;
+  sim.refine = TeamRefine::kRtr;
+  std::string error;
+  EXPECT_TRUE(sim.IsValid(&error)) << error;
+  EXPECT_TRUE(sim.RefineInRounds());
+}
+
+TEST(TeamRefine, InSimEveryRoundCostsOneUpdatePeriodPlusTheLatencyOfVirtualTime) {
+  const PoseGraph graph = ReadG2o(testing::DataPath("sim5/graph.g2o"));
+  const CertifySummary certified = SolveCertified(graph, CertifyOptions{});
+  ASSERT_TRUE(certified.certified);
+  SolveOptions o = RefineOptions();
+  o.executor = ExecutorKind::kSim;
+  o.rate_hz = 500.0;
+  o.latency = 0.003;
+  const SolveResult r = SolveInProcess(graph, o, nullptr);
+  ASSERT_EQ(TerminationName(r.termination), "converged") << r.message;
+  EXPECT_EQ(r.refine.method, "rtr");
+  EXPECT_NEAR(r.lifted_cost, certified.f_star, kOptimumRelTolerance * certified.f_star);
+  // Virtual time: (1/500 + 0.003) s per exchange, the closing exchange included.
+  const double round = 1.0 / 500.0 + 0.003;
+  EXPECT_NEAR(r.refine.seconds, round * static_cast<double>(r.refine.exchanges), 1e-9);
+  EXPECT_NEAR(r.seconds_optimize, round * static_cast<double>(r.refine.exchanges + 1), 1e-9);
+  ASSERT_GE(r.trace.size(), 2u);
+  for (std::size_t k = 1; k < r.trace.size(); ++k) EXPECT_GE(r.trace[k].time_s, r.trace[k - 1].time_s);
+  // Deterministic: a second run takes the same rounds to the same cost.
+  const SolveResult again = SolveInProcess(graph, o, nullptr);
+  EXPECT_EQ(again.refine.exchanges, r.refine.exchanges);
+  EXPECT_EQ(again.lifted_cost, r.lifted_cost);
+  // A virtual time limit inside the rounds stops them there.
+  o.time_limit = round * 20.0;
+  const SolveResult cut = SolveInProcess(graph, o, nullptr);
+  EXPECT_EQ(TerminationName(cut.termination), "time_limit");
+  EXPECT_LE(cut.seconds_optimize, o.time_limit + 1e-12);
+  EXPECT_LT(cut.refine.exchanges, r.refine.exchanges);
 }
 
 }  // namespace

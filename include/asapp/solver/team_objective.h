@@ -78,7 +78,8 @@ class TeamObjective : public RiemannianObjective {
   /// when the team is large or its trajectories long. Precondition adds 1/2 ((V U^T) S_0^{-1}) U
   /// to each robot's block answer before the projection (additive Schwarz), S_0 = U Q U^T +
   /// 1e-6 max_i Q_ii I. Per Linearize one exchange of the coarse vectors and one reduction; per
-  /// Precondition one reduction of coarse coefficients. levels <= 0: block Jacobi alone.
+  /// Precondition one reduction of coarse coefficients. In large teams fewer levels are used, so
+  /// that the coarse dimension stays near 512 (at least one level). levels <= 0: block Jacobi alone.
   /// docs/DESIGN.md "Team refinement" has the measurements.
   void UseCoarseLevel(int levels);
   bool using_coarse_level() const { return refine_coarse_levels_ > 0; }
