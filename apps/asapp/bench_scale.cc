@@ -45,6 +45,7 @@ struct ScaleOptions {
   std::vector<int> robots = {3, 5, 8, 16};
   std::vector<int> sim_robots = {32, 64, 128};
   bool no_sim = false;
+  bool sim_refine = false;  // sim runs with --refine rtr (the rounds in virtual time)
   int runs = 3;
   double time_limit = 60.0;
   std::string f_star_file;
@@ -253,6 +254,10 @@ RunRecord RunOne(const ScaleOptions& o, const ScaleJob& job, const std::string& 
   std::vector<std::string> args = {exe, "solve", job.graph->path, "--robots", std::to_string(job.robots), "--transport",
                                    job.transport, "--time-limit", Fmt(o.time_limit, "%.17g"), "--out", dir, "--quiet",
                                    "--seed", std::to_string(job.run)};
+  if (job.transport == "sim" && o.sim_refine) {
+    args.push_back("--refine");
+    args.push_back("rtr");
+  }
   if (job.graph->f_star) {
     args.push_back("--f-star");
     args.push_back(Fmt(*job.graph->f_star, "%.17g"));
@@ -400,7 +405,8 @@ std::string SummaryMarkdown(const ScaleOptions& o, const std::vector<GroupSummar
   }
   s << "\nMedians over " << o.runs << " run(s) (run k uses --seed k) of `asapp solve GRAPH --robots R --transport T "
     << "--time-limit " << Fmt(o.time_limit, "%g")
-    << "` with the solve defaults otherwise (threads: rate 0, wall-clock time; sim: 1000 Hz, virtual time), each a "
+    << "` with the solve defaults otherwise (threads: rate 0, wall-clock time; sim: 1000 Hz, virtual time"
+    << (o.sim_refine ? ", with --refine rtr: each exchange round 1 ms of virtual time" : "") << "), each a "
        "child process. 'to G s': seconds until the first trace.csv row with global gradnorm <= G, plus "
        "seconds.init, so initialisation counts (init runs in rounds before the clock starts and is wall-clock time on "
        "both executors; trace rows every 0.05 s, the solve default); '-' when most runs did not reach G. 'rel gap': summary.json's "
@@ -479,6 +485,9 @@ void RegisterBenchScaleCommand(CLI::App& bench, CommandBody& body) {
   cmd->add_option("--graphs", o->graphs, "Only these graphs (file stems, e.g. CSAIL,kitti_00)")->delimiter(',');
   cmd->add_option("--robots", o->robots, "Team sizes on the threads executor")->delimiter(',')->capture_default_str();
   cmd->add_flag("--no-sim", o->no_sim, "Threads runs only (no sim team sizes)");
+  cmd->add_flag("--sim-refine", o->sim_refine,
+                "Sim runs refine in rounds first (--refine rtr; each exchange round costs one update period of "
+                "virtual time): the model of the threads default at team sizes a machine cannot run as threads");
   cmd->add_option("--sim-robots", o->sim_robots, "Team sizes on the sim executor (virtual time)")
       ->delimiter(',')
       ->capture_default_str();

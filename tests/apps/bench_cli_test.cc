@@ -163,6 +163,16 @@ TEST(BenchCli, ScaleOnATinyGraph) {
   }
   EXPECT_TRUE(std::filesystem::exists(out + "/scale.md"));
   EXPECT_TRUE(std::filesystem::exists(out + "/scale.png")) << r.err;
+  // --sim-refine: the sim team refines in rounds (tCG iterations counted, no updates needed).
+  const auto sim = RunCli({"bench", "scale", "--datasets", graphs, "--out", out + "-sim", "--robots", "2", "--sim-robots",
+                           "2", "--sim-refine", "--runs", "1", "--time-limit", "2", "--no-plots"});
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  const auto sim_rows = ReadCsv(out + "-sim/scale.csv");
+  ASSERT_EQ(sim_rows.size(), 2u);
+  EXPECT_EQ(sim_rows[1].at("transport"), "sim");
+  EXPECT_GT(std::stod(sim_rows[1].at("refine_tcg")), 0.0) << "the sim run refined in rounds";
+  EXPECT_LT(std::abs(std::stod(sim_rows[1].at("rel_gap"))), 1e-3);
+  EXPECT_NE(sim.out.find("with --refine rtr"), std::string::npos) << sim.out;
 }
 
 TEST(BenchCli, ScaleRejectsAMissingOrEmptyFolder) {
