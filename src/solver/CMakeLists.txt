@@ -13,6 +13,7 @@ target_sources(asapp PRIVATE
   local_objective.cc
   riemannian_trust_region.cc
   robot_certificate.cc
+  robot_objective.cc
   sparse_cholesky.cc
   lobpcg.cc
   team_certificate.cc

@@ -16,3 +16,4 @@ asapp_add_test(solver_gnc_dataset_test SOURCES gnc_dataset_test.cc LABELS datase
 asapp_add_test(solver_team_certificate_test SOURCES team_certificate_test.cc)
 asapp_add_test(solver_team_certificate_dataset_test SOURCES team_certificate_dataset_test.cc LABELS dataset)
 asapp_add_test(solver_robot_certificate_test SOURCES robot_certificate_test.cc)
+asapp_add_test(solver_robot_objective_test SOURCES robot_objective_test.cc)

@@ -1,0 +1,193 @@
+// One robot's part of the team's cost over a link (see asapp/solver/robot_objective.h).
+#include "asapp/solver/robot_objective.h"
+
+#include <Eigen/Cholesky>
+
+#include <algorithm>
+#include <cmath>
+
+#include "asapp/common/check.h"
+#include "asapp/problem/sparse_product.h"
+#include "asapp/solver/sparse_cholesky.h"
+#include "certificate_kernels.h"
+#include "lifted_kernels.h"
+
+namespace asapp {
+namespace {
+
+// As TeamObjective's coarse level (team_objective_coarse.cc): the floor of U Q U^T relative to
+// max_i Q_ii, and the coarse dimension the levels may add up to.
+constexpr double kCoarseFloor = 1e-6;
+constexpr Index kMaxCoarseDimension = 512;
+
+}  // namespace
+
+struct RobotObjective::Impl {
+  Impl(const LocalProblem& p, const RobotView& v, int n, CertificateLink& l)
+      : problem(p), view(v), num_robots(n), d(p.dim()), cols((p.dim() + 1) * p.num_own_poses()), link(l) {}
+  const LocalProblem& problem;
+  const RobotView& view;
+  int num_robots, d;
+  Index cols;
+  CertificateLink& link;
+  std::vector<internal::EdgeTerm> incident, owned;
+  SparseMatrix Q_sa;
+  SparseCholesky factor;
+  double scale = 1.0;       // this robot's max diag Q_aa
+  double team_scale = 0.0;  // the team's (the first coarse build asks for it)
+  int coarse_levels = 0;
+  Matrix X_a, lambda, M, out, V_hat;
+  Matrix coarse;          // its coarse rows (own columns)
+  Index coarse_offset = 0;
+  Matrix coarse_inverse;  // (U Q U^T + floor I)^{-1}, every robot's copy; empty: none
+  std::uint64_t exchanges = 0, reductions = 0;
+
+  void Exchange(const Matrix& V, Matrix* hat) {
+    ++exchanges;
+    link.Exchange(V, hat);
+  }
+  double SumScalar(double x) {
+    Matrix m(1, 1);
+    m(0, 0) = x;
+    ++reductions;
+    link.Sum(&m);
+    return m(0, 0);
+  }
+  Matrix WithNeighbours(const Matrix& X) {
+    Matrix hat;
+    Exchange(X, &hat);
+    Matrix Z(X.rows(), cols + hat.cols());
+    Z << X, hat;
+    return Z;
+  }
+  void BuildCoarse();
+};
+
+void RobotObjective::Impl::BuildCoarse() {
+  coarse_inverse.resize(0, 0);
+  const Index per_level = static_cast<Index>(num_robots) * (X_a.rows() + 1);
+  const int levels =
+      static_cast<int>(std::max<Index>(1, std::min<Index>(coarse_levels, kMaxCoarseDimension / std::max<Index>(1, per_level))));
+  coarse = internal::CoarseBasis(X_a, d, levels);
+  // Every robot's count (the offsets are the same on every robot).
+  Matrix counts = Matrix::Zero(1, num_robots);
+  counts(0, view.robot) = static_cast<double>(coarse.rows());
+  ++reductions;
+  link.Sum(&counts);
+  Index total = 0;
+  for (int b = 0; b < num_robots; ++b) {
+    if (b == view.robot) coarse_offset = total;
+    total += static_cast<Index>(std::lround(counts(0, b)));
+  }
+  if (total == 0) return;
+  // U Q U^T: this robot's rows of U are its coarse vectors; its columns of U Q need its
+  // neighbours' coarse vectors at its neighbour poses (one exchange); the blocks add up.
+  Matrix U = Matrix::Zero(total, cols), U_hat, UQ;
+  U.middleRows(coarse_offset, coarse.rows()) = coarse;
+  Exchange(U, &U_hat);
+  const Matrix no_lambda = Matrix::Zero(lambda.rows(), lambda.cols());
+  internal::CertificateRows(U, U_hat, problem.Q_aa(), Q_sa, no_lambda, d, &UQ);
+  Matrix E = UQ * U.transpose();  // its column block; the team sum is U Q U^T
+  ++reductions;
+  link.Sum(&E);
+  E = (0.5 * (E + E.transpose())).eval();
+  if (!(team_scale > 0.0)) {  // max_i Q_ii over the team, once
+    ++reductions;
+    team_scale = link.Max(scale);
+  }
+  const double floor = kCoarseFloor * team_scale;
+  E.diagonal().array() += floor;
+  Eigen::LLT<Matrix> llt(E);
+  coarse_inverse = llt.info() == Eigen::Success ? Matrix(llt.solve(Matrix::Identity(total, total)))
+                                                : internal::FlooredInverse(E, floor);
+}
+
+RobotObjective::RobotObjective(const LocalProblem& problem, const RobotView& view, int num_robots,
+                               CertificateLink& link)
+    : impl_(std::make_unique<Impl>(problem, view, num_robots, link)) {
+  internal::RobotEdgeTerms(problem, view, &impl_->incident, &impl_->owned, nullptr);
+  impl_->Q_sa = problem.Q_as().transpose();
+  impl_->Q_sa.makeCompressed();
+}
+
+RobotObjective::~RobotObjective() = default;
+
+bool RobotObjective::Setup(double delta_relative, std::string* message) {
+  const SparseMatrix& Q = impl_->problem.Q_aa();
+  const double scale = Q.rows() > 0 ? Q.diagonal().cwiseAbs().maxCoeff() : 0.0;
+  impl_->scale = scale > 0.0 ? scale : 1.0;
+  SparseMatrix A = Q;
+  const double delta = delta_relative * impl_->scale;
+  for (Index k = 0; k < A.rows(); ++k) A.coeffRef(k, k) += delta;
+  std::string why;
+  if (impl_->factor.Factorize(A, &why)) return true;
+  if (message) *message = "robot " + std::to_string(impl_->view.robot) + ": " + why;
+  return false;
+}
+
+void RobotObjective::UseCoarseLevel(int levels) {
+  impl_->coarse_levels = std::max(0, levels);
+  if (impl_->coarse_levels == 0) impl_->coarse_inverse.resize(0, 0);
+}
+
+double RobotObjective::Cost(const Matrix& X_a) {
+  ASAPP_CHECK(X_a.cols() == impl_->cols) << "X_a has " << X_a.cols() << " columns, expected " << impl_->cols;
+  return impl_->SumScalar(internal::EdgeCost(impl_->WithNeighbours(X_a), impl_->owned, impl_->d, nullptr));
+}
+
+double RobotObjective::Linearize(const Matrix& X_a, Matrix* gradient) {
+  Impl& m = *impl_;
+  ASAPP_CHECK(X_a.cols() == m.cols) << "X_a has " << X_a.cols() << " columns, expected " << m.cols;
+  const Matrix Z = m.WithNeighbours(X_a);
+  const double own_cost = internal::EdgeCost(Z, m.owned, m.d, nullptr);
+  internal::RobotLambda(Z, m.incident, m.cols, m.d, &m.M, &m.lambda);
+  internal::SubtractLambda(X_a, m.lambda, m.d, &m.M);
+  *gradient = 2.0 * m.M;
+  m.X_a = X_a;
+  const double f = m.SumScalar(own_cost);
+  if (m.coarse_levels > 0) m.BuildCoarse();
+  return f;
+}
+
+void RobotObjective::HessianVectorProduct(const Matrix& V, Matrix* HV) {
+  Impl& m = *impl_;
+  m.Exchange(V, &m.V_hat);
+  internal::CertificateRows(V, m.V_hat, m.problem.Q_aa(), m.Q_sa, m.lambda, m.d, &m.out);
+  internal::ProjectTangentInPlace(m.X_a, m.d, &m.out);
+  *HV = 2.0 * m.out;
+}
+
+void RobotObjective::Precondition(const Matrix& V, Matrix* PV) {
+  Impl& m = *impl_;
+  m.factor.SolveRight(V, &m.out);
+  if (m.coarse_inverse.size() > 0) {
+    Matrix coefficients = Matrix::Zero(V.rows(), m.coarse_inverse.rows());
+    coefficients.middleCols(m.coarse_offset, m.coarse.rows()).noalias() = V * m.coarse.transpose();
+    ++m.reductions;
+    m.link.Sum(&coefficients);
+    const Matrix weighted = coefficients * m.coarse_inverse;
+    m.out.noalias() += weighted.middleCols(m.coarse_offset, m.coarse.rows()) * m.coarse;
+  }
+  internal::ProjectTangentInPlace(m.X_a, m.d, &m.out);
+  *PV = 0.5 * m.out;
+}
+
+void RobotObjective::Retract(const Matrix& V, Matrix* X_new) {
+  internal::RetractPolar(impl_->X_a, V, impl_->d, X_new);
+}
+
+double RobotObjective::Inner(const Matrix& A, const Matrix& B) {
+  return impl_->SumScalar(Eigen::Map<const Vector>(A.data(), A.size()).dot(Eigen::Map<const Vector>(B.data(), B.size())));
+}
+
+double RobotObjective::Norm(const Matrix& A) { return std::sqrt(std::max(Inner(A, A), 0.0)); }
+
+double RobotObjective::TeamMax(double value) {
+  ++impl_->reductions;
+  return impl_->link.Max(value);
+}
+
+std::uint64_t RobotObjective::exchanges() const { return impl_->exchanges; }
+std::uint64_t RobotObjective::reductions() const { return impl_->reductions; }
+
+}  // namespace asapp
