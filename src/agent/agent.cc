@@ -429,6 +429,16 @@ void Agent::JoinedLifted(const Matrix& F, const Vector& c) {
 
 bool Agent::ready() const { return phase_ == AgentPhase::kOptimising && cache_.Complete(); }
 
+bool Agent::team_ready() const {
+  if (!ready()) return false;
+  for (int b = 0; b < num_robots_; ++b) {
+    if (b == view_.robot) continue;
+    const auto& s = peer_status_[static_cast<std::size_t>(b)];
+    if (!s || !s->ready) return false;
+  }
+  return true;
+}
+
 LocalStepResult Agent::Update(double now, std::uint64_t global_updates) {
   ASAPP_DCHECK(ready()) << "Update before the agent is ready";
   clock_ = now;

@@ -1,5 +1,6 @@
 // One robot's lifecycle in a process executor (see process_team.h).
 #include "process_team.h"
+#include "process_refine.h"
 #include "process_verify.h"
 
 #include <algorithm>
@@ -215,8 +216,17 @@ ProcessRobotRun RunProcessRobot(TeamCollectives& team, const RobotView& view, co
   AgentLoopHooks hooks;
   hooks.stop = &stop;
   hooks.each_iteration = [&](double now) { team.EachIteration(now, agent, &stop); };
-  AgentLoopResult loop = RunAgentLoop(agent, *wire, LoopOptionsFrom(options, robot, /*own_stop=*/true), hooks);
+  const Clock::time_point loop_start = Clock::now();
+  AgentLoopOptions first = LoopOptionsFrom(options, robot, /*own_stop=*/true);
+  const bool refine = options.RefineInRounds();
+  first.stop_when_team_ready = refine;
+  AgentLoopResult loop = RunAgentLoop(agent, *wire, first, hooks);
   team.EndLoop(loop);
+  if (refine && !RefineThenLoop(team, agent, options, [&] { return SecondsSince(loop_start); }, hooks, *wire, &loop,
+                                 &result.refine, &error)) {
+    GaveUp(team, error, &result);
+    return run;
+  }
   std::optional<VerificationReport> verification;
   if (options.verify) {
     const RunLoopAgain again = [&](AgentLoopResult* next, std::string* why) {
@@ -233,6 +243,9 @@ ProcessRobotRun RunProcessRobot(TeamCollectives& team, const RobotView& view, co
 
   RobotFinal mine;
   mine.report = OwnReport(team, agent, loop, seconds_factorize);
+  // Ended in the rounds (converged there, no loop after them): its local gradnorm is its block of
+  // the rounds' last gradient, not that of an update before the rounds (or infinity without one).
+  if (refine && RoundsEndedTheRun(result.refine, options)) mine.report.final_local_gradnorm = result.refine.robot_gradnorm;
   mine.message = loop.message;
   for (std::size_t p : view.own_poses) mine.pose_ids.push_back(own_graph.id(p));
   mine.X = run.X_a;

@@ -115,6 +115,15 @@ double RobotDriver::Advance(double now) {
     next_publish_ = now + std::max(o_.comm_period, o_.init_publish_period);
   }
   const bool ready = Communicate(now);
+  if (o_.own_stop && o_.stop_when_team_ready && ready && agent_.team_ready()) {
+    if (!team_ready_since_) team_ready_since_ = now;
+    if (now - *team_ready_since_ >= o_.linger) {
+      Finish(TerminationReason::kConverged, now);
+      result_.team_ready = true;
+      return kNever;
+    }
+    return std::min(now + o_.finished_poll, NextDue(/*with_tick=*/false));  // no updates meanwhile
+  }
 
   const bool limit = o_.max_updates > 0 && agent_.updates() >= o_.max_updates;
   if (!ready && !limit && !agent_.done()) {

@@ -69,8 +69,8 @@ std::optional<TeamRefine> ParseTeamRefine(const std::string& name) {
 
 bool SolveOptions::RefineInRounds() const {
   if (refine == TeamRefine::kNone || robots < 2) return false;
+  if (refine == TeamRefine::kRtr) return executor != ExecutorKind::kLcm;
   if (executor != ExecutorKind::kThreads && executor != ExecutorKind::kSim) return false;
-  if (refine == TeamRefine::kRtr) return true;
   if (executor == ExecutorKind::kSim) return false;  // sim refines only when asked: its loop is the paper's
   // auto: only where the rounds change nothing the user asked to study: no simulated network
   // (latency, loss, a straggler) and no clock or publication period of the asynchronous loop.
@@ -129,8 +129,8 @@ bool SolveOptions::IsValid(std::string* error) const {
   }
   if (refine_coarse_levels < 0 || refine_coarse_levels > 16)
     return Fail(error, "--refine-coarse must be in 0..16, got " + std::to_string(refine_coarse_levels));
-  if (refine == TeamRefine::kRtr && executor != ExecutorKind::kThreads && executor != ExecutorKind::kSim)
-    return Fail(error, "--refine rtr runs in rounds with team sums: threads and sim only for now (leave it at auto)");
+  if (refine == TeamRefine::kRtr && executor == ExecutorKind::kLcm)
+    return Fail(error, "--refine rtr runs in rounds with team sums: threads, sim and mpi only for now (leave it at auto)");
   if (max_rank != 0 && max_rank < rank)
     return Fail(error, "--max-rank must be >= --rank (" + std::to_string(rank) + "), got " + std::to_string(max_rank));
   if (!(verify_eta_relative > 0.0) || !std::isfinite(verify_eta_relative)) return Fail(error, "--eta-rel must be > 0");

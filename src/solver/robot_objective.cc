@@ -187,6 +187,8 @@ double RobotObjective::TeamMax(double value) {
   return impl_->link.Max(value);
 }
 
+double RobotObjective::last_gradient_norm() const { return 2.0 * impl_->M.norm(); }
+
 std::uint64_t RobotObjective::exchanges() const { return impl_->exchanges; }
 std::uint64_t RobotObjective::reductions() const { return impl_->reductions; }
 

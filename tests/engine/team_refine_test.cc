@@ -1,7 +1,7 @@
 // The team refinement in rounds (--refine rtr on threads, engine/team_refine.h): it ends the run
 // converged at the team's global gradnorm and at the certified optimum, counts its traffic, keeps
 // the trace and honours Ctrl-C and the time limit; `auto` stays out of runs that study the
-// asynchronous loop; sim refines when asked, in virtual time per round; mpi and lcm refuse `rtr`.
+// asynchronous loop; sim and mpi refine when asked (sim in virtual time per round); lcm refuses `rtr`.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -88,13 +88,21 @@ TEST(TeamRefine, AutoRefinesOnlyRunsThatDoNotStudyTheAsynchronousLoop) {
     c.executor = e;
     EXPECT_FALSE(c.RefineInRounds()) << "auto never refines off threads (sim's loop is the paper's)";
   }
-  for (ExecutorKind e : {ExecutorKind::kMpi, ExecutorKind::kLcm}) {
+  {
     SolveOptions c = o;
-    c.executor = e;
+    c.executor = ExecutorKind::kLcm;
     c.refine = TeamRefine::kRtr;
     std::string error;
     EXPECT_FALSE(c.IsValid(&error));
     EXPECT_NE(error.find("--refine rtr"), std::string::npos) << error;
+  }
+  {
+    SolveOptions c = o;
+    c.executor = ExecutorKind::kMpi;
+    c.refine = TeamRefine::kRtr;
+    std::string error;
+    EXPECT_TRUE(c.IsValid(&error)) << error;
+    EXPECT_TRUE(c.RefineInRounds()) << "mpi refines when asked (tests/mpi/mpi_refine_test.cc)";
   }
   SolveOptions sim = o;
   sim.executor = ExecutorKind::kSim;

@@ -56,3 +56,6 @@ set_tests_properties(mpi_cross_host_test PROPERTIES LABELS mpi TIMEOUT 300 SKIP_
 asapp_add_test(mpi_verify_test SOURCES mpi_verify_test.cc LABELS mpi TIMEOUT 300 ENVIRONMENT "${ASAPP_MPI_TEST_ENV}")
 target_link_libraries(mpi_verify_test PRIVATE asapp_mpi_test_util nlohmann_json::nlohmann_json)
 set_tests_properties(mpi_verify_test PROPERTIES PROCESSORS 2)
+asapp_add_test(mpi_refine_test SOURCES mpi_refine_test.cc LABELS mpi TIMEOUT 300 ENVIRONMENT "${ASAPP_MPI_TEST_ENV}")
+target_link_libraries(mpi_refine_test PRIVATE asapp_mpi_test_util nlohmann_json::nlohmann_json)
+set_tests_properties(mpi_refine_test PROPERTIES PROCESSORS 2)

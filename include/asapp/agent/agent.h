@@ -171,6 +171,9 @@ class Agent : public MessageHandler {
   bool aligned() const { return phase_ == AgentPhase::kOptimising; }
   /// Aligned and every neighbour separator received: Update may run.
   bool ready() const;
+  /// ready(), and the newest status of every other robot of the team says it is ready too: the
+  /// team's initialisation is over (nobody needs an initialisation value any more).
+  bool team_ready() const;
   /// One Read-Compute-Update step at time `now`; `global_updates`: team count (0 if unknown).
   LocalStepResult Update(double now, std::uint64_t global_updates);
   /// The team converged (own test or a peer's announcement).

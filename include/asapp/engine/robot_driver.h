@@ -62,6 +62,10 @@ struct AgentLoopOptions {
   int idle_after_same_values = 1;
   double idle_sleep = 100e-6;  ///< Seconds (see idle_after_same_values; also the initialising poll).
   double finished_poll = 1e-3;  ///< Seconds between passes of a robot that is done or at max_updates.
+  /// Process mode: end once the whole team is ready (Agent::team_ready) and has been for `linger`
+  /// seconds, so that every peer hears this robot's ready status before it goes (the meeting
+  /// point of a refinement in rounds after the in-loop initialisation; AgentLoopResult::team_ready).
+  bool stop_when_team_ready = false;
 };
 /// Robot `robot`'s options (its --straggle factor included).
 AgentLoopOptions LoopOptionsFrom(const SolveOptions& options, int robot, bool own_stop);
@@ -81,6 +85,7 @@ struct AgentLoopResult {
   std::optional<double> ready_time;         ///< First ready() (end of initialisation).
   std::optional<double> first_update_time;  ///< First Update.
   double end_time = 0.0;
+  bool team_ready = false;  ///< Ended by stop_when_team_ready (termination is then meaningless).
 };
 
 /// See file comment. The agent must be Initialize()d; agent and transport outlive the driver.
@@ -116,6 +121,7 @@ class RobotDriver {
   bool waited_ = false;  // the idle rule already waited once before the next update
   double start_ = 0.0, next_publish_ = 0.0, next_status_ = 0.0, next_tick_ = 0.0;
   std::optional<double> done_since_;
+  std::optional<double> team_ready_since_;  // stop_when_team_ready: first pass it held
 };
 
 }  // namespace asapp

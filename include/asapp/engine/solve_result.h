@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -69,6 +70,8 @@ struct RefineReport {
   double seconds = 0.0;          ///< Wall-clock time it took.
   double lifted_cost = 0.0;      ///< At its end.
   double gradnorm = 0.0;         ///< Global gradnorm at its end.
+  /// Process executors: this robot's own block of the gradient at its end (its local gradnorm).
+  double robot_gradnorm = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// What the robots' asynchronous GNC-TLS did (--robust gnc-tls; `method` "none" otherwise).

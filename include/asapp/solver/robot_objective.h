@@ -53,6 +53,8 @@ class RobotObjective : public RiemannianObjective {
   double Inner(const Matrix& A, const Matrix& B) override;
   double Norm(const Matrix& A) override;
 
+  /// ||this robot's block of the gradient|| at the last Linearize (its local gradnorm there).
+  double last_gradient_norm() const;
   /// The team maximum of `value` (one reduction): for agreed stops.
   double TeamMax(double value);
   /// Exchanges and team sums (and maxima) made so far.

@@ -1,0 +1,46 @@
+/// \file
+/// --refine rtr in a process executor (one robot per MPI rank): once the whole team is initialised
+/// (each robot's first loop ends at AgentLoopOptions::stop_when_team_ready), every robot runs the
+/// Riemannian trust-region method on its own block in lockstep with the others over the
+/// executor's CertificateLink (solver/robot_objective.h: separator exchanges and identical team
+/// sums), the same iteration as the in-process refinement (engine/team_refine.h); then its loop
+/// goes on from the refined block. Stops that only one robot could see (its clock at the time
+/// limit, Ctrl-C) are agreed by a team maximum after every step, so no robot leaves the others
+/// waiting. docs/DESIGN.md "Team refinement". Internal to the engine.
+#ifndef ASAPP_ENGINE_PROCESS_REFINE_H_
+#define ASAPP_ENGINE_PROCESS_REFINE_H_
+
+#include <functional>
+
+#include "asapp/agent/agent.h"
+#include "asapp/engine/agent_loop.h"
+#include "asapp/engine/solve_options.h"
+#include "asapp/engine/solve_result.h"
+#include "engine/process_team.h"
+
+namespace asapp {
+
+/// See file comment. Every robot of the team calls it at once, after a first loop `loop`;
+/// `seconds_left` gives the time this robot has left of --time-limit. Returns the report (the same
+/// on every robot); the agent holds the refined block afterwards. A team that cannot refine (a
+/// robot not initialised, a failed factorization, a link error) leaves every agent as it was and
+/// says why in the report's termination.
+RefineReport RefineProcessRobot(TeamCollectives& team, Agent& agent, const SolveOptions& options,
+                                const AgentLoopResult& loop, const std::function<double()>& seconds_left);
+
+/// Whether the rounds ended the run: they converged and no GNC stage is due (no loop after them).
+bool RoundsEndedTheRun(const RefineReport& report, const SolveOptions& options);
+
+/// What RunProcessRobot does with --refine rtr after the first loop (which ended at the team's
+/// meeting, AgentLoopOptions::stop_when_team_ready): RefineProcessRobot, then the loop again on a
+/// reopened transport from the refined blocks with what is left of the time limit (`elapsed`:
+/// seconds since the first loop began), unless the rounds converged and no GNC stage is due.
+/// Every robot takes the same branch (each is decided by team sums). *loop becomes the run's loop
+/// result (its times spanning both loops). False with *error when the transport could not reopen.
+bool RefineThenLoop(TeamCollectives& team, Agent& agent, const SolveOptions& options,
+                    const std::function<double()>& elapsed, const AgentLoopHooks& hooks, Transport& wire,
+                    AgentLoopResult* loop, RefineReport* report, std::string* error);
+
+}  // namespace asapp
+
+#endif  // ASAPP_ENGINE_PROCESS_REFINE_H_

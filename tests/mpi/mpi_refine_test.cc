@@ -1,0 +1,101 @@
+// `mpiexec -n N asapp solve ... --transport mpi --refine rtr` end to end: the team meets after its
+// in-loop initialisation, refines in lockstep rounds over the ranks' link (engine/process_refine.h)
+// and ends converged at the certified optimum at the team's global gradnorm; a robust run goes on
+// to its GNC stages and rejects the planted outliers; a time limit inside the rounds stops every
+// rank (no rank left waiting). Every run has a deadline.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "asapp/graph/g2o_io.h"
+#include "asapp/solver/certifying_solver.h"
+#include "mpi_test_util.h"
+#include "testing/robust_test_util.h"
+#include "testing/test_util.h"
+
+namespace asapp {
+namespace {
+
+constexpr double kGradTol = 1e-4;
+constexpr double kGapBound = 1e-6;  // relative optimality gap against the certified f*
+constexpr double kDeadlineS = 150.0;
+
+nlohmann::json Summary(const std::string& out) {
+  return nlohmann::json::parse(testing::ReadText(out + "/summary.json"));
+}
+
+class MpiRefine : public ::testing::TestWithParam<int> {};
+
+TEST_P(MpiRefine, ConvergesInRoundsToTheCertifiedOptimum) {
+  ASAPP_MPI_OR_SKIP();
+  const int robots = GetParam();
+  const std::string tmp = testing::TempDir();
+  const std::string graph = testing::DataPath(robots == 5 ? "sim5/graph.g2o" : "sim3_small/graph.g2o");
+  const CertifySummary certified = SolveCertified(ReadG2o(graph), CertifyOptions{});
+  ASSERT_TRUE(certified.certified);
+  const std::string out = tmp + "/refine";
+  const testing::CommandResult r = testing::RunMpi(
+      robots, {"solve", graph, "--transport", "mpi", "--robots", std::to_string(robots), "--refine", "rtr", "--grad-tol",
+               std::to_string(kGradTol), "--time-limit", "60", "--out", out, "--quiet", "--f-star",
+               std::to_string(certified.f_star)},
+      kDeadlineS);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json s = Summary(out);
+  EXPECT_EQ(s["termination"], "converged") << s.dump(1);
+  EXPECT_EQ(s["refine"]["method"], "rtr");
+  EXPECT_EQ(s["refine"]["termination"], "gradient_tolerance");
+  EXPECT_GT(s["refine"]["tcg_iterations"].get<double>(), 0);
+  EXPECT_GE(s["refine"]["exchanges"].get<double>(), s["refine"]["tcg_iterations"].get<double>());
+  EXPECT_LE(s["gradnorm"].get<double>(), kGradTol) << "converged means the team's global gradnorm";
+  EXPECT_LT(s["optimality_gap"].get<double>(), kGapBound * certified.f_star);
+  ASSERT_EQ(s["robots"].size(), static_cast<std::size_t>(robots));
+  for (const auto& robot : s["robots"]) {
+    ASSERT_TRUE(robot["local_gradnorm"].is_number()) << robot.dump();
+    EXPECT_LE(robot["local_gradnorm"].get<double>(), kGradTol) << "its block of the rounds' last gradient";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Ranks, MpiRefine, ::testing::Values(3, 5));
+
+TEST(MpiRefine, ARobustRunRefinesThePlainProblemThenRejectsThePlantedOutliers) {
+  ASAPP_MPI_OR_SKIP();
+  const std::string dir = testing::TempDir();
+  std::set<std::size_t> planted;
+  const std::string graph = testing::WritePlantedSurvey(dir, &planted);
+  const testing::CommandResult r = testing::RunMpi(
+      3, {"solve", graph, "--transport", "mpi", "--robots", "3", "--refine", "rtr", "--robust", "gnc-tls", "--grad-tol",
+          "1e-4", "--time-limit", "60", "--out", dir + "/out", "--quiet"},
+      kDeadlineS);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json s = Summary(dir + "/out");
+  EXPECT_EQ(s["termination"], "converged") << s.dump(1);
+  EXPECT_EQ(s["refine"]["method"], "rtr");
+  EXPECT_GT(s["refine"]["tcg_iterations"].get<double>(), 0);
+  EXPECT_GT(s["gnc_stages"].get<double>(), 0);
+  EXPECT_EQ(s["gnc_shared_weight_mismatches"], 0);
+  std::size_t rows = 0;
+  const std::set<std::size_t> rejected = testing::RejectedInCsv(dir + "/out/outliers.csv", &rows);
+  for (std::size_t e : planted) EXPECT_EQ(rejected.count(e), 1u) << "planted edge " << e << " kept";
+  EXPECT_LE(rejected.size(), planted.size() + 2) << "inliers rejected with the outliers";
+}
+
+TEST(MpiRefine, ATimeLimitInsideTheRoundsStopsEveryRank) {
+  ASAPP_MPI_OR_SKIP();
+  const std::string tmp = testing::TempDir();
+  const std::string graph = testing::DataPath("sim5/graph.g2o");
+  // A gradient tolerance the rounds cannot reach in the time left after the initialisation.
+  const testing::CommandResult r =
+      testing::RunMpi(5, {"solve", graph, "--transport", "mpi", "--robots", "5", "--refine", "rtr", "--grad-tol", "1e-300",
+                          "--time-limit", "3", "--out", tmp + "/out", "--quiet"},
+                      kDeadlineS);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json s = Summary(tmp + "/out");
+  EXPECT_EQ(s["termination"], "time_limit") << s.dump(1);
+  EXPECT_EQ(s["refine"]["method"], "rtr");
+  EXPECT_TRUE(std::isfinite(s["cost"].get<double>()));
+}
+
+}  // namespace
+}  // namespace asapp
