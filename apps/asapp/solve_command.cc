@@ -248,11 +248,11 @@ void RegisterSolveCommand(CLI::App& app, const GlobalOptions& /*global*/, Comman
   cmd->add_option("--refine", o->refine,
                   "After the start, the team takes Riemannian trust-region steps in synchronous rounds (each robot "
                   "sends its neighbours separator values and adds to team sums; private poses stay put) until the "
-                  "global gradnorm reaches --grad-tol, then the asynchronous loop takes over if needed: rtr (threads; sim "
-                  "when asked, each round costing one update period plus --latency of virtual time; mpi when asked, "
-                  "every rank in lockstep once the team is initialised), "
-                  "none (straight to the asynchronous ASAPP loop), auto (rtr on threads unless --latency, --drop-rate, "
-                  "--straggle, --comm-period > 0 or --rate > 0 is given; none elsewhere)")
+                  "global gradnorm reaches --grad-tol, then the asynchronous loop takes over if needed: rtr (threads; mpi, "
+                  "every rank in lockstep once the team is initialised; sim when asked, each round costing one update "
+                  "period plus --latency of virtual time), none (straight to the asynchronous ASAPP loop), auto (rtr "
+                  "on threads and mpi unless --latency, --drop-rate, --straggle, --comm-period > 0 or --rate > 0 is "
+                  "given; none in sim and lcm)")
       ->capture_default_str();
   cmd->add_option("--refine-coarse", o->solve.refine_coarse_levels,
                   "Levels of the refinement's coarse preconditioner: besides its own factor, each robot corrects "

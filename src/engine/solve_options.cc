@@ -70,8 +70,8 @@ std::optional<TeamRefine> ParseTeamRefine(const std::string& name) {
 bool SolveOptions::RefineInRounds() const {
   if (refine == TeamRefine::kNone || robots < 2) return false;
   if (refine == TeamRefine::kRtr) return executor != ExecutorKind::kLcm;
-  if (executor != ExecutorKind::kThreads && executor != ExecutorKind::kSim) return false;
-  if (executor == ExecutorKind::kSim) return false;  // sim refines only when asked: its loop is the paper's
+  // auto: threads and mpi (sim refines only when asked: its loop is the paper's; lcm cannot yet).
+  if (executor != ExecutorKind::kThreads && executor != ExecutorKind::kMpi) return false;
   // auto: only where the rounds change nothing the user asked to study: no simulated network
   // (latency, loss, a straggler) and no clock or publication period of the asynchronous loop.
   return latency == 0.0 && drop_rate == 0.0 && straggle_robot < 0 && comm_period == 0.0 && Rate() == 0.0;

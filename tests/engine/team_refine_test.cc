@@ -83,10 +83,17 @@ TEST(TeamRefine, AutoRefinesOnlyRunsThatDoNotStudyTheAsynchronousLoop) {
     change(c);
     EXPECT_FALSE(c.RefineInRounds()) << c;
   }
-  for (ExecutorKind e : {ExecutorKind::kSim, ExecutorKind::kMpi, ExecutorKind::kLcm}) {
+  for (ExecutorKind e : {ExecutorKind::kSim, ExecutorKind::kLcm}) {
     SolveOptions c = o;
     c.executor = e;
-    EXPECT_FALSE(c.RefineInRounds()) << "auto never refines off threads (sim's loop is the paper's)";
+    EXPECT_FALSE(c.RefineInRounds()) << "auto never refines in sim (the paper's loop) nor on lcm";
+  }
+  {
+    SolveOptions c = o;
+    c.executor = ExecutorKind::kMpi;
+    EXPECT_TRUE(c.RefineInRounds()) << "auto refines on mpi as on threads";
+    c.latency = 0.01;
+    EXPECT_FALSE(c.RefineInRounds());
   }
   {
     SolveOptions c = o;

@@ -1,5 +1,6 @@
-// `mpiexec -n N asapp solve ... --transport mpi` end to end: convergence to the sim executor's
-// optimum (and the certified f*) on 2, 3 and 5 ranks oversubscribed on 2 cores, summary.json
+// `mpiexec -n N asapp solve ... --transport mpi` end to end: convergence of the asynchronous loop
+// (--refine none) to the sim executor's optimum (and the certified f*) on 2, 3 and 5 ranks
+// oversubscribed on 2 cores, summary.json
 // with the in-process keys, per-robot graph files, the straggler ratio, --comm-period/--latency,
 // ranks != robots, a missing file on one rank, Ctrl-C, and --robust gnc-tls rejecting planted
 // outliers on 3 ranks. Every run has a deadline.
@@ -96,8 +97,9 @@ void ExpectConverged(const nlohmann::json& s, const Reference& ref, int robots) 
   EXPECT_NEAR(s["lifted_cost"].get<double>(), ref.sim.lifted_cost, kCostAgreement * ref.sim.lifted_cost);
   EXPECT_LT(s["optimality_gap"].get<double>(), kGapBound * ref.f_star);
   ASSERT_EQ(s["robots"].size(), static_cast<std::size_t>(robots));
+  const double rounds = s["refine"]["tcg_iterations"].get<double>();  // 0 without the rounds
   for (const auto& r : s["robots"]) {
-    EXPECT_GT(r["updates"].get<double>(), 0);
+    EXPECT_GT(r["updates"].get<double>() + rounds, 0) << "asynchronous updates or rounds";
     EXPECT_GT(r["messages_received"].get<double>(), 0);
   }
 }
@@ -112,7 +114,9 @@ TEST_P(MpiSolveConverges, ToTheSimOptimum) {
   const Reference ref = ReferenceFor(graph, robots);
   const std::string out = tmp + "/mpi" + std::to_string(robots);
   std::vector<std::string> args = SolveArgs(graph, robots, out);
-  args.insert(args.end(), {"--f-star", std::to_string(ref.f_star)});
+  // The asynchronous loop itself (the paper's algorithm) against sim: no rounds (--refine auto
+  // would refine on mpi; tests/mpi/mpi_refine_test.cc has those).
+  args.insert(args.end(), {"--f-star", std::to_string(ref.f_star), "--refine", "none"});
   const auto start = std::chrono::steady_clock::now();
   const testing::CommandResult r = testing::RunMpi(robots, args, kDeadlineS);
   ::testing::Test::RecordProperty(

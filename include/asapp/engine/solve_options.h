@@ -76,7 +76,8 @@ struct SolveOptions {
   /// motion and smooth bends along its poses; TeamObjective::UseCoarseLevel); 0: block Jacobi
   /// alone.
   int refine_coarse_levels = 4;
-  /// The refinement in force: rtr when auto on threads with two robots or more, else as given.
+  /// The refinement in force: rtr when auto on threads or mpi with two robots or more (and no
+  /// simulated network or clock), else as given; never on lcm.
   bool RefineInRounds() const;
   std::optional<double> step;     ///< --step X; nullopt = step_rule
   StepRule step_rule = StepRule::kAuto;  ///< --step auto|theorem1 when no number is given
