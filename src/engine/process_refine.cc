@@ -51,22 +51,26 @@ RefineReport RefineProcessRobot(TeamCollectives& team, Agent& agent, const Solve
     RtrOptions rtr;
     rtr.max_iterations = kMaxSteps;
     rtr.max_inner_iterations = kMaxRoundsPerStep;
-    rtr.gradient_tolerance = options.grad_tol;
+    rtr.gradient_tolerance = options.RefineGradTol();
     rtr.relative_decrement_tolerance = 0.0;  // the gradient norm is the user's target
-    bool stopped_by_clock = false;
+    double stopped = 0.0;  // the team's verdict: 1 time limit, 2 interrupted (the larger wins)
     rtr.callback = [&](const RtrIterationSummary& it) {
-      // The team's verdict: any robot at its time limit or interrupted stops everyone.
-      const bool mine = seconds_left() <= 0.0 || team.Interrupted();
-      const bool stop = objective.TeamMax(mine ? 1.0 : 0.0) > 0.0;
-      stopped_by_clock = stop;
+      const double mine = team.Interrupted() ? 2.0 : seconds_left() <= 0.0 ? 1.0 : 0.0;
+      stopped = objective.TeamMax(mine);
+      const bool stop = stopped > 0.0;
       if (robot == 0 && options.progress_period > 0.0)
         Log(LogLevel::kPerIteration, "refining in rounds: step " + std::to_string(it.iteration) + ", cost " +
                                      std::to_string(it.cost) + ", gradnorm " + std::to_string(it.gradient_norm));
       return !stop;
     };
     const RtrSummary summary = MinimizeTrustRegion(objective, rtr, &X_a);
-    agent.SetState(X_a);
-    report.termination = stopped_by_clock ? "time_limit" : RtrTerminationName(summary.termination);
+    // The refined block, an empty neighbour cache (the next loop's first update waits for every
+    // neighbour's refined separators, not the values cached before the rounds) and a fresh
+    // termination test: Relift at the same rank.
+    agent.Relift(X_a);
+    report.termination = stopped >= 2.0   ? "interrupted"
+                         : stopped > 0.0 ? "time_limit"
+                                         : RtrTerminationName(summary.termination);
     report.iterations = summary.iterations;
     report.tcg_iterations = summary.inner_iterations;
     report.exchanges = objective.exchanges();
@@ -101,8 +105,11 @@ bool RefineThenLoop(TeamCollectives& team, Agent& agent, const SolveOptions& opt
     if (initialised.team_ready) loop->termination = TerminationReason::kTimeLimit;
     return true;
   }
-  if (RoundsEndedTheRun(*report, options)) {
-    loop->termination = TerminationReason::kConverged;
+  if (RoundsEndedTheRun(*report, options) || how == "interrupted" || how == "time_limit") {
+    // Converged, or stopped by the team's agreed verdict: no loop after the rounds.
+    loop->termination = how == "interrupted"  ? TerminationReason::kInterrupted
+                        : how == "time_limit" ? TerminationReason::kTimeLimit
+                                              : TerminationReason::kConverged;
     loop->end_time = wire.Now();
   } else {
     Transport* reopened = team.BeginLoop(agent, error);

@@ -77,6 +77,8 @@ bool SolveOptions::RefineInRounds() const {
   return latency == 0.0 && drop_rate == 0.0 && straggle_robot < 0 && comm_period == 0.0 && Rate() == 0.0;
 }
 
+double SolveOptions::RefineGradTol() const { return robust.enabled ? 0.1 * LocalGradTol() : grad_tol; }
+
 double SolveOptions::LocalGradTol() const { return grad_tol / std::sqrt(static_cast<double>(std::max(1, robots))); }
 
 double DefaultRate(ExecutorKind executor) {

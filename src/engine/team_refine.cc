@@ -76,7 +76,7 @@ std::optional<TerminationReason> RefineInRounds(Team& team, const SolveOptions& 
   RtrOptions rtr;
   rtr.max_iterations = kMaxSteps;
   rtr.max_inner_iterations = kMaxRoundsPerStep;
-  rtr.gradient_tolerance = options.grad_tol;
+  rtr.gradient_tolerance = options.RefineGradTol();
   // The user's target is the gradient norm: no scale-free stop before it (at a tight --grad-tol the
   // decrement test can fire first, and the asynchronous loop then could not finish the job).
   rtr.relative_decrement_tolerance = 0.0;

@@ -155,7 +155,7 @@ TEST(MpiSolve, SummaryHasTheInProcessKeys) {
       {"solve", graph, "--robots", "3", "--time-limit", "1", "--out", dir + "/threads", "--quiet"});
   ASSERT_EQ(threads.exit_code, 0) << threads.err;
   const testing::CommandResult mpi =
-      testing::RunMpi(3, {"solve", graph, "--transport", "mpi", "--robots", "3", "--time-limit", "1", "--out",
+      testing::RunMpi(3, {"solve", graph, "--transport", "mpi", "--robots", "3", "--time-limit", "5", "--out",
                           dir + "/mpi", "--quiet"},
                       kDeadlineS);
   ASSERT_EQ(mpi.exit_code, 0) << mpi.err;
@@ -264,7 +264,9 @@ void ExpectInterruptedSolution(const std::string& out, const testing::CommandRes
   EXPECT_EQ(s["termination"], "interrupted");
   const PoseGraph graph = ReadG2o(testing::DataPath("sim3_small/graph.g2o"));
   EXPECT_EQ(ReadG2oEstimate(out + "/solution.g2o", graph).size(), graph.num_poses());
-  for (const auto& robot : s["robots"]) EXPECT_GT(robot["updates"].get<double>(), 0);
+  // Work was done before the stop: asynchronous updates, or rounds of the refinement.
+  const double rounds = s["refine"]["tcg_iterations"].get<double>();
+  for (const auto& robot : s["robots"]) EXPECT_GT(robot["updates"].get<double>() + rounds, 0);
 }
 
 std::vector<std::string> LongRun(const std::string& out) {

@@ -79,6 +79,10 @@ struct SolveOptions {
   /// The refinement in force: rtr when auto on threads or mpi with two robots or more (and no
   /// simulated network or clock), else as given; never on lcm.
   bool RefineInRounds() const;
+  /// The rounds' gradient tolerance: --grad-tol, or, in robust runs (whose loop goes on to its
+  /// GNC stages from the refined point), a tenth of every robot's local tolerance, so the loop's
+  /// plain stage and termination test pass at once instead of grinding first-order steps.
+  double RefineGradTol() const;
   std::optional<double> step;     ///< --step X; nullopt = step_rule
   StepRule step_rule = StepRule::kAuto;  ///< --step auto|theorem1 when no number is given
   bool precondition = true;       ///< false with --no-precond
