@@ -14,6 +14,7 @@ target_sources(asapp PRIVATE
   riemannian_trust_region.cc
   robot_certificate.cc
   robot_objective.cc
+  robot_share.cc
   sparse_cholesky.cc
   lobpcg.cc
   team_certificate.cc

@@ -93,6 +93,12 @@ Matrix CoarseBasis(const Matrix& X_a, int d, int levels) {
   return scale.asDiagonal() * eig.eigenvectors().rightCols(kept).transpose() * U;
 }
 
+int RefineCoarseLevels(int levels, int robots, Index rank) {
+  constexpr Index kMaxDimension = 512;
+  const Index per_level = std::max<Index>(1, static_cast<Index>(robots) * (rank + 1));
+  return static_cast<int>(std::max<Index>(1, std::min<Index>(levels, kMaxDimension / per_level)));
+}
+
 Matrix FlooredInverse(const Matrix& S0, double floor) {
   Eigen::SelfAdjointEigenSolver<Matrix> eig(0.5 * (S0 + S0.transpose()));
   const Vector inverse = eig.eigenvalues().cwiseAbs().cwiseMax(floor).cwiseInverse();

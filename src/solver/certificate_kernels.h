@@ -47,6 +47,18 @@ bool FactorCertificateBlock(const SparseMatrix& Q_aa, const Matrix& lambda, int 
 /// pose order (smooth bending of a robot's trajectory, not only its rigid motion).
 Matrix CoarseBasis(const Matrix& X_a, int d, int levels = 1);
 
+/// The refinement's coarse level (TeamObjective::UseCoarseLevel, RobotObjective): |eigenvalues|
+/// of U Q U^T below this fraction of max_i Q_ii are raised to it (the team's own gauge directions,
+/// all robots' X rows together and the common translation, are null vectors at a critical point).
+/// Measured on kitti_00 and manhattan (5 robots): 1e-5 and 1e-6 alike, 1e-9 and below 2x more
+/// tCG iterations, 1e-3 and above no gain over block Jacobi.
+constexpr double kRefineCoarseFloor = 1e-6;
+/// The levels a team of `robots` at rank `rank` uses of the `levels` asked for: S_0 is dense and
+/// every robot factors it (O(dim^3) per Linearize; 3,072 vectors at 128 robots and 4 levels took
+/// seconds), so the coarse dimension stays near 512 (16 robots at rank 5 keep 4 levels, 64 get
+/// one; at least one).
+int RefineCoarseLevels(int levels, int robots, Index rank);
+
 /// (S_0)^+ with |eigenvalues| floored at `floor` (symmetric, SPD).
 Matrix FlooredInverse(const Matrix& S0, double floor);
 

@@ -10,51 +10,22 @@
 #include "certificate_kernels.h"
 #include "certificate_run.h"
 #include "lifted_kernels.h"
+#include "robot_share.h"
 
 namespace asapp {
 
-struct RobotCertificate::Impl {
-  Impl(const LocalProblem& p, const RobotView& v, int n, CertificateLink& l)
-      : problem(p), view(v), num_robots(n), d(p.dim()), cols((p.dim() + 1) * p.num_own_poses()), link(l) {}
-  const LocalProblem& problem;
-  const RobotView& view;
-  int num_robots, d;
-  Index cols;
-  CertificateLink& link;
-  std::vector<internal::EdgeTerm> incident, owned;
-  SparseMatrix Q_sa;
+struct RobotCertificate::Impl : internal::RobotShare {
+  using RobotShare::RobotShare;
   Matrix lambda, M, out, V_hat;
   SparseCholesky factor;
   Matrix coarse;          // its coarse rows (own columns)
   Index coarse_offset = 0;
   Matrix coarse_inverse;  // every robot's copy; empty: no coarse level
-  std::uint64_t exchanges = 0, reductions = 0;
-
-  void Exchange(const Matrix& V, Matrix* V_hat_out) {
-    ++exchanges;
-    link.Exchange(V, V_hat_out);
-  }
-  void Sum(Matrix* m) {
-    ++reductions;
-    link.Sum(m);
-  }
-  /// [X_a | Xhat_s] with fresh separators.
-  Matrix WithNeighbours(const Matrix& X_a) {
-    Matrix hat;
-    Exchange(X_a, &hat);
-    Matrix Z(X_a.rows(), cols + hat.cols());
-    Z << X_a, hat;
-    return Z;
-  }
 };
 
 RobotCertificate::RobotCertificate(const LocalProblem& problem, const RobotView& view, int num_robots,
                                    CertificateLink& link)
-    : impl_(std::make_unique<Impl>(problem, view, num_robots, link)) {
-  internal::RobotEdgeTerms(problem, view, &impl_->incident, &impl_->owned, nullptr);
-  impl_->Q_sa = problem.Q_as().transpose();
-  impl_->Q_sa.makeCompressed();
-}
+    : impl_(std::make_unique<Impl>(problem, view, num_robots, link)) {}
 
 RobotCertificate::~RobotCertificate() = default;
 
@@ -79,34 +50,16 @@ bool RobotCertificate::FactorBlock(double shift) {
 
 int RobotCertificate::dim() const { return impl_->d; }
 
-double RobotCertificate::TeamMax(double value) {
-  ++impl_->reductions;
-  return impl_->link.Max(value);
-}
+double RobotCertificate::TeamMax(double value) { return impl_->Max(value); }
 
 Index RobotCertificate::BuildCoarse(const Matrix& X_a, double floor) {
   Impl& m = *impl_;
   m.coarse = internal::CoarseBasis(X_a, m.d);
-  // Every robot's count, then the offsets (the same on every robot).
-  Matrix counts = Matrix::Zero(1, m.num_robots);
-  counts(0, m.view.robot) = static_cast<double>(m.coarse.rows());
-  m.Sum(&counts);
-  Index total = 0;
-  for (int b = 0; b < m.num_robots; ++b) {
-    if (b == m.view.robot) m.coarse_offset = total;
-    total += static_cast<Index>(std::lround(counts(0, b)));
-  }
   m.coarse_inverse.resize(0, 0);
-  if (total == 0) return 0;
-  // S_0 = U S U^T: this robot's rows of U are its coarse vectors, zero elsewhere.
-  Matrix U = Matrix::Zero(total, m.cols), U_hat, US;
-  U.middleRows(m.coarse_offset, m.coarse.rows()) = m.coarse;
-  m.Exchange(U, &U_hat);
-  internal::CertificateRows(U, U_hat, m.problem.Q_aa(), m.Q_sa, m.lambda, m.d, &US);
-  Matrix S0 = U * US.transpose();
-  m.Sum(&S0);
+  const Matrix S0 = m.CoarseGram(m.coarse, &m.lambda, &m.coarse_offset);  // U S U^T
+  if (S0.size() == 0) return 0;
   m.coarse_inverse = internal::FlooredInverse(S0, floor);
-  return total;
+  return S0.rows();
 }
 
 void RobotCertificate::DropCoarse() { impl_->coarse_inverse.resize(0, 0); }

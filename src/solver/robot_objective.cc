@@ -11,27 +11,11 @@
 #include "asapp/solver/sparse_cholesky.h"
 #include "certificate_kernels.h"
 #include "lifted_kernels.h"
+#include "robot_share.h"
 
 namespace asapp {
-namespace {
-
-// As TeamObjective's coarse level (team_objective_coarse.cc): the floor of U Q U^T relative to
-// max_i Q_ii, and the coarse dimension the levels may add up to.
-constexpr double kCoarseFloor = 1e-6;
-constexpr Index kMaxCoarseDimension = 512;
-
-}  // namespace
-
-struct RobotObjective::Impl {
-  Impl(const LocalProblem& p, const RobotView& v, int n, CertificateLink& l)
-      : problem(p), view(v), num_robots(n), d(p.dim()), cols((p.dim() + 1) * p.num_own_poses()), link(l) {}
-  const LocalProblem& problem;
-  const RobotView& view;
-  int num_robots, d;
-  Index cols;
-  CertificateLink& link;
-  std::vector<internal::EdgeTerm> incident, owned;
-  SparseMatrix Q_sa;
+struct RobotObjective::Impl : internal::RobotShare {
+  using RobotShare::RobotShare;
   SparseCholesky factor;
   double scale = 1.0;       // this robot's max diag Q_aa
   double team_scale = 0.0;  // the team's (the first coarse build asks for it)
@@ -40,62 +24,18 @@ struct RobotObjective::Impl {
   Matrix coarse;          // its coarse rows (own columns)
   Index coarse_offset = 0;
   Matrix coarse_inverse;  // (U Q U^T + floor I)^{-1}, every robot's copy; empty: none
-  std::uint64_t exchanges = 0, reductions = 0;
-
-  void Exchange(const Matrix& V, Matrix* hat) {
-    ++exchanges;
-    link.Exchange(V, hat);
-  }
-  double SumScalar(double x) {
-    Matrix m(1, 1);
-    m(0, 0) = x;
-    ++reductions;
-    link.Sum(&m);
-    return m(0, 0);
-  }
-  Matrix WithNeighbours(const Matrix& X) {
-    Matrix hat;
-    Exchange(X, &hat);
-    Matrix Z(X.rows(), cols + hat.cols());
-    Z << X, hat;
-    return Z;
-  }
   void BuildCoarse();
 };
 
 void RobotObjective::Impl::BuildCoarse() {
   coarse_inverse.resize(0, 0);
-  const Index per_level = static_cast<Index>(num_robots) * (X_a.rows() + 1);
-  const int levels =
-      static_cast<int>(std::max<Index>(1, std::min<Index>(coarse_levels, kMaxCoarseDimension / std::max<Index>(1, per_level))));
-  coarse = internal::CoarseBasis(X_a, d, levels);
-  // Every robot's count (the offsets are the same on every robot).
-  Matrix counts = Matrix::Zero(1, num_robots);
-  counts(0, view.robot) = static_cast<double>(coarse.rows());
-  ++reductions;
-  link.Sum(&counts);
-  Index total = 0;
-  for (int b = 0; b < num_robots; ++b) {
-    if (b == view.robot) coarse_offset = total;
-    total += static_cast<Index>(std::lround(counts(0, b)));
-  }
-  if (total == 0) return;
-  // U Q U^T: this robot's rows of U are its coarse vectors; its columns of U Q need its
-  // neighbours' coarse vectors at its neighbour poses (one exchange); the blocks add up.
-  Matrix U = Matrix::Zero(total, cols), U_hat, UQ;
-  U.middleRows(coarse_offset, coarse.rows()) = coarse;
-  Exchange(U, &U_hat);
-  const Matrix no_lambda = Matrix::Zero(lambda.rows(), lambda.cols());
-  internal::CertificateRows(U, U_hat, problem.Q_aa(), Q_sa, no_lambda, d, &UQ);
-  Matrix E = UQ * U.transpose();  // its column block; the team sum is U Q U^T
-  ++reductions;
-  link.Sum(&E);
+  coarse = internal::CoarseBasis(X_a, d, internal::RefineCoarseLevels(coarse_levels, num_robots, X_a.rows()));
+  Matrix E = CoarseGram(coarse, nullptr, &coarse_offset);  // U Q U^T
+  if (E.size() == 0) return;
+  const Index total = E.rows();
   E = (0.5 * (E + E.transpose())).eval();
-  if (!(team_scale > 0.0)) {  // max_i Q_ii over the team, once
-    ++reductions;
-    team_scale = link.Max(scale);
-  }
-  const double floor = kCoarseFloor * team_scale;
+  if (!(team_scale > 0.0)) team_scale = Max(scale);  // max_i Q_ii over the team, once
+  const double floor = internal::kRefineCoarseFloor * team_scale;
   E.diagonal().array() += floor;
   Eigen::LLT<Matrix> llt(E);
   coarse_inverse = llt.info() == Eigen::Success ? Matrix(llt.solve(Matrix::Identity(total, total)))
@@ -104,11 +44,7 @@ void RobotObjective::Impl::BuildCoarse() {
 
 RobotObjective::RobotObjective(const LocalProblem& problem, const RobotView& view, int num_robots,
                                CertificateLink& link)
-    : impl_(std::make_unique<Impl>(problem, view, num_robots, link)) {
-  internal::RobotEdgeTerms(problem, view, &impl_->incident, &impl_->owned, nullptr);
-  impl_->Q_sa = problem.Q_as().transpose();
-  impl_->Q_sa.makeCompressed();
-}
+    : impl_(std::make_unique<Impl>(problem, view, num_robots, link)) {}
 
 RobotObjective::~RobotObjective() = default;
 
@@ -163,8 +99,7 @@ void RobotObjective::Precondition(const Matrix& V, Matrix* PV) {
   if (m.coarse_inverse.size() > 0) {
     Matrix coefficients = Matrix::Zero(V.rows(), m.coarse_inverse.rows());
     coefficients.middleCols(m.coarse_offset, m.coarse.rows()).noalias() = V * m.coarse.transpose();
-    ++m.reductions;
-    m.link.Sum(&coefficients);
+    m.Sum(&coefficients);
     const Matrix weighted = coefficients * m.coarse_inverse;
     m.out.noalias() += weighted.middleCols(m.coarse_offset, m.coarse.rows()) * m.coarse;
   }
@@ -182,10 +117,7 @@ double RobotObjective::Inner(const Matrix& A, const Matrix& B) {
 
 double RobotObjective::Norm(const Matrix& A) { return std::sqrt(std::max(Inner(A, A), 0.0)); }
 
-double RobotObjective::TeamMax(double value) {
-  ++impl_->reductions;
-  return impl_->link.Max(value);
-}
+double RobotObjective::TeamMax(double value) { return impl_->Max(value); }
 
 double RobotObjective::last_gradient_norm() const { return 2.0 * impl_->M.norm(); }
 

@@ -12,20 +12,6 @@
 #include "team_objective_block.h"
 
 namespace asapp {
-namespace {
-
-// |eigenvalues| of the refinement's S_0 below this fraction of max_i Q_ii are raised to it: the
-// team's own gauge directions (all robots' X rows together, the common translation) are null
-// vectors of S at a critical point. Measured on kitti_00 and manhattan (5 robots): 1e-5 and 1e-6
-// alike, 1e-9 and below 2x more tCG iterations, 1e-3 and above no gain over block Jacobi.
-constexpr double kRefineCoarseFloor = 1e-6;
-// Largest coarse dimension the levels may add up to (at least one level always): 16 robots at
-// rank 5 keep 4 levels (384 vectors); 64 robots get one. Its Cholesky factor is O(dim^3) per
-// Linearize (dim 3,072 at 128 robots and 4 levels: seconds), the correction O(dim^2) per tCG step.
-constexpr Index kMaxRefineCoarseDimension = 512;
-
-}  // namespace
-
 void TeamObjective::UseCoarseLevel(int levels) {
   refine_coarse_levels_ = std::max(0, levels);
   if (!using_coarse_level()) refine_coarse_inverse_.resize(0, 0);
@@ -120,20 +106,16 @@ void TeamObjective::CertificatePrecondition(const Matrix& V, Matrix* TV) {
 
 void TeamObjective::BuildRefineCoarseSpace(const Matrix& X) {
   refine_coarse_inverse_.resize(0, 0);
-  // S_0 is dense and every robot factors it: fewer levels in large teams keep it small.
-  const Index per_level = static_cast<Index>(num_robots()) * (X.rows() + 1);
-  const int levels = static_cast<int>(
-      std::max<Index>(1, std::min<Index>(refine_coarse_levels_, kMaxRefineCoarseDimension / std::max<Index>(1, per_level))));
-  const Index total = BuildCoarseVectors(X, levels);
+  const Index total = BuildCoarseVectors(X, internal::RefineCoarseLevels(refine_coarse_levels_, num_robots(), X.rows()));
   if (total == 0) return;
   // U Q U^T is positive semidefinite (Q is); the floor makes it definite for a Cholesky factor.
   Matrix E = CoarseOperator(/*with_lambda=*/false);
-  E.diagonal().array() += kRefineCoarseFloor * CertificateScale();
+  E.diagonal().array() += internal::kRefineCoarseFloor * CertificateScale();
   Eigen::LLT<Matrix> llt(E);
   if (llt.info() == Eigen::Success) {
     refine_coarse_inverse_ = llt.solve(Matrix::Identity(total, total));
   } else {  // rounding made it indefinite: floor the eigenvalues instead
-    refine_coarse_inverse_ = internal::FlooredInverse(E, kRefineCoarseFloor * CertificateScale());
+    refine_coarse_inverse_ = internal::FlooredInverse(E, internal::kRefineCoarseFloor * CertificateScale());
   }
 }
 

@@ -1,0 +1,77 @@
+// What a robot in its own process shares with its team over a link (see robot_share.h).
+#include "robot_share.h"
+
+#include <cmath>
+
+#include "asapp/problem/sparse_product.h"
+#include "certificate_kernels.h"
+
+namespace asapp {
+namespace internal {
+
+RobotShare::RobotShare(const LocalProblem& p, const RobotView& v, int n, CertificateLink& l)
+    : problem(p), view(v), num_robots(n), d(p.dim()), cols((p.dim() + 1) * p.num_own_poses()), link(l) {
+  RobotEdgeTerms(p, v, &incident, &owned, nullptr);
+  Q_sa = p.Q_as().transpose();
+  Q_sa.makeCompressed();
+}
+
+void RobotShare::Exchange(const Matrix& V, Matrix* V_hat) {
+  ++exchanges;
+  link.Exchange(V, V_hat);
+}
+
+void RobotShare::Sum(Matrix* m) {
+  ++reductions;
+  link.Sum(m);
+}
+
+double RobotShare::SumScalar(double x) {
+  Matrix m(1, 1);
+  m(0, 0) = x;
+  Sum(&m);
+  return m(0, 0);
+}
+
+double RobotShare::Max(double value) {
+  ++reductions;
+  return link.Max(value);
+}
+
+Matrix RobotShare::WithNeighbours(const Matrix& X) {
+  Matrix hat;
+  Exchange(X, &hat);
+  Matrix Z(X.rows(), cols + hat.cols());
+  Z << X, hat;
+  return Z;
+}
+
+Matrix RobotShare::CoarseGram(const Matrix& coarse, const Matrix* lambda, Index* offset) {
+  // Every robot's count, then the offsets (the same on every robot).
+  Matrix counts = Matrix::Zero(1, num_robots);
+  counts(0, view.robot) = static_cast<double>(coarse.rows());
+  Sum(&counts);
+  Index total = 0;
+  for (int b = 0; b < num_robots; ++b) {
+    if (b == view.robot) *offset = total;
+    total += static_cast<Index>(std::lround(counts(0, b)));
+  }
+  if (total == 0) return Matrix();
+  // This robot's rows of U are its coarse vectors, zero elsewhere; its columns of U A need its
+  // neighbours' rows at its neighbour poses (one exchange); its column block is U A U_a^T.
+  Matrix U = Matrix::Zero(total, cols), U_hat, UA;
+  U.middleRows(*offset, coarse.rows()) = coarse;
+  Exchange(U, &U_hat);
+  if (lambda != nullptr) {
+    CertificateRows(U, U_hat, problem.Q_aa(), Q_sa, *lambda, d, &UA);
+  } else {
+    MultiplyRight(U, problem.Q_aa(), &UA);
+    if (U_hat.cols() > 0) UA.noalias() += U_hat * Q_sa;
+  }
+  Matrix G = U * UA.transpose();
+  Sum(&G);
+  return G;
+}
+
+}  // namespace internal
+}  // namespace asapp
