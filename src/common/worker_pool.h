@@ -1,6 +1,6 @@
 // Private to the library: a few persistent workers that run one loop over items at a time, for
 // work split into rounds too short to start threads for (the team refinement's robot loops,
-// docs/DESIGN.md "Team refinement"). Workers spin (yielding) between rounds while the pool lives,
+// docs/REFINEMENT.md). Workers spin (yielding) between rounds while the pool lives,
 // so keep a pool only for the length of a burst of rounds.
 #ifndef ASAPP_SRC_COMMON_WORKER_POOL_H_
 #define ASAPP_SRC_COMMON_WORKER_POOL_H_

@@ -6,7 +6,7 @@
 /// sums), the same iteration as the in-process refinement (engine/team_refine.h); then its loop
 /// goes on from the refined block. Stops that only one robot could see (its clock at the time
 /// limit, Ctrl-C) are agreed by a team maximum after every step, so no robot leaves the others
-/// waiting. docs/DESIGN.md "Team refinement". Internal to the engine.
+/// waiting. docs/REFINEMENT.md. Internal to the engine.
 #ifndef ASAPP_ENGINE_PROCESS_REFINE_H_
 #define ASAPP_ENGINE_PROCESS_REFINE_H_
 

@@ -91,7 +91,7 @@ std::optional<TerminationReason> RefineInRounds(Team& team, const SolveOptions& 
     tcg_so_far += it.inner_iterations;
     if (it.accepted) ScatterTeamVector(X, objective, team);
     // Two steps in a row whose tCG ran out of iterations: the data-matrix blocks precondition
-    // badly here; switch to the exact Hessian blocks (docs/DESIGN.md "Team refinement").
+    // badly here; switch to the exact Hessian blocks (docs/REFINEMENT.md).
     capped_in_a_row = it.inner_iterations >= rtr.max_inner_iterations ? capped_in_a_row + 1 : 0;
     if (capped_in_a_row >= kCappedStepsBeforeTangent && !objective.using_tangent_preconditioner()) {
       objective.UseTangentPreconditioner();

@@ -3,7 +3,7 @@
 /// team in synchronous rounds (solver/team_objective.h) from its start, before the asynchronous
 /// loop. Every robot keeps its own poses; per round it sends its neighbours separator values
 /// (of the iterate or of a tCG direction) and adds its share to team sums. The trace, progress,
-/// time limit and Ctrl-C work as in the loop. docs/DESIGN.md "Team refinement".
+/// time limit and Ctrl-C work as in the loop. docs/REFINEMENT.md.
 #ifndef ASAPP_ENGINE_TEAM_REFINE_H_
 #define ASAPP_ENGINE_TEAM_REFINE_H_
 

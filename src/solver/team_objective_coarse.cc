@@ -1,6 +1,6 @@
 // The coarse levels of the team's two preconditioners (see asapp/solver/team_objective.h): the
 // certificate's (on S = Q - Lambda, eigenvalues floored) and the refinement's (on Q + floor I).
-// docs/DESIGN.md "Team refinement" and "Distributed verification".
+// docs/REFINEMENT.md and "Distributed verification".
 #include <Eigen/Cholesky>
 
 #include <algorithm>

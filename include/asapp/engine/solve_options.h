@@ -54,7 +54,7 @@ std::string ChordalSolverName(ChordalSolver solver);
 std::optional<ChordalSolver> ParseChordalSolver(const std::string& name);
 
 /// Whether the team refines its start by trust-region steps in synchronous rounds before (and
-/// instead of, once converged) the asynchronous loop (docs/DESIGN.md "Team refinement").
+/// instead of, once converged) the asynchronous loop (docs/REFINEMENT.md).
 enum class TeamRefine {
   kAuto,  ///< rtr on threads, none elsewhere
   kRtr,   ///< Riemannian trust region over the team (solver/team_objective.h); threads only for now

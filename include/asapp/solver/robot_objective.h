@@ -13,7 +13,7 @@
 /// - Precondition is block Jacobi (its Q_aa + delta I factor) plus, with UseCoarseLevel, the same
 ///   coarse level of whole robots' motions as TeamObjective's, built at every Linearize (one
 ///   exchange of the coarse vectors and two sums) and applied with one sum per call.
-/// docs/DESIGN.md "Team refinement".
+/// docs/REFINEMENT.md.
 #ifndef ASAPP_SOLVER_ROBOT_OBJECTIVE_H_
 #define ASAPP_SOLVER_ROBOT_OBJECTIVE_H_
 

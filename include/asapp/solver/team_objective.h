@@ -18,7 +18,7 @@
 ///   its own CHOLMOD factor (the same as its local step's, local_gradient_step.h), or, after
 ///   UseTangentPreconditioner, the inverse of its exact Hessian block in tangent coordinates;
 ///   with UseCoarseLevel, plus a coarse correction over whole robots' motions (two-level).
-/// docs/DESIGN.md "Team refinement" has the measurements behind this choice.
+/// docs/REFINEMENT.md has the measurements behind this choice.
 #ifndef ASAPP_SOLVER_TEAM_OBJECTIVE_H_
 #define ASAPP_SOLVER_TEAM_OBJECTIVE_H_
 
@@ -80,7 +80,7 @@ class TeamObjective : public RiemannianObjective {
   /// 1e-6 max_i Q_ii I. Per Linearize one exchange of the coarse vectors and one reduction; per
   /// Precondition one reduction of coarse coefficients. In large teams fewer levels are used, so
   /// that the coarse dimension stays near 512 (at least one level). levels <= 0: block Jacobi alone.
-  /// docs/DESIGN.md "Team refinement" has the measurements.
+  /// docs/REFINEMENT.md has the measurements.
   void UseCoarseLevel(int levels);
   bool using_coarse_level() const { return refine_coarse_levels_ > 0; }
 
