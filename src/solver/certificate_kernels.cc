@@ -1,6 +1,7 @@
 // One robot's share of the certificate (see certificate_kernels.h).
 #include "certificate_kernels.h"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
@@ -91,6 +92,24 @@ Matrix CoarseBasis(const Matrix& X_a, int d, int levels) {
   const Index kept = lambda.size() - first;
   const Vector scale = lambda.tail(kept).cwiseSqrt().cwiseInverse();
   return scale.asDiagonal() * eig.eigenvectors().rightCols(kept).transpose() * U;
+}
+
+bool FactorShiftedBlock(const SparseMatrix& Q, double delta_relative, SparseCholesky* factor, double* scale,
+                        std::string* why) {
+  const double top = Q.rows() > 0 ? Q.diagonal().cwiseAbs().maxCoeff() : 0.0;
+  *scale = top > 0.0 ? top : 1.0;
+  SparseMatrix A = Q;
+  const double delta = delta_relative * *scale;
+  for (Index k = 0; k < A.rows(); ++k) A.coeffRef(k, k) += delta;
+  return factor->Factorize(A, why);
+}
+
+Matrix RefineCoarseInverse(const Matrix& UQU, double floor) {
+  Matrix E = 0.5 * (UQU + UQU.transpose());
+  E.diagonal().array() += floor;
+  Eigen::LLT<Matrix> llt(E);
+  if (llt.info() == Eigen::Success) return llt.solve(Matrix::Identity(E.rows(), E.cols()));
+  return FlooredInverse(E, floor);
 }
 
 int RefineCoarseLevels(int levels, int robots, Index rank) {

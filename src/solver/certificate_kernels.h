@@ -5,6 +5,7 @@
 #ifndef ASAPP_SRC_SOLVER_CERTIFICATE_KERNELS_H_
 #define ASAPP_SRC_SOLVER_CERTIFICATE_KERNELS_H_
 
+#include <string>
 #include <vector>
 
 #include "asapp/common/types.h"
@@ -41,6 +42,12 @@ void CertificateRows(const Matrix& V_a, const Matrix& V_hat, const SparseMatrix&
 bool FactorCertificateBlock(const SparseMatrix& Q_aa, const Matrix& lambda, int d, double shift,
                             SparseCholesky* factor);
 
+/// Factorizes Q_aa + delta I, delta = delta_relative * max diag Q_aa (the block-Jacobi factor of
+/// the refinement, as the local step's); *scale gets max diag Q_aa (1 when zero). False with
+/// CHOLMOD's reason in *why.
+bool FactorShiftedBlock(const SparseMatrix& Q_aa, double delta_relative, SparseCholesky* factor, double* scale,
+                        std::string* why);
+
 /// The robot's coarse vectors: orthonormal rows spanning X_a's rows and its translation indicator
 /// (directions below 1e-10 of the largest singular value dropped); with levels > 1 also those
 /// rows with pose k weighted by s_k^l, l < levels, s_k running from -1 to 1 along the robot's own
@@ -58,6 +65,10 @@ constexpr double kRefineCoarseFloor = 1e-6;
 /// seconds), so the coarse dimension stays near 512 (16 robots at rank 5 keep 4 levels, 64 get
 /// one; at least one).
 int RefineCoarseLevels(int levels, int robots, Index rank);
+
+/// The refinement's (U Q U^T + floor I)^{-1} (symmetrized first; Cholesky, or FlooredInverse when
+/// rounding made it indefinite).
+Matrix RefineCoarseInverse(const Matrix& UQU, double floor);
 
 /// (S_0)^+ with |eigenvalues| floored at `floor` (symmetric, SPD).
 Matrix FlooredInverse(const Matrix& S0, double floor);

@@ -72,12 +72,7 @@ void RobotCertificate::Apply(const Matrix& V, Matrix* AV) {
 void RobotCertificate::Precondition(const Matrix& V, Matrix* TV) {
   Impl& m = *impl_;
   m.factor.SolveRight(V, TV);
-  if (m.coarse_inverse.size() == 0) return;
-  Matrix coefficients = Matrix::Zero(V.rows(), m.coarse_inverse.rows());
-  coefficients.middleCols(m.coarse_offset, m.coarse.rows()).noalias() = V * m.coarse.transpose();
-  m.Sum(&coefficients);
-  const Matrix weighted = coefficients * m.coarse_inverse;
-  TV->noalias() += weighted.middleCols(m.coarse_offset, m.coarse.rows()) * m.coarse;
+  if (m.coarse_inverse.size() > 0) m.AddCoarseCorrection(V, m.coarse, m.coarse_offset, m.coarse_inverse, TV);
 }
 
 Matrix RobotCertificate::Gram(const Matrix& A, const Matrix& B) {

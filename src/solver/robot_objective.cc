@@ -1,8 +1,6 @@
 // One robot's part of the team's cost over a link (see asapp/solver/robot_objective.h).
 #include "asapp/solver/robot_objective.h"
 
-#include <Eigen/Cholesky>
-
 #include <algorithm>
 #include <cmath>
 
@@ -30,16 +28,10 @@ struct RobotObjective::Impl : internal::RobotShare {
 void RobotObjective::Impl::BuildCoarse() {
   coarse_inverse.resize(0, 0);
   coarse = internal::CoarseBasis(X_a, d, internal::RefineCoarseLevels(coarse_levels, num_robots, X_a.rows()));
-  Matrix E = CoarseGram(coarse, nullptr, &coarse_offset);  // U Q U^T
-  if (E.size() == 0) return;
-  const Index total = E.rows();
-  E = (0.5 * (E + E.transpose())).eval();
+  const Matrix UQU = CoarseGram(coarse, nullptr, &coarse_offset);
+  if (UQU.size() == 0) return;
   if (!(team_scale > 0.0)) team_scale = Max(scale);  // max_i Q_ii over the team, once
-  const double floor = internal::kRefineCoarseFloor * team_scale;
-  E.diagonal().array() += floor;
-  Eigen::LLT<Matrix> llt(E);
-  coarse_inverse = llt.info() == Eigen::Success ? Matrix(llt.solve(Matrix::Identity(total, total)))
-                                                : internal::FlooredInverse(E, floor);
+  coarse_inverse = internal::RefineCoarseInverse(UQU, internal::kRefineCoarseFloor * team_scale);
 }
 
 RobotObjective::RobotObjective(const LocalProblem& problem, const RobotView& view, int num_robots,
@@ -49,14 +41,9 @@ RobotObjective::RobotObjective(const LocalProblem& problem, const RobotView& vie
 RobotObjective::~RobotObjective() = default;
 
 bool RobotObjective::Setup(double delta_relative, std::string* message) {
-  const SparseMatrix& Q = impl_->problem.Q_aa();
-  const double scale = Q.rows() > 0 ? Q.diagonal().cwiseAbs().maxCoeff() : 0.0;
-  impl_->scale = scale > 0.0 ? scale : 1.0;
-  SparseMatrix A = Q;
-  const double delta = delta_relative * impl_->scale;
-  for (Index k = 0; k < A.rows(); ++k) A.coeffRef(k, k) += delta;
   std::string why;
-  if (impl_->factor.Factorize(A, &why)) return true;
+  if (internal::FactorShiftedBlock(impl_->problem.Q_aa(), delta_relative, &impl_->factor, &impl_->scale, &why))
+    return true;
   if (message) *message = "robot " + std::to_string(impl_->view.robot) + ": " + why;
   return false;
 }
@@ -96,13 +83,7 @@ void RobotObjective::HessianVectorProduct(const Matrix& V, Matrix* HV) {
 void RobotObjective::Precondition(const Matrix& V, Matrix* PV) {
   Impl& m = *impl_;
   m.factor.SolveRight(V, &m.out);
-  if (m.coarse_inverse.size() > 0) {
-    Matrix coefficients = Matrix::Zero(V.rows(), m.coarse_inverse.rows());
-    coefficients.middleCols(m.coarse_offset, m.coarse.rows()).noalias() = V * m.coarse.transpose();
-    m.Sum(&coefficients);
-    const Matrix weighted = coefficients * m.coarse_inverse;
-    m.out.noalias() += weighted.middleCols(m.coarse_offset, m.coarse.rows()) * m.coarse;
-  }
+  if (m.coarse_inverse.size() > 0) m.AddCoarseCorrection(V, m.coarse, m.coarse_offset, m.coarse_inverse, &m.out);
   internal::ProjectTangentInPlace(m.X_a, m.d, &m.out);
   *PV = 0.5 * m.out;
 }

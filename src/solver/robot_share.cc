@@ -73,5 +73,14 @@ Matrix RobotShare::CoarseGram(const Matrix& coarse, const Matrix* lambda, Index*
   return G;
 }
 
+void RobotShare::AddCoarseCorrection(const Matrix& V, const Matrix& coarse, Index offset, const Matrix& inverse,
+                                     Matrix* out) {
+  Matrix coefficients = Matrix::Zero(V.rows(), inverse.rows());
+  coefficients.middleCols(offset, coarse.rows()).noalias() = V * coarse.transpose();
+  Sum(&coefficients);
+  const Matrix weighted = coefficients * inverse;
+  out->noalias() += weighted.middleCols(offset, coarse.rows()) * coarse;
+}
+
 }  // namespace internal
 }  // namespace asapp

@@ -41,6 +41,9 @@ struct RobotShare {
   /// columns), A = Q - Lambda with `lambda`, Q without (null): one sum of the counts, one exchange
   /// of U's separator columns, one sum of the blocks. *offset: this robot's first coarse index.
   Matrix CoarseGram(const Matrix& coarse, const Matrix* lambda, Index* offset);
+  /// *out += this robot's columns of ((V U^T) inverse) U, the coarse level's correction (the
+  /// coefficients V U^T are one team sum).
+  void AddCoarseCorrection(const Matrix& V, const Matrix& coarse, Index offset, const Matrix& inverse, Matrix* out);
 };
 
 }  // namespace internal

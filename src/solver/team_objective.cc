@@ -98,15 +98,10 @@ void TeamObjective::UseWorkers(int threads) {
 bool TeamObjective::Setup(double delta_relative, std::string* message, int threads) {
   UseWorkers(threads);
   for (auto& blk : blocks_) {
-    const SparseMatrix& Q = blk->problem->Q_aa();
-    const double scale = Q.diagonal().cwiseAbs().maxCoeff();
-    SparseMatrix A = Q;
-    const double delta = delta_relative * (scale > 0.0 ? scale : 1.0);
-    blk->delta = delta;
-    for (Index k = 0; k < A.rows(); ++k) A.coeffRef(k, k) += delta;
+    double scale = 1.0;
     std::string why;
-    const bool factorized = blk->factor.Factorize(A, &why);
-    blk->tangent_delta = kTangentShift * (scale > 0.0 ? scale : 1.0);
+    const bool factorized = internal::FactorShiftedBlock(blk->problem->Q_aa(), delta_relative, &blk->factor, &scale, &why);
+    blk->tangent_delta = kTangentShift * scale;
     if (!factorized) {
       if (message) *message = "robot " + std::to_string(blk->robot) + ": " + why;
       return false;

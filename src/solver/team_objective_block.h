@@ -30,7 +30,6 @@ struct TeamObjective::Block {
   std::vector<std::uint64_t> separators_sent_to;  // separator poses each neighbour receives
   SparseMatrix Q_sa;
   SparseCholesky factor;
-  double delta = 0.0;  // its Q_aa + delta I (Setup)
   SparseCholesky certificate_factor;  // S_aa + sigma I, or Q_aa + sigma I (FactorCertificateBlocks)
   bool certificate_ok = false;        // the former
   Matrix gram;                        // its share of the last Gram

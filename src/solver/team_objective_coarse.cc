@@ -1,8 +1,6 @@
 // The coarse levels of the team's two preconditioners (see asapp/solver/team_objective.h): the
 // certificate's (on S = Q - Lambda, eigenvalues floored) and the refinement's (on Q + floor I).
 // docs/REFINEMENT.md and "Distributed verification".
-#include <Eigen/Cholesky>
-
 #include <algorithm>
 
 #include "asapp/common/check.h"
@@ -77,15 +75,14 @@ Index TeamObjective::BuildCertificateCoarseSpace(const Matrix& X, double floor_r
   return total;
 }
 
-void TeamObjective::CoarseCoefficients(const Matrix& V, Matrix* coefficients) {
-  Index total = 0;
-  for (const auto& blk : blocks_) total += blk->coarse.rows();
-  coefficients->setZero(V.rows(), total);
+Matrix TeamObjective::CoarseWeights(const Matrix& V, const Matrix& inverse) {
+  Matrix coefficients = Matrix::Zero(V.rows(), inverse.rows());
   ForEachRobot([&](Block& blk) {  // its own coefficients: disjoint columns, no race
-    coefficients->middleCols(blk.coarse_offset, blk.coarse.rows()).noalias() =
+    coefficients.middleCols(blk.coarse_offset, blk.coarse.rows()).noalias() =
         V.middleCols(blk.offset, blk.cols) * blk.coarse.transpose();
   });
   ++traffic_.reductions;  // every robot's coefficients to every robot
+  return coefficients * inverse;
 }
 
 void TeamObjective::CertificatePrecondition(const Matrix& V, Matrix* TV) {
@@ -95,9 +92,7 @@ void TeamObjective::CertificatePrecondition(const Matrix& V, Matrix* TV) {
     TV->middleCols(blk.offset, blk.cols) = blk.out;
   });
   if (coarse_inverse_.size() == 0) return;
-  Matrix coefficients;
-  CoarseCoefficients(V, &coefficients);
-  const Matrix weighted = coefficients * coarse_inverse_;
+  const Matrix weighted = CoarseWeights(V, coarse_inverse_);
   ForEachRobot([&](Block& blk) {
     TV->middleCols(blk.offset, blk.cols).noalias() +=
         weighted.middleCols(blk.coarse_offset, blk.coarse.rows()) * blk.coarse;
@@ -109,21 +104,13 @@ void TeamObjective::BuildRefineCoarseSpace(const Matrix& X) {
   const Index total = BuildCoarseVectors(X, internal::RefineCoarseLevels(refine_coarse_levels_, num_robots(), X.rows()));
   if (total == 0) return;
   // U Q U^T is positive semidefinite (Q is); the floor makes it definite for a Cholesky factor.
-  Matrix E = CoarseOperator(/*with_lambda=*/false);
-  E.diagonal().array() += internal::kRefineCoarseFloor * CertificateScale();
-  Eigen::LLT<Matrix> llt(E);
-  if (llt.info() == Eigen::Success) {
-    refine_coarse_inverse_ = llt.solve(Matrix::Identity(total, total));
-  } else {  // rounding made it indefinite: floor the eigenvalues instead
-    refine_coarse_inverse_ = internal::FlooredInverse(E, internal::kRefineCoarseFloor * CertificateScale());
-  }
+  refine_coarse_inverse_ =
+      internal::RefineCoarseInverse(CoarseOperator(/*with_lambda=*/false), internal::kRefineCoarseFloor * CertificateScale());
 }
 
 void TeamObjective::PreconditionTwoLevel(const Matrix& V, Matrix* PV) {
   PV->resize(V.rows(), V.cols());
-  Matrix weighted;
-  CoarseCoefficients(V, &weighted);
-  weighted = (weighted * refine_coarse_inverse_).eval();
+  const Matrix weighted = CoarseWeights(V, refine_coarse_inverse_);
   ForEachRobot([&](Block& blk) {
     blk.factor.SolveRight(V.middleCols(blk.offset, blk.cols), &blk.out);
     blk.out.noalias() += weighted.middleCols(blk.coarse_offset, blk.coarse.rows()) * blk.coarse;

@@ -151,8 +151,9 @@ class TeamObjective : public RiemannianObjective {
   void BuildRefineCoarseSpace(const Matrix& X);
   /// Precondition with the coarse level (additive, see UseCoarseLevel).
   void PreconditionTwoLevel(const Matrix& V, Matrix* PV);
-  /// coefficients = V U^T, each robot its own columns (a reduction).
-  void CoarseCoefficients(const Matrix& V, Matrix* coefficients);
+  /// (V U^T) inverse: the coarse correction's weights (each robot its own coefficients, one
+  /// reduction), every robot the same.
+  Matrix CoarseWeights(const Matrix& V, const Matrix& inverse);
   /// fn(block) for every robot, on the workers.
   void ForEachRobot(const std::function<void(Block&)>& fn);
 
