@@ -3,29 +3,30 @@
 
 #include <algorithm>
 #include <chrono>
+#include <optional>
 #include <stdexcept>
 
 #include "asapp/common/logging.h"
 #include "asapp/solver/riemannian_trust_region.h"
 #include "asapp/solver/robot_objective.h"
 #include "asapp/engine/robot_driver.h"
+#include "engine/team_refine.h"
+#include "engine/verification_steps.h"
 
 namespace asapp {
 namespace {
 
-// As the in-process refinement (team_refine.cc): tCG iterations per step and steps at most.
-constexpr int kMaxRoundsPerStep = 1000;
-constexpr int kMaxSteps = 1000;
+// The rounds' outcome: whether the team met (every robot initialised and factorized) and how the
+// rounds ended (as RefineInRounds': a stop or convergence, nullopt when the loop should go on).
+struct RoundsOutcome {
+  bool met = false;
+  std::optional<TerminationReason> end;
+};
 
-double SecondsSince(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
-
-}  // namespace
-
-RefineReport RefineProcessRobot(TeamCollectives& team, Agent& agent, const SolveOptions& options,
-                                const AgentLoopResult& loop, const std::function<double()>& seconds_left) {
-  RefineReport report;
+RoundsOutcome RunRounds(TeamCollectives& team, Agent& agent, const SolveOptions& options, const AgentLoopResult& loop,
+                        const std::function<double()>& seconds_left, RefineReport* out) {
+  RoundsOutcome outcome;
+  RefineReport& report = *out;
   report.method = "rtr";
   report.coarse_levels = options.refine_coarse_levels;
   const auto start = std::chrono::steady_clock::now();
@@ -33,7 +34,7 @@ RefineReport RefineProcessRobot(TeamCollectives& team, Agent& agent, const Solve
   std::unique_ptr<CertificateLink> link = team.OpenCertificateLink(agent);
   if (!link) {
     report.termination = "unsupported";
-    return report;
+    return outcome;
   }
   try {
     // Every robot initialised and factorized, or nobody refines (one team maximum).
@@ -43,16 +44,13 @@ RefineReport RefineProcessRobot(TeamCollectives& team, Agent& agent, const Solve
     if (link->Max(ok ? 0.0 : 1.0) > 0.0) {
       report.termination = loop.team_ready ? "factorization failed" : "not initialised";
       if (!why.empty()) Log(LogLevel::kSummary, "refine: robot " + std::to_string(robot) + ": " + why);
-      return report;
+      return outcome;
     }
+    outcome.met = true;
     objective.UseCoarseLevel(options.refine_coarse_levels);
     Matrix X_a;
     agent.CopyState(&X_a);
-    RtrOptions rtr;
-    rtr.max_iterations = kMaxSteps;
-    rtr.max_inner_iterations = kMaxRoundsPerStep;
-    rtr.gradient_tolerance = options.RefineGradTol();
-    rtr.relative_decrement_tolerance = 0.0;  // the gradient norm is the user's target
+    RtrOptions rtr = RefineRtrOptions(options);  // no wall-clock limit: only agreed stops
     double stopped = 0.0;  // the team's verdict: 1 time limit, 2 interrupted (the larger wins)
     rtr.callback = [&](const RtrIterationSummary& it) {
       const double mine = team.Interrupted() ? 2.0 : seconds_left() <= 0.0 ? 1.0 : 0.0;
@@ -71,6 +69,9 @@ RefineReport RefineProcessRobot(TeamCollectives& team, Agent& agent, const Solve
     report.termination = stopped >= 2.0   ? "interrupted"
                          : stopped > 0.0 ? "time_limit"
                                          : RtrTerminationName(summary.termination);
+    if (stopped >= 2.0) outcome.end = TerminationReason::kInterrupted;
+    else if (stopped > 0.0) outcome.end = TerminationReason::kTimeLimit;
+    else if (summary.termination == RtrTerminationReason::kGradientTolerance) outcome.end = TerminationReason::kConverged;
     report.iterations = summary.iterations;
     report.tcg_iterations = summary.inner_iterations;
     report.exchanges = objective.exchanges();
@@ -85,31 +86,27 @@ RefineReport RefineProcessRobot(TeamCollectives& team, Agent& agent, const Solve
   if (robot == 0)
     Log(LogLevel::kSummary, "refine: rtr in rounds, " + std::to_string(report.iterations) + " iterations, " +
                                 std::to_string(report.tcg_iterations) + " tCG, " + report.termination);
-  return report;
+  return outcome;
 }
 
-bool RoundsEndedTheRun(const RefineReport& report, const SolveOptions& options) {
-  return report.termination == "gradient_tolerance" && !options.robust.enabled;
-}
+}  // namespace
 
 bool RefineThenLoop(TeamCollectives& team, Agent& agent, const SolveOptions& options,
                     const std::function<double()>& elapsed, const AgentLoopHooks& hooks, Transport& wire,
                     AgentLoopResult* loop, RefineReport* report, std::string* error) {
   const auto left = [&] { return options.time_limit - elapsed(); };
-  *report = RefineProcessRobot(team, agent, options, *loop, left);
+  *report = RefineReport{};
+  const RoundsOutcome rounds = RunRounds(team, agent, options, *loop, left, report);
   const AgentLoopResult initialised = *loop;
-  const std::string& how = report->termination;
-  if (how == "not initialised" || how == "unsupported") {
+  if (!rounds.met) {
     // Somebody's first loop ran out of time before the team met: the run ends with it.
     loop->team_ready = false;
     if (initialised.team_ready) loop->termination = TerminationReason::kTimeLimit;
     return true;
   }
-  if (RoundsEndedTheRun(*report, options) || how == "interrupted" || how == "time_limit") {
+  if (RoundsEndTheRun(rounds.end, options)) {
     // Converged, or stopped by the team's agreed verdict: no loop after the rounds.
-    loop->termination = how == "interrupted"  ? TerminationReason::kInterrupted
-                        : how == "time_limit" ? TerminationReason::kTimeLimit
-                                              : TerminationReason::kConverged;
+    loop->termination = *rounds.end;
     loop->end_time = wire.Now();
   } else {
     Transport* reopened = team.BeginLoop(agent, error);

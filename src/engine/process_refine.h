@@ -20,23 +20,15 @@
 
 namespace asapp {
 
-/// See file comment. Every robot of the team calls it at once, after a first loop `loop`;
-/// `seconds_left` gives the time this robot has left of --time-limit. Returns the report (the same
-/// on every robot); the agent holds the refined block afterwards. A team that cannot refine (a
-/// robot not initialised, a failed factorization, a link error) leaves every agent as it was and
-/// says why in the report's termination.
-RefineReport RefineProcessRobot(TeamCollectives& team, Agent& agent, const SolveOptions& options,
-                                const AgentLoopResult& loop, const std::function<double()>& seconds_left);
-
-/// Whether the rounds ended the run: they converged and no GNC stage is due (no loop after them).
-bool RoundsEndedTheRun(const RefineReport& report, const SolveOptions& options);
-
 /// What RunProcessRobot does with --refine rtr after the first loop (which ended at the team's
-/// meeting, AgentLoopOptions::stop_when_team_ready): RefineProcessRobot, then the loop again on a
-/// reopened transport from the refined blocks with what is left of the time limit (`elapsed`:
-/// seconds since the first loop began), unless the rounds converged and no GNC stage is due.
-/// Every robot takes the same branch (each is decided by team sums). *loop becomes the run's loop
-/// result (its times spanning both loops). False with *error when the transport could not reopen.
+/// meeting, AgentLoopOptions::stop_when_team_ready; every robot of the team calls it at once):
+/// the rounds (see file comment; a team that cannot refine, i.e. a robot not initialised, a failed
+/// factorization or a link error, leaves every agent as it was and says why in the report's
+/// termination), then the loop again on a reopened transport from the refined blocks with what is
+/// left of the time limit (`elapsed`: seconds since the first loop began), unless the rounds end
+/// the run (RoundsEndTheRun). Every robot takes the same branch (each is decided by team sums).
+/// *loop becomes the run's loop result (its times spanning both loops); *report the rounds' (the
+/// same on every robot but robot_gradnorm). False with *error when the transport could not reopen.
 bool RefineThenLoop(TeamCollectives& team, Agent& agent, const SolveOptions& options,
                     const std::function<double()>& elapsed, const AgentLoopHooks& hooks, Transport& wire,
                     AgentLoopResult* loop, RefineReport* report, std::string* error);

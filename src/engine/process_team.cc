@@ -243,9 +243,10 @@ ProcessRobotRun RunProcessRobot(TeamCollectives& team, const RobotView& view, co
 
   RobotFinal mine;
   mine.report = OwnReport(team, agent, loop, seconds_factorize);
-  // Ended in the rounds (converged there, no loop after them): its local gradnorm is its block of
-  // the rounds' last gradient, not that of an update before the rounds (or infinity without one).
-  if (refine && RoundsEndedTheRun(result.refine, options)) mine.report.final_local_gradnorm = result.refine.robot_gradnorm;
+  // No update since the rounds (their Relift reset it): its local gradnorm is its block of the
+  // rounds' last gradient.
+  if (!std::isfinite(mine.report.final_local_gradnorm) && std::isfinite(result.refine.robot_gradnorm))
+    mine.report.final_local_gradnorm = result.refine.robot_gradnorm;
   mine.message = loop.message;
   for (std::size_t p : view.own_poses) mine.pose_ids.push_back(own_graph.id(p));
   mine.X = run.X_a;

@@ -115,7 +115,7 @@ void RunSimulated(Team& team, const SolveOptions& options, const ProgressCallbac
         team, options, [round](std::uint64_t exchanges) { return round * static_cast<double>(exchanges); }, progress,
         interrupt, result);
     t0 = round * static_cast<double>(result->refine.exchanges + 1);  // + the closing exchange
-    if (refined && !(options.robust.enabled && *refined == TerminationReason::kConverged)) {
+    if (RoundsEndTheRun(refined, options)) {
       result->termination = *refined;
       result->seconds_optimize = std::min(t0, options.time_limit);
       result->wall_seconds_optimize = wall.Seconds();

@@ -21,6 +21,21 @@ constexpr int kMaxSteps = 1000;
 
 }  // namespace
 
+RtrOptions RefineRtrOptions(const SolveOptions& options) {
+  RtrOptions rtr;
+  rtr.max_iterations = kMaxSteps;
+  rtr.max_inner_iterations = kMaxRoundsPerStep;
+  rtr.gradient_tolerance = options.RefineGradTol();
+  // The user's target is the gradient norm: no scale-free stop before it (at a tight --grad-tol the
+  // decrement test can fire first, and the asynchronous loop then could not finish the job).
+  rtr.relative_decrement_tolerance = 0.0;
+  return rtr;
+}
+
+bool RoundsEndTheRun(const std::optional<TerminationReason>& outcome, const SolveOptions& options) {
+  return outcome && !(options.robust.enabled && *outcome == TerminationReason::kConverged);
+}
+
 std::unique_ptr<TeamObjective> MakeTeamObjective(Team& team, std::string* message) {
   std::vector<const LocalProblem*> problems;
   std::vector<const RobotView*> views;
@@ -73,13 +88,7 @@ std::optional<TerminationReason> RefineInRounds(Team& team, const SolveOptions& 
   std::optional<TerminationReason> stop;
   int capped_in_a_row = 0;
   double next_trace = clock(), next_progress = next_trace;
-  RtrOptions rtr;
-  rtr.max_iterations = kMaxSteps;
-  rtr.max_inner_iterations = kMaxRoundsPerStep;
-  rtr.gradient_tolerance = options.RefineGradTol();
-  // The user's target is the gradient norm: no scale-free stop before it (at a tight --grad-tol the
-  // decrement test can fire first, and the asynchronous loop then could not finish the job).
-  rtr.relative_decrement_tolerance = 0.0;
+  RtrOptions rtr = RefineRtrOptions(options);
   if (!(options.time_limit - start > 0.0)) return TerminationReason::kTimeLimit;  // the start used it all
   // Wall-clock bound on threads; sim's time is virtual, checked between steps (the callback).
   if (options.executor != ExecutorKind::kSim) rtr.time_limit_s = options.time_limit - start;

@@ -14,6 +14,7 @@
 #include <string>
 
 #include "asapp/engine/executors.h"
+#include "asapp/solver/riemannian_trust_region.h"
 #include "engine/team.h"
 
 namespace asapp {
@@ -38,6 +39,15 @@ using RoundClock = std::function<double(std::uint64_t exchanges)>;
 std::optional<TerminationReason> RefineInRounds(Team& team, const SolveOptions& options, const RoundClock& clock,
                                                 const ProgressCallback& progress, const std::atomic<bool>* interrupt,
                                                 SolveResult* result);
+
+/// The rounds' trust-region options, the same in process and across processes: at most 1000
+/// tCG iterations per step (stops are looked at between steps), 1000 steps, the gradient norm
+/// RefineGradTol as the only target (no scale-free decrement stop before it).
+RtrOptions RefineRtrOptions(const SolveOptions& options);
+
+/// Whether the rounds' outcome ends the run: a stop (time limit, interrupt), or convergence with
+/// no GNC stage due (robust runs go on to theirs in the loop). nullopt: the loop goes on.
+bool RoundsEndTheRun(const std::optional<TerminationReason>& outcome, const SolveOptions& options);
 
 /// The sim executor's virtual duration of one exchange round: one update period (1 / rate: each
 /// robot computes its share, as in an update) plus --latency (the separators' flight).

@@ -35,7 +35,7 @@ void RunThreads(Team& team, const SolveOptions& options, const ProgressCallback&
         RefineInRounds(team, options, [&timer](std::uint64_t) { return timer.Seconds(); }, progress, interrupt, result);
     // A robust run goes on after a converged refinement: it solved the plain problem, the
     // robots' GNC stages (their own schedule, in the asynchronous loop) come next.
-    if (refined && !(options.robust.enabled && *refined == TerminationReason::kConverged)) {
+    if (RoundsEndTheRun(refined, options)) {
       result->termination = *refined;
       result->seconds_optimize = timer.Seconds();
       result->wall_seconds_optimize = result->seconds_optimize;
