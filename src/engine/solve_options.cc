@@ -68,7 +68,7 @@ std::optional<TeamRefine> ParseTeamRefine(const std::string& name) {
 }
 
 bool SolveOptions::RefineInRounds() const {
-  if (refine == TeamRefine::kNone || robots < 2) return false;
+  if (refine == TeamRefine::kNone) return false;
   if (refine == TeamRefine::kRtr) return executor != ExecutorKind::kLcm;
   // auto: threads and mpi (sim refines only when asked: its loop is the paper's; lcm cannot yet).
   if (executor != ExecutorKind::kThreads && executor != ExecutorKind::kMpi) return false;

@@ -1,7 +1,7 @@
 // The team refinement in rounds (--refine rtr on threads, engine/team_refine.h): it ends the run
 // converged at the team's global gradnorm and at the certified optimum, counts its traffic, keeps
 // the trace and honours Ctrl-C and the time limit; `auto` stays out of runs that study the
-// asynchronous loop; sim and mpi refine when asked (sim in virtual time per round); lcm refuses `rtr`.
+// asynchronous loop (a team of one refines too); sim and mpi refine when asked (sim in virtual time per round); lcm refuses `rtr`.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -50,6 +50,24 @@ TEST(TeamRefine, ConvergesAtTheGlobalGradnormToTheCertifiedOptimum) {
   EXPECT_LT(r.cost, r.initial_lifted_cost);
 }
 
+TEST(TeamRefine, ATeamOfOneRefinesItsWholeGraphByDefault) {
+  // One robot's block is the whole graph: the rounds are the centralized trust region (the
+  // asynchronous loop alone, first-order steps, hit 20 s limits on five of the benchmark graphs).
+  const PoseGraph graph = ReadG2o(testing::DataPath("tiny_3d.g2o"));
+  const CertifySummary certified = SolveCertified(graph, CertifyOptions{});
+  ASSERT_TRUE(certified.certified);
+  SolveOptions o = RefineOptions();
+  o.robots = 1;
+  o.refine = TeamRefine::kAuto;
+  const SolveResult r = SolveInProcess(graph, o, nullptr);
+  ASSERT_EQ(TerminationName(r.termination), "converged") << r.message;
+  EXPECT_EQ(r.refine.method, "rtr");
+  EXPECT_LE(r.gradnorm, kGradTol);
+  EXPECT_NEAR(r.lifted_cost, certified.f_star, kOptimumRelTolerance * certified.f_star);
+  ASSERT_EQ(r.robots.size(), 1u);
+  EXPECT_EQ(r.robots[0].messages_sent, 0u) << "nobody to send to";
+}
+
 TEST(TeamRefine, ACtrlCBeforeTheFirstRoundStillWritesTheStart) {
   const PoseGraph graph = ReadG2o(testing::DataPath("sim5/graph.g2o"));
   std::atomic<bool> interrupted{true};
@@ -77,11 +95,15 @@ TEST(TeamRefine, AutoRefinesOnlyRunsThatDoNotStudyTheAsynchronousLoop) {
   for (auto change : std::vector<void (*)(SolveOptions&)>{
            [](SolveOptions& s) { s.latency = 0.01; }, [](SolveOptions& s) { s.drop_rate = 0.1; },
            [](SolveOptions& s) { s.comm_period = 0.1; }, [](SolveOptions& s) { s.rate_hz = 100.0; },
-           [](SolveOptions& s) { s.straggle_robot = 1; }, [](SolveOptions& s) { s.robots = 1; },
-           [](SolveOptions& s) { s.refine = TeamRefine::kNone; }}) {
+           [](SolveOptions& s) { s.straggle_robot = 1; }, [](SolveOptions& s) { s.refine = TeamRefine::kNone; }}) {
     SolveOptions c = o;
     change(c);
     EXPECT_FALSE(c.RefineInRounds()) << c;
+  }
+  {
+    SolveOptions c = o;
+    c.robots = 1;
+    EXPECT_TRUE(c.RefineInRounds()) << "a team of one refines too (its block is the whole graph)";
   }
   for (ExecutorKind e : {ExecutorKind::kSim, ExecutorKind::kLcm}) {
     SolveOptions c = o;

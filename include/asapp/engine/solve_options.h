@@ -76,8 +76,9 @@ struct SolveOptions {
   /// motion and smooth bends along its poses; TeamObjective::UseCoarseLevel); 0: block Jacobi
   /// alone.
   int refine_coarse_levels = 4;
-  /// The refinement in force: rtr when auto on threads or mpi with two robots or more (and no
-  /// simulated network or clock), else as given; never on lcm.
+  /// The refinement in force: rtr when auto on threads or mpi (any team size: a team of one
+  /// runs the trust region on its whole graph; no simulated network or clock), else as given;
+  /// never on lcm.
   bool RefineInRounds() const;
   /// The rounds' gradient tolerance: --grad-tol, or, in robust runs (whose loop goes on to its
   /// GNC stages from the refined point), a tenth of every robot's local tolerance, so the loop's
