@@ -33,7 +33,7 @@ struct TcgResult {
 // Preconditioned Steihaug-Toint tCG for min <g, eta> + 1/2 <eta, H eta>, ||eta||_{P^{-1}} <= radius.
 // On entry w.z = P g and z_r = <z, g>; on exit w.eta holds the step and w.Heta = H eta.
 TcgResult TruncatedCg(RiemannianObjective& objective, const RtrOptions& o, const Matrix& g, double z_r, double radius,
-                      double cost, TcgWork& w, int* hessian_products) {
+                      double cost, Clock::time_point start, TcgWork& w, int* hessian_products) {
   TcgResult result;
   w.eta.setZero(g.rows(), g.cols());
   w.Heta.setZero(g.rows(), g.cols());
@@ -44,7 +44,13 @@ TcgResult TruncatedCg(RiemannianObjective& objective, const RtrOptions& o, const
   const double scale = std::sqrt(std::max(std::abs(cost), std::numeric_limits<double>::min()));
   const double target = norm_r0 * std::min(o.tcg_kappa, std::pow(norm_r0 / scale, o.tcg_theta));
   const double radius2 = radius * radius;
+  const bool timed = std::isfinite(o.time_limit_s);
   for (int j = 0; j < o.max_inner_iterations; ++j) {
+    // Every CG iterate lowers the model, so the step so far is a fair trial when time runs out.
+    if (j > 0 && timed && Seconds(start) >= o.time_limit_s) {
+      result.stop = TcgStopReason::kTimeLimit;
+      return result;
+    }
     objective.HessianVectorProduct(w.delta, &w.Hd);
     ++*hessian_products;
     result.iterations = j + 1;
@@ -95,7 +101,7 @@ double StepQuality(RiemannianObjective& objective, double f, double f_new, const
 double UpdatedRadius(double radius, double rho, TcgStopReason stop, double max_radius) {
   if (rho < 0.25) {
     radius *= 0.25;
-  } else if (rho > 0.75 && stop != TcgStopReason::kResidualTolerance && stop != TcgStopReason::kMaxIterations) {
+  } else if (rho > 0.75 && (stop == TcgStopReason::kNegativeCurvature || stop == TcgStopReason::kTrustRegionBoundary)) {
     radius = std::min(2.0 * radius, max_radius);
   }
   return radius;
@@ -238,7 +244,7 @@ RtrSummary MinimizeTrustRegion(RiemannianObjective& objective, const RtrOptions&
         radius = radius0;
         max_radius = o.max_radius_factor * radius0;
       }
-      const TcgResult tcg = TruncatedCg(objective, o, g, z_r, radius, f, w, &s.hessian_products);
+      const TcgResult tcg = TruncatedCg(objective, o, g, z_r, radius, f, start, w, &s.hessian_products);
       s.inner_iterations += tcg.iterations;
       s.iterations = iter;
       objective.Retract(w.eta, &X_new);

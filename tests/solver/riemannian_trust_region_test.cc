@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <random>
+#include <thread>
 
 #include "asapp/geometry/lifted.h"
 #include "asapp/solver/chordal_initialization.h"
@@ -61,6 +63,52 @@ TEST(MinimizeTrustRegion, GradientToleranceAndCallbackStop) {
   EXPECT_EQ(immediate.termination, RtrTerminationReason::kGradientTolerance);
   EXPECT_EQ(immediate.iterations, 0);
   EXPECT_EQ(immediate.final_cost, immediate.initial_cost);
+}
+
+// The lifted objective with a slow Hessian product and no preconditioner: tCG needs many
+// iterations, each taking `delay`.
+class SlowObjective : public RiemannianObjective {
+ public:
+  SlowObjective(LiftedObjective* inner, std::chrono::milliseconds delay) : inner_(inner), delay_(delay) {}
+  double Cost(const Matrix& X) override { return inner_->Cost(X); }
+  double Linearize(const Matrix& X, Matrix* gradient) override { return inner_->Linearize(X, gradient); }
+  void HessianVectorProduct(const Matrix& V, Matrix* HV) override {
+    std::this_thread::sleep_for(delay_);
+    inner_->HessianVectorProduct(V, HV);
+  }
+  void Retract(const Matrix& V, Matrix* X_new) override { inner_->Retract(V, X_new); }
+
+ private:
+  LiftedObjective* inner_;
+  std::chrono::milliseconds delay_;
+};
+
+TEST(MinimizeTrustRegion, TheTimeLimitEndsALongInnerSolve) {
+  const PoseGraph graph = testing::NoisySurvey2D(30, 6, 23);
+  LiftedObjectiveOptions options;
+  options.preconditioner = LiftedPreconditioner::kNone;
+  LiftedObjective lifted(2, graph.num_poses(), graph.measurements(), options);
+  ASSERT_TRUE(lifted.Setup());
+  SlowObjective objective(&lifted, std::chrono::milliseconds(5));
+  const Poses start = *ChordalInitialization(2, graph.num_poses(), graph.measurements());
+  Matrix X = PosesToMatrix(start);
+  RtrOptions rtr;
+  rtr.time_limit_s = 0.05;  // about 10 Hessian products
+  rtr.tcg_kappa = 1e-12;    // no early residual stop: unbounded, tCG would run to its cap of 1000
+  rtr.tcg_theta = 1.0;
+  std::vector<TcgStopReason> stops;
+  rtr.callback = [&](const RtrIterationSummary& it) {
+    stops.push_back(it.tcg_stop);
+    return true;
+  };
+  const RtrSummary s = MinimizeTrustRegion(objective, rtr, &X);
+  EXPECT_EQ(s.termination, RtrTerminationReason::kTimeLimit) << s.FullReport();
+  EXPECT_LT(s.seconds, 1.0) << "1000 products would take 5 s";
+  EXPECT_LT(s.inner_iterations, 100);
+  ASSERT_FALSE(stops.empty());
+  EXPECT_EQ(stops.back(), TcgStopReason::kTimeLimit);
+  EXPECT_LE(s.final_cost, s.initial_cost) << "the step tried at the limit is accepted only when it helps";
+  EXPECT_LE(LiftedStiefelError(X, 2), 1e-12);
 }
 
 TEST(RtrOptions, DefaultsAreValidAndBadFieldsAreNamed) {

@@ -84,6 +84,7 @@ enum class TcgStopReason {
   kNegativeCurvature,   ///< <delta, H delta> <= 0: moved to the boundary along delta.
   kTrustRegionBoundary, ///< The next iterate would leave the trust region: moved to the boundary.
   kMaxIterations,       ///< max_inner_iterations.
+  kTimeLimit,           ///< RtrOptions::time_limit_s ran out inside tCG: the step so far is tried.
 };
 
 /// What the progress callback sees after each outer iteration.
@@ -112,7 +113,11 @@ struct RtrOptions {
   double acceptance_ratio = 0.1;          ///< rho' of Absil et al.: accept the step when rho > this.
   double tcg_kappa = 0.1;                 ///< tCG linear forcing factor kappa (0, 1).
   double tcg_theta = 1.0;                 ///< tCG superlinear exponent theta (1: quadratic).
-  double time_limit_s = std::numeric_limits<double>::infinity();  ///< Wall-clock limit, seconds.
+  /// Wall-clock limit, seconds, looked at between outer iterations and at every tCG iteration
+  /// (one inner solve can take longer than the whole budget on a hard graph). Solvers that run in
+  /// lockstep across processes must leave it infinite and stop through the callback instead:
+  /// their clocks differ.
+  double time_limit_s = std::numeric_limits<double>::infinity();
   /// Called after every outer iteration; return false to stop (kUserStopped). May be empty.
   std::function<bool(const RtrIterationSummary&)> callback;
 
