@@ -242,7 +242,7 @@ void RegisterSolveCommand(CLI::App& app, const GlobalOptions& /*global*/, Comman
       ->capture_default_str();
   cmd->add_option("--chordal-solver", o->chordal_solver,
                   "How the team solves the chordal relaxation (--init chordal): krylov (conjugate gradients in "
-                  "rounds with team sums; sim and threads), jacobi (asynchronous block Jacobi steps; any "
+                  "rounds with team sums; sim, threads and mpi), jacobi (asynchronous block Jacobi steps; any "
                   "transport), auto (krylov where it runs, else jacobi)")
       ->capture_default_str();
   cmd->add_option("--refine", o->refine,

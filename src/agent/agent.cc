@@ -332,6 +332,16 @@ bool Agent::InitStep(double now) {
   return changed;
 }
 
+bool Agent::CanSkipAlignmentForKrylov() const {
+  return chordal_ && !chordal_start_ && (phase_ == AgentPhase::kAligning || phase_ == AgentPhase::kChordal);
+}
+
+bool Agent::SkipAlignmentForKrylov() {
+  if (!CanSkipAlignmentForKrylov()) return false;
+  phase_ = AgentPhase::kChordal;
+  return true;
+}
+
 bool Agent::TryAlign(double now) {
   if (phase_ != AgentPhase::kAligning) return true;
   // Candidates T_team_local from every shared edge whose neighbour pose has an aligned value,

@@ -14,6 +14,7 @@ target_sources(asapp PRIVATE
   verification_steps.cc
   threads_executor.cc
   process_team.cc
+  process_chordal.cc
   process_refine.cc
   process_verify.cc
   robot_report_codec.cc

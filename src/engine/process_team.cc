@@ -1,5 +1,6 @@
 // One robot's lifecycle in a process executor (see process_team.h).
 #include "process_team.h"
+#include "process_chordal.h"
 #include "process_refine.h"
 #include "process_verify.h"
 
@@ -206,6 +207,12 @@ ProcessRobotRun RunProcessRobot(TeamCollectives& team, const RobotView& view, co
     GaveUp(team, error, &result);
     return run;
   }
+  const Clock::time_point loop_start = Clock::now();  // the time limit covers the chordal rounds too
+  double seconds_chordal = 0.0;
+  if (ChordalInRounds(options, warm_start != nullptr) && !RunChordalOverLink(team, agent, &seconds_chordal, &error)) {
+    GaveUp(team, error, &result);
+    return run;
+  }
   Transport* wire = team.BeginLoop(agent, &error);
   if (wire == nullptr) {
     GaveUp(team, error, &result);
@@ -216,11 +223,12 @@ ProcessRobotRun RunProcessRobot(TeamCollectives& team, const RobotView& view, co
   AgentLoopHooks hooks;
   hooks.stop = &stop;
   hooks.each_iteration = [&](double now) { team.EachIteration(now, agent, &stop); };
-  const Clock::time_point loop_start = Clock::now();
   AgentLoopOptions first = LoopOptionsFrom(options, robot, /*own_stop=*/true);
+  first.time_limit = std::max(options.time_limit - seconds_chordal, 1e-3);
   const bool refine = options.RefineInRounds();
   first.stop_when_team_ready = refine;
   AgentLoopResult loop = RunAgentLoop(agent, *wire, first, hooks);
+  loop.start_time -= seconds_chordal;  // initialisation began with the rounds
   team.EndLoop(loop);
   if (refine && !RefineThenLoop(team, agent, options, [&] { return SecondsSince(loop_start); }, hooks, *wire, &loop,
                                  &result.refine, &error)) {

@@ -122,9 +122,9 @@ bool SolveOptions::IsValid(std::string* error) const {
   if (!NonNegativeFinite(grad_tol)) return Fail(error, "--grad-tol must be >= 0");
   if (momentum && !safeguard)
     return Fail(error, "--accel momentum needs the safeguard (its restart compares local costs): drop --no-safeguard");
-  if (chordal_solver == ChordalSolver::kKrylov && (executor == ExecutorKind::kMpi || executor == ExecutorKind::kLcm))
-    return Fail(error, "--chordal-solver krylov runs in rounds with team sums: sim or threads only (mpi and lcm use "
-                       "jacobi; leave it at auto)");
+  if (chordal_solver == ChordalSolver::kKrylov && executor == ExecutorKind::kLcm)
+    return Fail(error, "--chordal-solver krylov runs in rounds with team sums: sim, threads or mpi (lcm uses jacobi; "
+                       "leave it at auto)");
   if (robust.enabled) {
     std::string why;
     if (!robust.IsValid(&why)) return Fail(error, "--robust gnc-tls: " + why);

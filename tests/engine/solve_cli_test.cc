@@ -58,7 +58,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"UnknownChordalSolver", {"--chordal-solver", "lu"}, "tiny_2d.g2o", {"--chordal-solver", "lu"}},
         BadCase{"KrylovOverLcm", {"--transport", "lcm", "--robot", "0", "--robots", "2", "--lcm-url", "memq://",
                                   "--chordal-solver", "krylov"},
-                "tiny_2d.g2o", {"--chordal-solver krylov", "sim or threads"}},
+                "tiny_2d.g2o", {"--chordal-solver krylov", "lcm uses jacobi"}},
         BadCase{"MpiNotAvailable", {"--transport", "mpi"}, "tiny_2d.g2o", {"mpi"}},
         BadCase{"LcmWithoutRobot", {"--transport", "lcm", "--lcm-url", "memq://"}, "tiny_2d.g2o", {"--transport lcm", "--robot"}},
         BadCase{"LcmBadDropRate", {"--transport", "lcm", "--robot", "0", "--robots", "2", "--lcm-url", "memq://", "--drop-rate", "1.5"},

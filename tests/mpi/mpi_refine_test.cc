@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "asapp/engine/executors.h"
 #include "asapp/graph/g2o_io.h"
 #include "asapp/solver/certifying_solver.h"
 #include "mpi_test_util.h"
@@ -58,6 +59,45 @@ TEST_P(MpiRefine, ConvergesInRoundsToTheCertifiedOptimum) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Ranks, MpiRefine, ::testing::Values(3, 5));
+
+TEST(MpiRefine, TheChordalStartRunsInRoundsToTheInProcessKrylovStart) {
+  // Every rank solves the chordal relaxation by conjugate gradients over the link, from its own
+  // frame (no spanning tree); the threads executor's Krylov start comes from the tree: the same
+  // linear systems, solved to 1e-8, so the same start. --chordal-solver jacobi keeps the loop's
+  // asynchronous Jacobi steps.
+  ASAPP_MPI_OR_SKIP();
+  constexpr int kRobots = 5;
+  constexpr double kStartAgreement = 1e-6;  // relative, initial lifted cost
+  const std::string tmp = testing::TempDir();
+  const std::string graph = testing::DataPath("sim5/graph.g2o");
+  SolveOptions o;
+  o.executor = ExecutorKind::kThreads;
+  o.robots = kRobots;
+  o.refine = TeamRefine::kNone;
+  o.time_limit = 0.01;
+  o.progress_period = 0.0;
+  const SolveResult threads = SolveInProcess(ReadG2o(graph), o, nullptr);
+  ASSERT_TRUE(std::isfinite(threads.initial_lifted_cost)) << threads.message;
+  for (const std::string solver : {"auto", "jacobi"}) {
+    SCOPED_TRACE(solver);
+    const std::string out = tmp + "/chordal_" + solver;
+    const testing::CommandResult r = testing::RunMpi(
+        kRobots, {"solve", graph, "--transport", "mpi", "--robots", std::to_string(kRobots), "--chordal-solver", solver,
+                  "--refine", "none", "--time-limit", "0.5", "--out", out, "--quiet"},
+        kDeadlineS);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const nlohmann::json s = Summary(out);
+    ASSERT_TRUE(s["initial_lifted_cost"].is_number()) << s.dump(1);
+    const double start = s["initial_lifted_cost"].get<double>();
+    EXPECT_GT(s["init_messages"].get<double>(), 0);
+    if (solver == "auto") {
+      EXPECT_NEAR(start, threads.initial_lifted_cost, kStartAgreement * threads.initial_lifted_cost);
+    } else {
+      EXPECT_GT(start, threads.initial_lifted_cost * (1.0 + kStartAgreement))
+          << "the Jacobi steps stop at their own tolerance, short of the CG solution";
+    }
+  }
+}
 
 TEST(MpiRefine, ARobustRunRefinesThePlainProblemThenRejectsThePlantedOutliers) {
   ASAPP_MPI_OR_SKIP();

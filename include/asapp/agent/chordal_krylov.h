@@ -4,7 +4,8 @@
 /// conjugate gradients in synchronous rounds. Per iteration every robot sends its neighbours the
 /// separator values of the search direction and contributes two local inner products to sums over
 /// the team; nothing else leaves a robot. The in-process executors run it with the robots side by
-/// side (the sums are plain additions); an executor with collectives could run the same calls.
+/// side (the sums are plain additions); the process executors run the same calls over a
+/// CertificateLink (SolveChordalOverLink), one robot per process.
 #ifndef ASAPP_AGENT_CHORDAL_KRYLOV_H_
 #define ASAPP_AGENT_CHORDAL_KRYLOV_H_
 
@@ -15,6 +16,8 @@
 #include "asapp/graph/partition.h"
 
 namespace asapp {
+
+class CertificateLink;
 
 /// When a stage stops.
 struct ChordalKrylovOptions {
@@ -37,6 +40,13 @@ struct ChordalKrylovStats {
 /// started from the team frame). Afterwards every part is finished.
 ChordalKrylovStats SolveChordalByKrylov(const std::vector<DistributedChordal*>& parts,
                                         const std::vector<const RobotView*>& views,
+                                        const ChordalKrylovOptions& options = {});
+
+/// The same solve for the one robot of this process: `part` (robot view.robot's, in stage 1 and
+/// not stepped by Jacobi), its neighbours reached through `link`. Every robot of the team must
+/// call it at once (the link's exchanges and sums pair up in order). Stats: this robot's
+/// messages and bytes (one entry each). Throws what the link throws when a peer is lost.
+ChordalKrylovStats SolveChordalOverLink(DistributedChordal& part, const RobotView& view, CertificateLink& link,
                                         const ChordalKrylovOptions& options = {});
 
 }  // namespace asapp
