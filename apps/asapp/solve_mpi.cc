@@ -1,5 +1,6 @@
 #include "solve_mpi.h"
 
+#include <string>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -152,10 +153,15 @@ int RunOnRank(const MpiSolveRequest& q, int rank) {
     result = SolveMpi(MPI_COMM_WORLD, input, s, mpi_options,
                       [&](const SolveProgress& p) {
                         char buf[200];
-                        std::snprintf(buf, sizeof(buf), "[asapp mpi] t=%7.2f s  updates=%9llu  lifted_cost=%.6g  gradnorm=%.3e  converged robots %d/%d",
-                                      p.time_s, static_cast<unsigned long long>(p.updates), p.lifted_cost, p.gradnorm,
-                                      p.robots_done, s.robots);
-                        Log(LogLevel::kSummary, buf);
+                        std::snprintf(buf, sizeof(buf), "[asapp mpi] t=%7.2f s  updates=%9llu  lifted_cost=%.6g  gradnorm=%.3e",
+                                      p.time_s, static_cast<unsigned long long>(p.updates), p.lifted_cost, p.gradnorm);
+                        std::string line = buf;
+                        if (p.refine_iteration > 0)
+                          line += "  refining in rounds: step " + std::to_string(p.refine_iteration) + ", " +
+                                  std::to_string(p.refine_tcg) + " tCG";
+                        else
+                          line += "  converged robots " + std::to_string(p.robots_done) + "/" + std::to_string(s.robots);
+                        Log(LogLevel::kSummary, line);
                       },
                       StopSignalScope::Flag());
   } catch (const MpiUsageError& e) {

@@ -228,6 +228,26 @@ void MpiTeam::EndLoop(const AgentLoopResult& loop) {
   sampler_.reset();
 }
 
+void MpiTeam::RoundSample(const SolveProgress& sample) {
+  if (rank_ != 0 || !transport_ || !(options_.trace_period > 0.0)) return;
+  const double now = transport_->Now();
+  if (now < next_round_sample_) return;
+  next_round_sample_ = now + options_.trace_period;
+  TraceSample s;
+  s.time_s = now;
+  s.updates = samples_.empty() ? 0 : samples_.back().updates;  // rounds are not asynchronous updates
+  s.lifted_cost = sample.lifted_cost;
+  s.gradnorm = sample.gradnorm;
+  samples_.push_back(s);
+  if (progress_ && options_.progress_period > 0.0 && now >= next_round_progress_) {
+    SolveProgress p = sample;
+    p.time_s = now;
+    p.updates = s.updates;
+    progress_(p);
+    next_round_progress_ = now + options_.progress_period;
+  }
+}
+
 std::unique_ptr<CertificateLink> MpiTeam::OpenCertificateLink(const Agent& agent) {
   return std::make_unique<MpiCertificateLink>(comm_, agent.view(), own_graph_);
 }

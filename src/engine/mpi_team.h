@@ -50,6 +50,7 @@ class MpiTeam : public TeamCollectives {
   bool Interrupted() const override { return interrupt_ != nullptr && interrupt_->load(); }
   /// --verify: point-to-point separator blocks and reduce/broadcast sums (mpi_certificate_link.h).
   std::unique_ptr<CertificateLink> OpenCertificateLink(const Agent& agent) override;
+  void RoundSample(const SolveProgress& sample) override;
 
   /// Rank 0: hand the newest complete snapshot to `checkpoint` every `period` seconds (before
   /// BeginLoop; see MpiExecutorOptions).
@@ -86,6 +87,7 @@ class MpiTeam : public TeamCollectives {
   std::unique_ptr<MpiTraceSampler> sampler_;
   std::vector<TraceSample> samples_;  // every loop's, on one clock
   int rank_r_ = 0;                    // relaxation rank of the current loop (the agent's)
+  double next_round_sample_ = 0.0, next_round_progress_ = 0.0;  // rank 0, transport clock
   std::optional<std::chrono::steady_clock::time_point> origin_;  // clock zero of the first loop
 };
 

@@ -52,14 +52,18 @@ RoundsOutcome RunRounds(TeamCollectives& team, Agent& agent, const SolveOptions&
     agent.CopyState(&X_a);
     RtrOptions rtr = RefineRtrOptions(options);  // no wall-clock limit: only agreed stops
     double stopped = 0.0;  // the team's verdict: 1 time limit, 2 interrupted (the larger wins)
+    int tcg_so_far = 0;
     rtr.callback = [&](const RtrIterationSummary& it) {
       const double mine = team.Interrupted() ? 2.0 : seconds_left() <= 0.0 ? 1.0 : 0.0;
       stopped = objective.TeamMax(mine);
-      const bool stop = stopped > 0.0;
-      if (robot == 0 && options.progress_period > 0.0)
-        Log(LogLevel::kPerIteration, "refining in rounds: step " + std::to_string(it.iteration) + ", cost " +
-                                     std::to_string(it.cost) + ", gradnorm " + std::to_string(it.gradient_norm));
-      return !stop;
+      tcg_so_far += it.inner_iterations;
+      SolveProgress sample;  // team numbers: the same on every robot
+      sample.lifted_cost = it.cost;
+      sample.gradnorm = it.gradient_norm;
+      sample.refine_iteration = it.iteration;
+      sample.refine_tcg = tcg_so_far;
+      team.RoundSample(sample);
+      return stopped <= 0.0;
     };
     const RtrSummary summary = MinimizeTrustRegion(objective, rtr, &X_a);
     // The refined block, an empty neighbour cache (the next loop's first update waits for every

@@ -79,6 +79,10 @@ class TeamCollectives {
   /// --verify (engine/process_verify.h), after EndLoop, every robot at once: the link the team's
   /// certificate runs on; null when this executor cannot verify yet.
   virtual std::unique_ptr<CertificateLink> OpenCertificateLink(const Agent& /*agent*/) { return nullptr; }
+  /// A team-wide sample taken in rounds (--refine on mpi: cost and gradnorm are team sums every
+  /// robot knows, no poses travel): robot 0 adds it to the trace and the progress lines, at most
+  /// once per trace period, timed and counted by the executor. Every robot may call it.
+  virtual void RoundSample(const SolveProgress& /*sample*/) {}
 };
 
 /// Relative rise over the team's last evaluated snapshot cost above which robot 0 refuses a

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <string>
 
 #include "asapp/engine/executors.h"
 #include "asapp/graph/g2o_io.h"
@@ -40,7 +41,7 @@ TEST_P(MpiRefine, ConvergesInRoundsToTheCertifiedOptimum) {
   const testing::CommandResult r = testing::RunMpi(
       robots, {"solve", graph, "--transport", "mpi", "--robots", std::to_string(robots), "--refine", "rtr", "--grad-tol",
                std::to_string(kGradTol), "--time-limit", "60", "--out", out, "--quiet", "--f-star",
-               std::to_string(certified.f_star)},
+               std::to_string(certified.f_star), "--trace-period", "0.001"},
       kDeadlineS);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json s = Summary(out);
@@ -56,6 +57,14 @@ TEST_P(MpiRefine, ConvergesInRoundsToTheCertifiedOptimum) {
     ASSERT_TRUE(robot["local_gradnorm"].is_number()) << robot.dump();
     EXPECT_LE(robot["local_gradnorm"].get<double>(), kGradTol) << "its block of the rounds' last gradient";
   }
+  // The rounds' own samples reach trace.csv (team sums, no poses gathered): rows before the final
+  // one that are already far below the start's gradnorm (the loop before the rounds never gets there).
+  const auto trace = testing::ReadCsv(out + "/trace.csv");
+  ASSERT_GE(trace.size(), 3u);
+  const double first = std::stod(trace.front().at("gradnorm"));
+  int low = 0;
+  for (std::size_t k = 0; k + 1 < trace.size(); ++k) low += std::stod(trace[k].at("gradnorm")) <= 1e-2 * first ? 1 : 0;
+  EXPECT_GE(low, 1) << "no trace sample from inside the rounds";
 }
 
 INSTANTIATE_TEST_SUITE_P(Ranks, MpiRefine, ::testing::Values(3, 5));
