@@ -52,10 +52,13 @@ RoundsOutcome RunRounds(TeamCollectives& team, Agent& agent, const SolveOptions&
     agent.CopyState(&X_a);
     RtrOptions rtr = RefineRtrOptions(options);  // no wall-clock limit: only agreed stops
     double stopped = 0.0;  // the team's verdict: 1 time limit, 2 interrupted (the larger wins)
+    const auto verdict = [&] { return objective.TeamMax(team.Interrupted() ? 2.0 : seconds_left() <= 0.0 ? 1.0 : 0.0); };
+    // Inside a long inner solve too: every rank asks at the same tCG iterations (lockstep), so
+    // the team maximum pairs up; the step so far is then tried and the callback agrees again.
+    rtr.tcg_stop = [&] { return verdict() > 0.0; };
     int tcg_so_far = 0;
     rtr.callback = [&](const RtrIterationSummary& it) {
-      const double mine = team.Interrupted() ? 2.0 : seconds_left() <= 0.0 ? 1.0 : 0.0;
-      stopped = objective.TeamMax(mine);
+      stopped = verdict();
       tcg_so_far += it.inner_iterations;
       SolveProgress sample;  // team numbers: the same on every robot
       sample.lifted_cost = it.cost;

@@ -96,6 +96,8 @@ std::optional<TerminationReason> RefineInRounds(Team& team, const SolveOptions& 
   // anywhere keeps it) and, every trace period, to the trace and progress, evaluated like the
   // loop's samples.
   int tcg_so_far = 0;
+  // Ctrl-C inside a long inner solve (the time limit is the solver's own, time_limit_s).
+  if (interrupt != nullptr) rtr.tcg_stop = [interrupt] { return interrupt->load(); };
   rtr.callback = [&](const RtrIterationSummary& it) {
     tcg_so_far += it.inner_iterations;
     if (it.accepted) ScatterTeamVector(X, objective, team);

@@ -51,6 +51,10 @@ TcgResult TruncatedCg(RiemannianObjective& objective, const RtrOptions& o, const
       result.stop = TcgStopReason::kTimeLimit;
       return result;
     }
+    if (j > 0 && o.tcg_stop && j % o.tcg_stop_every == 0 && o.tcg_stop()) {
+      result.stop = TcgStopReason::kStopRequested;
+      return result;
+    }
     objective.HessianVectorProduct(w.delta, &w.Hd);
     ++*hessian_products;
     result.iterations = j + 1;
@@ -164,6 +168,7 @@ bool RtrOptions::IsValid(std::string* error) const {
   if (!(acceptance_ratio >= 0.0 && acceptance_ratio < 0.25)) return fail("acceptance_ratio must be in [0, 1/4)");
   if (!(tcg_kappa > 0.0 && tcg_kappa < 1.0)) return fail("tcg_kappa must be in (0, 1)");
   if (!(tcg_theta > 0.0)) return fail("tcg_theta must be > 0");
+  if (tcg_stop_every < 1) return fail("tcg_stop_every must be >= 1");
   if (!(time_limit_s > 0.0)) return fail("time_limit_s must be > 0");
   return true;
 }

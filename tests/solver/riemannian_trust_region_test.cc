@@ -111,6 +111,38 @@ TEST(MinimizeTrustRegion, TheTimeLimitEndsALongInnerSolve) {
   EXPECT_LE(LiftedStiefelError(X, 2), 1e-12);
 }
 
+TEST(MinimizeTrustRegion, AStopRequestEndsTheInnerSolveAtTheAskedIterations) {
+  const PoseGraph graph = testing::NoisySurvey2D(30, 6, 24);
+  LiftedObjectiveOptions options;
+  options.preconditioner = LiftedPreconditioner::kNone;
+  LiftedObjective objective(2, graph.num_poses(), graph.measurements(), options);
+  ASSERT_TRUE(objective.Setup());
+  const Poses start = *ChordalInitialization(2, graph.num_poses(), graph.measurements());
+  Matrix X = PosesToMatrix(start);
+  RtrOptions rtr;
+  rtr.tcg_kappa = 1e-12;       // no early residual stop
+  rtr.initial_radius = 1e6;    // nor the boundary
+  rtr.tcg_stop_every = 3;
+  int asked = 0;
+  rtr.tcg_stop = [&] { return ++asked >= 2; };  // stop at the second question: tCG iteration 6
+  std::vector<RtrIterationSummary> seen;
+  rtr.callback = [&](const RtrIterationSummary& it) {
+    seen.push_back(it);
+    return false;
+  };
+  const RtrSummary s = MinimizeTrustRegion(objective, rtr, &X);
+  ASSERT_EQ(seen.size(), 1u);
+  EXPECT_EQ(seen[0].tcg_stop, TcgStopReason::kStopRequested);
+  EXPECT_EQ(seen[0].inner_iterations, 6);
+  EXPECT_EQ(asked, 2);
+  EXPECT_EQ(s.termination, RtrTerminationReason::kUserStopped);
+  RtrOptions bad;
+  bad.tcg_stop_every = 0;
+  std::string why;
+  EXPECT_FALSE(bad.IsValid(&why));
+  EXPECT_NE(why.find("tcg_stop_every"), std::string::npos);
+}
+
 TEST(RtrOptions, DefaultsAreValidAndBadFieldsAreNamed) {
   RtrOptions o;
   std::string error;

@@ -85,6 +85,7 @@ enum class TcgStopReason {
   kTrustRegionBoundary, ///< The next iterate would leave the trust region: moved to the boundary.
   kMaxIterations,       ///< max_inner_iterations.
   kTimeLimit,           ///< RtrOptions::time_limit_s ran out inside tCG: the step so far is tried.
+  kStopRequested,       ///< RtrOptions::tcg_stop said so: the step so far is tried.
 };
 
 /// What the progress callback sees after each outer iteration.
@@ -120,6 +121,12 @@ struct RtrOptions {
   double time_limit_s = std::numeric_limits<double>::infinity();
   /// Called after every outer iteration; return false to stop (kUserStopped). May be empty.
   std::function<bool(const RtrIterationSummary&)> callback;
+  /// Asked every tcg_stop_every tCG iterations; true ends the inner solve (kStopRequested) and
+  /// the step so far is tried, so that a stop (Ctrl-C, an agreed limit) need not wait for a long
+  /// inner solve; the callback then decides whether the method stops. Solvers in lockstep may
+  /// make it a team decision: every robot asks at the same iterations. May be empty.
+  std::function<bool()> tcg_stop;
+  int tcg_stop_every = 50;
 
   /// True when every field is in range; otherwise false and, if `error` is set, the reason.
   bool IsValid(std::string* error) const;
