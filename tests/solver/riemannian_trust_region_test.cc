@@ -83,19 +83,33 @@ class SlowObjective : public RiemannianObjective {
   std::chrono::milliseconds delay_;
 };
 
-TEST(MinimizeTrustRegion, TheTimeLimitEndsALongInnerSolve) {
-  const PoseGraph graph = testing::NoisySurvey2D(30, 6, 23);
-  LiftedObjectiveOptions options;
-  options.preconditioner = LiftedPreconditioner::kNone;
-  LiftedObjective lifted(2, graph.num_poses(), graph.measurements(), options);
-  ASSERT_TRUE(lifted.Setup());
-  SlowObjective objective(&lifted, std::chrono::milliseconds(5));
-  const Poses start = *ChordalInitialization(2, graph.num_poses(), graph.measurements());
-  Matrix X = PosesToMatrix(start);
+// A 2D survey's lifted cost without a preconditioner (tCG needs many iterations), at its chordal
+// start; an RTR that neither meets the forcing condition nor the boundary early.
+struct UnpreconditionedSurvey {
+  explicit UnpreconditionedSurvey(unsigned seed)
+      : graph(testing::NoisySurvey2D(30, 6, seed)), objective(2, graph.num_poses(), graph.measurements(), Options()) {
+    EXPECT_TRUE(objective.Setup());
+    X = PosesToMatrix(*ChordalInitialization(2, graph.num_poses(), graph.measurements()));
+    rtr.tcg_kappa = 1e-12;     // no early residual stop
+    rtr.initial_radius = 1e6;  // nor the boundary
+  }
+  static LiftedObjectiveOptions Options() {
+    LiftedObjectiveOptions options;
+    options.preconditioner = LiftedPreconditioner::kNone;
+    return options;
+  }
+  PoseGraph graph;
+  LiftedObjective objective;
+  Matrix X;
   RtrOptions rtr;
-  rtr.time_limit_s = 0.05;  // about 10 Hessian products
-  rtr.tcg_kappa = 1e-12;    // no early residual stop: unbounded, tCG would run to its cap of 1000
-  rtr.tcg_theta = 1.0;
+};
+
+TEST(MinimizeTrustRegion, TheTimeLimitEndsALongInnerSolve) {
+  UnpreconditionedSurvey survey(23);
+  SlowObjective objective(&survey.objective, std::chrono::milliseconds(5));
+  Matrix& X = survey.X;
+  RtrOptions& rtr = survey.rtr;
+  rtr.time_limit_s = 0.05;  // about 10 Hessian products; tCG would run to its cap of 1000
   std::vector<TcgStopReason> stops;
   rtr.callback = [&](const RtrIterationSummary& it) {
     stops.push_back(it.tcg_stop);
@@ -112,16 +126,10 @@ TEST(MinimizeTrustRegion, TheTimeLimitEndsALongInnerSolve) {
 }
 
 TEST(MinimizeTrustRegion, AStopRequestEndsTheInnerSolveAtTheAskedIterations) {
-  const PoseGraph graph = testing::NoisySurvey2D(30, 6, 24);
-  LiftedObjectiveOptions options;
-  options.preconditioner = LiftedPreconditioner::kNone;
-  LiftedObjective objective(2, graph.num_poses(), graph.measurements(), options);
-  ASSERT_TRUE(objective.Setup());
-  const Poses start = *ChordalInitialization(2, graph.num_poses(), graph.measurements());
-  Matrix X = PosesToMatrix(start);
-  RtrOptions rtr;
-  rtr.tcg_kappa = 1e-12;       // no early residual stop
-  rtr.initial_radius = 1e6;    // nor the boundary
+  UnpreconditionedSurvey survey(24);
+  LiftedObjective& objective = survey.objective;
+  Matrix& X = survey.X;
+  RtrOptions& rtr = survey.rtr;
   rtr.tcg_stop_every = 3;
   int asked = 0;
   rtr.tcg_stop = [&] { return ++asked >= 2; };  // stop at the second question: tCG iteration 6
