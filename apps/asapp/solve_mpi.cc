@@ -1,10 +1,10 @@
 #include "solve_mpi.h"
 
-#include <string>
 #include <cstdio>
 #include <iostream>
 #include <memory>
 #include <sstream>
+#include <string>
 
 #include "asapp/common/errors.h"
 #include "asapp/common/file_util.h"

@@ -4,8 +4,8 @@
 /// the executor's CertificateLink (agent/chordal_krylov.h SolveChordalOverLink: one separator
 /// exchange and one or two team sums per iteration), from its own frame's estimate; no spanning
 /// tree first (the solve's answer is in the team frame whatever the start; in-process runs from
-/// the tree and from the own frames end at the same gaps in about the same rounds, measured in
-/// docs/DEFAULTS.md). The loop then starts with every robot initialised. Internal to the engine.
+/// the tree and from the own frames end at the same gaps in about the same rounds: docs/DESIGN.md
+/// "Initialisation"). The loop then starts with every robot initialised. Internal to the engine.
 #ifndef ASAPP_ENGINE_PROCESS_CHORDAL_H_
 #define ASAPP_ENGINE_PROCESS_CHORDAL_H_
 
