@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
 #include <utility>
 
 #include "asapp/common/check.h"
@@ -47,7 +46,7 @@ RobustWeights::RobustWeights(const RobotView& view, const RobustOptions& options
       same_robot = !options.symbol_keys;  // with symbol keys a shared edge joins two robots' letters
     }
     candidate_[e] = options.enabled && (options.robust_odometry || !IsOdometryPair(m.i, m.j, same_robot));
-    if (e >= np) shared_by_pair_[{m.i, m.j}].push_back(e);
+    if (e >= np) shared_by_pair_.Add(m.i, m.j, e);
     if (candidate_[e] && owner_[e] == view.robot) owned_candidates_.push_back(e);
   }
   std::size_t seen = 0;
@@ -175,15 +174,14 @@ bool RobustWeights::OnWeights(int sender, const std::vector<EdgeWeight>& entries
   if (!options_.enabled || entries.empty()) return true;
   const auto& own = view_.own_poses;
   auto is_own = [&](std::uint64_t p) { return std::binary_search(own.begin(), own.end(), static_cast<std::size_t>(p)); };
-  std::map<std::pair<std::uint64_t, std::uint64_t>, int> occurrence;
+  PairEdges::Cursor mentions(shared_by_pair_);
   std::vector<std::pair<std::size_t, double>> updates;
   for (const EdgeWeight& w : entries) {
     if (!is_own(w.i) && !is_own(w.j)) continue;  // an edge between the sender and another robot
     if (!(w.weight >= 0.0 && w.weight <= 1.0)) return false;
-    const auto it = shared_by_pair_.find({w.i, w.j});
-    const std::size_t nth = static_cast<std::size_t>(occurrence[{w.i, w.j}]++);
-    if (it == shared_by_pair_.end() || nth >= it->second.size()) return false;  // no such edge with this robot
-    const std::size_t e = it->second[nth];
+    const std::optional<std::size_t> edge = mentions.Next(w.i, w.j);
+    if (!edge) return false;  // no such edge with this robot
+    const std::size_t e = *edge;
     if (owner_[e] != sender || sender == view_.robot || !candidate_[e]) return false;  // not the sender's to set
     updates.emplace_back(e, w.weight);
   }

@@ -7,12 +7,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <map>
 #include <sstream>
 #include <random>
 
 #include "asapp/common/logging.h"
 #include "asapp/geometry/lifted.h"
+#include "asapp/graph/pair_edges.h"
 
 namespace asapp {
 namespace {
@@ -105,26 +105,22 @@ bool AssembleIterate(const PoseGraph& graph, const TeamFinal& team, Index r, Mat
 /// edge. Entries that name no edge of `graph` are counted in *unknown.
 class EdgeLookup {
  public:
-  explicit EdgeLookup(const PoseGraph& graph) : graph_(graph) {
+  explicit EdgeLookup(const PoseGraph& graph) : graph_(graph), cursor_(edges_) {
     const Measurements& ms = graph.measurements();
-    for (std::size_t e = 0; e < ms.size(); ++e) edges_[{ms[e].i, ms[e].j}].push_back(e);
+    for (std::size_t e = 0; e < ms.size(); ++e) edges_.Add(ms[e].i, ms[e].j, e);
   }
   /// Starts a new robot's list (occurrences count per list).
-  void NewList() { seen_.clear(); }
+  void NewList() { cursor_ = PairEdges::Cursor(edges_); }
   std::optional<std::size_t> Find(const EdgeWeight& w) {
     const long i = graph_.IndexOf(w.i), j = graph_.IndexOf(w.j);
     if (i < 0 || j < 0) return std::nullopt;
-    const std::pair<std::size_t, std::size_t> key{static_cast<std::size_t>(i), static_cast<std::size_t>(j)};
-    const auto it = edges_.find(key);
-    const std::size_t nth = seen_[key]++;
-    if (it == edges_.end() || nth >= it->second.size()) return std::nullopt;
-    return it->second[nth];
+    return cursor_.Next(static_cast<std::size_t>(i), static_cast<std::size_t>(j));
   }
 
  private:
   const PoseGraph& graph_;
-  std::map<std::pair<std::size_t, std::size_t>, std::vector<std::size_t>> edges_;
-  std::map<std::pair<std::size_t, std::size_t>, std::size_t> seen_;
+  PairEdges edges_;
+  PairEdges::Cursor cursor_;
 };
 
 /// The robust half of AssembleTeamResult: owners' weights per edge, the robots' GNC counters,

@@ -1,10 +1,11 @@
 // The end of a robust in-process run: each edge's weight from its owner, and the final metrics
 // of the weighted problem (see engine/team.h, agent/robust_weights.h).
 #include <algorithm>
-#include <map>
 #include <utility>
 
+#include "asapp/common/check.h"
 #include "asapp/graph/odometry.h"
+#include "asapp/graph/pair_edges.h"
 #include "asapp/solver/tls_weights.h"
 #include "engine/agent_setup.h"
 #include "engine/team.h"
@@ -47,14 +48,14 @@ void Team::FinishRobust(const Matrix& X, SolveResult* result) const {
   const Measurements& ms = graph_.measurements();
   // Robot a's view lists its private, then its shared edges, each in graph order; the n-th edge
   // of the graph between (i, j) that robot a sees is the n-th such edge of its view.
-  std::vector<std::map<std::pair<std::size_t, std::size_t>, std::vector<std::size_t>>> slots(agents_.size());
+  std::vector<PairEdges> slots(agents_.size());
   for (std::size_t a = 0; a < agents_.size(); ++a) {
     const RobotView& v = views_[a];
     std::size_t e = 0;
     for (const Measurements* list : {&v.private_edges, &v.shared_edges})
-      for (const RelativeMeasurement& m : *list) slots[a][{m.i, m.j}].push_back(e++);
+      for (const RelativeMeasurement& m : *list) slots[a].Add(m.i, m.j, e++);
   }
-  std::vector<std::map<std::pair<std::size_t, std::size_t>, std::size_t>> used(agents_.size());
+  std::vector<PairEdges::Cursor> used(slots.begin(), slots.end());
   r.settled = true;
   for (const auto& agent : agents_) {
     r.stages = std::max(r.stages, agent->robust().stage());
@@ -66,23 +67,23 @@ void Team::FinishRobust(const Matrix& X, SolveResult* result) const {
   std::vector<double> weights;
   for (std::size_t e = 0; e < ms.size(); ++e) {
     const auto k = static_cast<std::size_t>(std::min(partition_.robot_of_pose[ms[e].i], partition_.robot_of_pose[ms[e].j]));
-    const std::pair<std::size_t, std::size_t> key{ms[e].i, ms[e].j};
-    weights.push_back(agents_[k]->robust().weights()[slots[k].at(key).at(used[k][key]++)]);
+    const std::optional<std::size_t> slot = used[k].Next(ms[e].i, ms[e].j);
+    ASAPP_CHECK(slot) << "edge " << e << " is not in its owner's view";
+    weights.push_back(agents_[k]->robust().weights()[*slot]);
   }
   // The owner rule's invariant: the other end of every shared edge uses the owner's weight.
   for (std::size_t a = 0; a < agents_.size(); ++a) {
     const RobotView& v = views_[a];
     const RobustWeights& w = agents_[a]->robust();
-    std::map<std::pair<std::size_t, std::size_t>, std::size_t> seen;  // (i, j) edges passed so far
+    std::vector<PairEdges::Cursor> at_owner(slots.begin(), slots.end());  // the n-th (i, j) edge here is the n-th there
     for (std::size_t k = 0; k < v.shared_edges.size(); ++k) {
       const std::size_t local = v.private_edges.size() + k;
       const RelativeMeasurement& m = v.shared_edges[k];
-      const std::pair<std::size_t, std::size_t> key{m.i, m.j};
-      const std::size_t nth = seen[key]++;  // the n-th (i, j) edge here is the n-th at the owner too
-      if (w.owners()[local] == static_cast<int>(a)) continue;
       const auto owner = static_cast<std::size_t>(w.owners()[local]);
-      const std::size_t at_owner = slots[owner].at(key).at(nth);
-      if (agents_[owner]->robust().weights()[at_owner] != w.weights()[local]) ++r.shared_weight_mismatches;
+      const std::optional<std::size_t> there = at_owner[owner].Next(m.i, m.j);
+      if (owner == a) continue;
+      ASAPP_CHECK(there) << "shared edge " << m.i << "-" << m.j << " is not in its owner's view";
+      if (agents_[owner]->robust().weights()[*there] != w.weights()[local]) ++r.shared_weight_mismatches;
     }
   }
   FinishRobustResult(graph_, partition_, weights, options_.robust.weight_floor, X, result);

@@ -9,3 +9,4 @@ asapp_add_test(graph_odometry_test SOURCES odometry_test.cc)
 asapp_add_test(graph_outliers_test SOURCES outliers_test.cc)
 # A few thousand seeded mutations (a few seconds); scripts/fuzz-g2o runs the same loop for longer.
 asapp_add_test(graph_g2o_fuzz_test SOURCES g2o_fuzz_test.cc g2o_fuzz.cc TIMEOUT 240)
+asapp_add_test(graph_pair_edges_test SOURCES pair_edges_test.cc)

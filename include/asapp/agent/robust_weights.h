@@ -34,12 +34,12 @@
 
 #include <cstddef>
 #include <cstdint>
-#include <map>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "asapp/common/types.h"
+#include "asapp/graph/pair_edges.h"
 #include "asapp/graph/partition.h"
 #include "asapp/transport/messages.h"
 
@@ -133,7 +133,7 @@ class RobustWeights {
   std::vector<int> owner_;
   std::vector<bool> candidate_;
   std::vector<std::size_t> owned_candidates_;
-  std::map<std::pair<std::uint64_t, std::uint64_t>, std::vector<std::size_t>> shared_by_pair_;  // (i, j) -> shared edges
+  PairEdges shared_by_pair_;  // (i, j) -> its shared edges, in view order
   double threshold_sq_ = 0.0;
   double mu_ = 0.0;
   double plain_max_r2_ = -1.0;
