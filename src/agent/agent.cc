@@ -336,10 +336,9 @@ bool Agent::CanSkipAlignmentForKrylov() const {
   return chordal_ && !chordal_start_ && (phase_ == AgentPhase::kAligning || phase_ == AgentPhase::kChordal);
 }
 
-bool Agent::SkipAlignmentForKrylov() {
-  if (!CanSkipAlignmentForKrylov()) return false;
+void Agent::SkipAlignmentForKrylov() {
+  ASAPP_CHECK(CanSkipAlignmentForKrylov()) << "robot " << view_.robot << " has no untouched chordal part";
   phase_ = AgentPhase::kChordal;
-  return true;
 }
 
 bool Agent::TryAlign(double now) {

@@ -41,7 +41,8 @@ std::optional<TerminationReason> RefineInRounds(Team& team, const SolveOptions& 
                                                 SolveResult* result);
 
 /// The rounds' trust-region options, the same in process and across processes: at most 1000
-/// tCG iterations per step (stops are looked at between steps), 1000 steps, the gradient norm
+/// tCG iterations per step (trace and progress are looked at between steps; stops inside them
+/// too, through time_limit_s and tcg_stop), 1000 steps, the gradient norm
 /// RefineGradTol as the only target (no scale-free decrement stop before it).
 RtrOptions RefineRtrOptions(const SolveOptions& options);
 

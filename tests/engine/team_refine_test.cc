@@ -1,7 +1,8 @@
 // The team refinement in rounds (--refine rtr on threads, engine/team_refine.h): it ends the run
 // converged at the team's global gradnorm and at the certified optimum, counts its traffic, keeps
 // the trace and honours Ctrl-C and the time limit; `auto` stays out of runs that study the
-// asynchronous loop (a team of one refines too); sim and mpi refine when asked (sim in virtual time per round); lcm refuses `rtr`.
+// asynchronous loop (a team of one refines too); sim and mpi refine when asked (sim in virtual
+// time per round); lcm refuses `rtr`.
 #include <gtest/gtest.h>
 
 #include <atomic>

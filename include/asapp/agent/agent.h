@@ -158,10 +158,9 @@ class Agent : public MessageHandler {
   DistributedChordal* chordal_part() { return phase_ == AgentPhase::kChordal ? chordal_.get() : nullptr; }
   /// Krylov mode without the spanning tree: moves a robot still aligning (its chordal part not
   /// stepped yet) into phase kChordal, its part starting from its own frame's estimate; the
-  /// conjugate gradients converge to the same team-frame solution from any start. False when
-  /// the robot has no untouched chordal part.
-  bool SkipAlignmentForKrylov();
-  /// Whether SkipAlignmentForKrylov would succeed (nothing changes).
+  /// conjugate gradients converge to the same team-frame solution from any start. Only when
+  /// CanSkipAlignmentForKrylov (the robot has an untouched chordal part).
+  void SkipAlignmentForKrylov();
   bool CanSkipAlignmentForKrylov() const;
   /// Counts initialisation traffic that a driver exchanged on the robot's behalf.
   void CountInitTraffic(std::uint64_t messages, std::uint64_t bytes) {

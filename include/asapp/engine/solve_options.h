@@ -45,7 +45,7 @@ double DefaultRate(ExecutorKind executor);
 
 /// How the team solves the chordal relaxation of --init chordal (docs/DESIGN.md "Initialisation").
 enum class ChordalSolver {
-  kAuto,    ///< krylov on sim and threads, jacobi on mpi and lcm
+  kAuto,    ///< krylov on sim, threads and mpi, jacobi on lcm
   kKrylov,  ///< conjugate gradients with a block-Jacobi preconditioner, in rounds (sim, threads)
   kJacobi,  ///< asynchronous block Jacobi steps (every executor; the only one on mpi and lcm)
 };
@@ -56,8 +56,8 @@ std::optional<ChordalSolver> ParseChordalSolver(const std::string& name);
 /// Whether the team refines its start by trust-region steps in synchronous rounds before (and
 /// instead of, once converged) the asynchronous loop (docs/REFINEMENT.md).
 enum class TeamRefine {
-  kAuto,  ///< rtr on threads, none elsewhere
-  kRtr,   ///< Riemannian trust region over the team (solver/team_objective.h); threads only for now
+  kAuto,  ///< rtr on threads and mpi (see RefineInRounds), none elsewhere
+  kRtr,   ///< Riemannian trust region over the team (solver/team_objective.h); threads, sim and mpi
   kNone,  ///< straight to the asynchronous loop (the paper's ASAPP)
 };
 /// "auto", "rtr", "none"; and back (nullopt for an unknown name).

@@ -4,8 +4,8 @@
 #define ASAPP_ENGINE_SOLVE_RESULT_H_
 
 #include <cstdint>
-#include <optional>
 #include <limits>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
