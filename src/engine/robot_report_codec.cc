@@ -2,12 +2,21 @@
 #include "robot_report_codec.h"
 
 #include <cmath>
+#include <limits>
+#include <type_traits>
 
 namespace asapp {
 namespace {
 
 constexpr double kMaxExact = 9007199254740992.0;  // 2^53
 constexpr int kTerminationCodes = 5;              // TerminationReason's values
+
+/// A non-negative value that may be unknown (+inf: a local gradnorm before the robot's first
+/// update); travels as -1 when unknown.
+template <class D>
+struct MaybeUnknown {
+  D& value;
+};
 
 /// Calls `f` on every field of `r` in wire order. R is RobotReport or const RobotReport.
 template <class R, class F>
@@ -23,7 +32,7 @@ void ForEachReportField(R& r, F&& f) {
   f(r.staleness_updates_p99);
   f(r.staleness_s_median);
   f(r.staleness_s_p99);
-  f(r.final_local_gradnorm);
+  f(MaybeUnknown<std::remove_reference_t<decltype((r.final_local_gradnorm))>>{r.final_local_gradnorm});
   f(r.termination);
   f(r.seconds_factorize);
   f(r.start_time);
@@ -44,6 +53,9 @@ struct Encoder {
   void operator()(double v) const { out->push_back(v); }
   void operator()(TerminationReason v) const { out->push_back(static_cast<double>(static_cast<int>(v))); }
   void operator()(const std::optional<double>& v) const { out->push_back(v ? *v : -1.0); }
+  void operator()(const MaybeUnknown<const double>& v) const {
+    out->push_back(std::isfinite(v.value) && v.value >= 0.0 ? v.value : -1.0);
+  }
 };
 
 struct Decoder {
@@ -80,6 +92,10 @@ struct Decoder {
     v.reset();
     if (ok && x >= 0.0) v = x;
   }
+  void operator()(const MaybeUnknown<double>& v) {
+    const double x = Take("local gradnorm");
+    v.value = x >= 0.0 ? x : std::numeric_limits<double>::infinity();
+  }
 };
 
 }  // namespace
@@ -104,7 +120,7 @@ bool DecodeRobotReport(const double* values, std::size_t size, RobotReport* repo
     return false;
   }
   Decoder decoder{values, why};
-  ForEachReportField(*report, [&decoder](auto& field) { decoder(field); });
+  ForEachReportField(*report, [&decoder](auto&& field) { decoder(field); });
   return decoder.ok;
 }
 

@@ -18,7 +18,8 @@ namespace asapp {
 std::size_t RobotReportSize();
 
 /// The report's fields in a fixed order: counts and codes as exact doubles (below 2^53), unset
-/// times as -1 (times on the team clock are >= 0).
+/// times as -1 (times on the team clock are >= 0), an unknown local gradnorm (+inf: no update
+/// yet, e.g. a time limit before the first) as -1 too.
 std::vector<double> EncodeRobotReport(const RobotReport& report);
 
 /// The inverse of EncodeRobotReport. False with `why` (nothing promised about *report) when the

@@ -73,7 +73,9 @@ TEST(MpiRefine, TheChordalStartRunsInRoundsToTheInProcessKrylovStart) {
   // Every rank solves the chordal relaxation by conjugate gradients over the link, from its own
   // frame (no spanning tree); the threads executor's Krylov start comes from the tree: the same
   // linear systems, solved to 1e-8, so the same start. --chordal-solver jacobi keeps the loop's
-  // asynchronous Jacobi steps.
+  // asynchronous Jacobi steps. On mpi initial_lifted_cost is the first gathered snapshot, so a
+  // clock of 0.001 Hz keeps the robots from updating before it (and the run, ended by its time
+  // limit before any update, still reports every robot).
   ASAPP_MPI_OR_SKIP();
   constexpr int kRobots = 5;
   constexpr double kStartAgreement = 1e-6;  // relative, initial lifted cost
@@ -92,7 +94,7 @@ TEST(MpiRefine, TheChordalStartRunsInRoundsToTheInProcessKrylovStart) {
     const std::string out = tmp + "/chordal_" + solver;
     const testing::CommandResult r = testing::RunMpi(
         kRobots, {"solve", graph, "--transport", "mpi", "--robots", std::to_string(kRobots), "--chordal-solver", solver,
-                  "--refine", "none", "--time-limit", "0.5", "--out", out, "--quiet"},
+                  "--refine", "none", "--rate", "0.001", "--time-limit", "1", "--out", out, "--quiet"},
         kDeadlineS);
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const nlohmann::json s = Summary(out);
