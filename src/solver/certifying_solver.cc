@@ -159,12 +159,17 @@ bool RtrEndsStaircase(const RtrSummary& rtr, int rank, CertifySummary* s) {
 // After the certificate test at `rank`: true when the staircase should escape the saddle to the
 // next rank, false (with the termination in `s`) when it ends here.
 bool EscapeWanted(const CertificateResult& certificate, int rank, const CertifyOptions& o, Clock::time_point start,
-                  CertifySummary* s) {
+                  const Matrix& X, double f, CertifySummary* s) {
   if (certificate.converged) s->lambda_min = certificate.lambda_min;
+  // The scale test of a tolerated negative eigenvalue (header, "Scale of eta"); only with an
+  // eigenvector to escape along.
+  const bool scaled_saddle = certificate.certified && o.saddle_cost_relative > 0.0 && certificate.lambda_min < 0.0 &&
+                             certificate.eigenvector.size() > 0 &&
+                             -certificate.lambda_min * X.squaredNorm() > o.saddle_cost_relative * std::abs(f);
   if (!certificate.converged) {
     s->termination = CertifyTerminationReason::kEigensolverFailed;
     s->message = certificate.message;
-  } else if (certificate.certified) {
+  } else if (certificate.certified && !scaled_saddle) {
     s->termination = CertifyTerminationReason::kCertified;
     s->certified = true;
   } else if (rank >= o.max_rank) {
@@ -200,7 +205,7 @@ void RunStaircase(LiftedObjective& objective, CertificateVerifier& verifier, con
     s->stages["verify"] += Since(t);
     step.certificate = last;
     step.certificate.eigenvector = Vector();
-    if (!EscapeWanted(last, rank, o, start, s)) {
+    if (!EscapeWanted(last, rank, o, start, *X, step.rtr.final_cost, s)) {
       s->staircase.push_back(step);
       return;
     }
@@ -293,6 +298,8 @@ bool CertifyOptions::IsValid(int d, std::string* error) const {
   if (!(escape_initial_step > 0.0) || !std::isfinite(escape_initial_step))
     return fail("escape_initial_step must be finite and > 0");
   if (escape_max_halvings < 0) return fail("escape_max_halvings must be >= 0");
+  if (!(saddle_cost_relative >= 0.0) || !std::isfinite(saddle_cost_relative))
+    return fail("saddle_cost_relative must be finite and >= 0");
   if (!(time_limit_s > 0.0)) return fail("time_limit_s must be > 0");
   return true;
 }
@@ -302,6 +309,7 @@ std::ostream& operator<<(std::ostream& os, const CertifyOptions& o) {
      << "max_rank = " << o.max_rank << "\n"
      << "escape_initial_step = " << o.escape_initial_step << "\n"
      << "escape_max_halvings = " << o.escape_max_halvings << "\n"
+     << "saddle_cost_relative = " << o.saddle_cost_relative << "\n"
      << "polish = " << (o.polish ? "true" : "false") << "\n"
      << "time_limit_s = " << o.time_limit_s << "\n"
      << "objective.preconditioner = " << PreconditionerName(o.objective.preconditioner) << "\n"

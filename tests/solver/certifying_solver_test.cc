@@ -169,6 +169,47 @@ TEST(SolveCertified, NonOptimalCriticalPointIsNotCertified) {
   EXPECT_LT(r.lambda_min, -verifier.eta());
 }
 
+// An eta far too loose for the map's scale (the twisted point's negative eigenvalue passes it):
+// the scale test (CertifyOptions::saddle_cost_relative, certifying_solver.h "Scale of eta") still
+// sees the saddle and climbs to the optimum; with the test off, eta alone "certifies" the twist.
+TEST(SolveCertified, ScaleTestEscapesASaddleThatALooseEtaPasses) {
+  const testing::TwistedRing ring = testing::MakeTwistedRing(20, 7);
+  CertifyOptions options;
+  options.initial_rank = 2;
+  options.max_rank = 6;
+  options.certificate.eta_relative = 1e-6;
+  const CertifySummary probe = SolveCertified(ring.graph, options, &ring.twisted_start);
+  ASSERT_FALSE(probe.staircase.empty());
+  const double lambda_twist = probe.staircase.front().certificate.lambda_min;
+  ASSERT_LT(lambda_twist, 0.0);
+  // eta_relative such that eta = 10 |lambda_twist|: the rank-2 test passes by eta.
+  const SparseMatrix Q = BuildConnectionLaplacian(2, 20, ring.graph.measurements());
+  options.certificate.eta_relative = 10.0 * -lambda_twist / CertificateScale(Q);
+
+  CertifyOptions off = options;
+  off.saddle_cost_relative = 0.0;
+  const CertifySummary fooled = SolveCertified(ring.graph, off, &ring.twisted_start);
+  ASSERT_TRUE(fooled.certified) << fooled.FullReport();
+  EXPECT_EQ(fooled.final_rank, 2);
+  EXPECT_LT(fooled.lambda_min, 0.0);
+  EXPECT_GE(fooled.lambda_min, -fooled.eta);
+
+  const CertifySummary scaled = SolveCertified(ring.graph, options, &ring.twisted_start);
+  ASSERT_TRUE(scaled.certified) << scaled.FullReport();
+  EXPECT_GT(scaled.final_rank, 2);
+  EXPECT_GT(scaled.staircase.front().escape_step, 0.0);
+  const CertifySummary direct = SolveCertified(ring.graph, CertifyOptions{});  // chordal start
+  ASSERT_TRUE(direct.certified);
+  testing::ExpectRelativeClose(scaled.f_star, direct.f_star, kSameOptimumTolerance, "scale test vs chordal start");
+  EXPECT_LT(scaled.f_star, 0.5 * fooled.f_star);
+
+  // The same with max_rank = 2: no room to climb, so no certificate (not the twist's false one).
+  options.max_rank = 2;
+  const CertifySummary capped = SolveCertified(ring.graph, options, &ring.twisted_start);
+  EXPECT_FALSE(capped.certified);
+  EXPECT_EQ(capped.termination, CertifyTerminationReason::kMaxRankReached);
+}
+
 TEST(SolveCertified, CallbackStopIsReportedAsNotCertified) {
   CertifyOptions options;
   options.callback = [](const CertifyProgress&) { return false; };

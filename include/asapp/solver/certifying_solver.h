@@ -35,6 +35,15 @@
 /// With the tolerances the first inequality holds up to eta tr(Z) and the second up to the final
 /// gradient norm.
 /// When X has rank d (exact relaxation) rounding returns the optimum and the bound is ~0.
+///
+/// Scale of eta. eta is relative to max_i Q_ii, but in this explicit-translation form the lower
+/// bound loses |lambda_min| tr(Z) to a tolerated negative eigenvalue, and tr(Z) = d n + sum_k
+/// ||p_k||^2 grows with the square of the map's extent. On a 4,541-pose road graph (max Q_ii 1.2e6,
+/// eta 1.2, tr(Z) ~ 4e8) a weighted GNC stage stopped at a rank-6 point with lambda_min = -0.019 and
+/// f = 68,582 where the optimum of the same problem is 87: "certified" by eta alone. So a negative
+/// lambda_min must also satisfy |lambda_min| ||X||_F^2 <= saddle_cost_relative |f(X)| (||X||_F^2 =
+/// tr(X^T X) estimates tr(Z)); at the certified optima of the ten benchmark graphs that ratio is at
+/// most 2.4e-7 (tinyGrid3D; below 1.5e-7 on the others), in that stage it was ~300.
 #ifndef ASAPP_SOLVER_CERTIFYING_SOLVER_H_
 #define ASAPP_SOLVER_CERTIFYING_SOLVER_H_
 
@@ -57,7 +66,7 @@ namespace asapp {
 /// Why the certifying solver stopped. Only kCertified means a certified global optimum.
 enum class CertifyTerminationReason {
   kCertified,              ///< lambda_min(S) >= -eta at a critical point: globally optimal.
-  kMaxRankReached,         ///< Still a saddle (lambda_min < -eta) at max_rank.
+  kMaxRankReached,         ///< Still a saddle (lambda_min < -eta, or the scale test) at max_rank.
   kEscapeFailed,           ///< The line search along the negative-curvature direction found no decrease.
   kEigensolverFailed,      ///< lambda_min(S) could not be computed (see message).
   kInitializationFailed,   ///< The chordal initialization failed numerically (see message).
@@ -87,6 +96,11 @@ struct CertifyOptions {
   /// RTR at each rank; the solver sets its time limit, and its callback when `callback` is set.
   RtrOptions rtr = DefaultCertifyRtrOptions();
   CertificateOptions certificate;        ///< The certificate test (eta, Lanczos).
+  /// A negative lambda_min that passes -eta still counts as a saddle (escape, or no certificate at
+  /// max_rank) when |lambda_min| ||X||_F^2 > saddle_cost_relative |f(X)|: the curvature tolerated
+  /// would then weaken the lower bound f_relax by more than that share of the cost (file comment,
+  /// "Scale of eta"). 0 turns the test off.
+  double saddle_cost_relative = 1e-5;
   LiftedObjectiveOptions objective;      ///< Preconditioner of RTR.
   double escape_initial_step = 1.0;      ///< alpha_0 times max_k ||v_{Y_k}|| (see file comment).
   int escape_max_halvings = 40;          ///< Halvings of alpha before the escape fails.
