@@ -43,6 +43,10 @@ void CheckQ(int d, const SparseMatrix& Q) {
 
 }  // namespace
 
+bool SaddleForScale(double lambda_min, double squared_norm, double cost, double relative, double noise) {
+  return relative > 0.0 && lambda_min < -noise && -lambda_min * squared_norm > relative * std::abs(cost);
+}
+
 double CertificateScale(const SparseMatrix& Q) {
   const double scale = Q.rows() > 0 ? Q.diagonal().cwiseAbs().maxCoeff() : 0.0;
   return scale > 0.0 ? scale : 1.0;

@@ -22,6 +22,12 @@ void RunCertificateEigensolver(RowBlockOperator& op, const Matrix& start, const 
                                const std::function<Index()>& build_coarse, const std::function<void()>& drop_coarse,
                                TeamVerification* v);
 
+/// The scale test after the eigensolver (TeamVerifyOptions::saddle_cost_relative): when v passed
+/// -eta with a negative Ritz value, `squared_norm` (team ||X||_F^2) and `cost` (team f(X)) are
+/// asked for and, should the test find a saddle, v is no longer certified (scale_saddle, message).
+void ApplyScaleTest(const TeamVerifyOptions& options, const std::function<double()>& squared_norm,
+                    const std::function<double()>& cost, TeamVerification* v);
+
 /// The staircase's backtracking (EscapeSaddle, EscapeSaddleRobot): from alpha_0, halving up to
 /// max_halvings times, `trial(alpha, &point)` forms the retracted point and returns the team cost
 /// there; accepted when finite and below e->cost_before + lambda alpha^2 / 2 (*point moves into

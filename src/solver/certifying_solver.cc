@@ -163,9 +163,9 @@ bool EscapeWanted(const CertificateResult& certificate, int rank, const CertifyO
   if (certificate.converged) s->lambda_min = certificate.lambda_min;
   // The scale test of a tolerated negative eigenvalue (header, "Scale of eta"); only with an
   // eigenvector to escape along.
-  const bool scaled_saddle = certificate.certified && o.saddle_cost_relative > 0.0 && certificate.lambda_min < 0.0 &&
-                             certificate.eigenvector.size() > 0 &&
-                             -certificate.lambda_min * X.squaredNorm() > o.saddle_cost_relative * std::abs(f);
+  const bool scaled_saddle = certificate.certified && certificate.eigenvector.size() > 0 &&
+                             SaddleForScale(certificate.lambda_min, X.squaredNorm(), f, o.saddle_cost_relative,
+                                            o.certificate.lanczos_shift_relative * certificate.eta);
   if (!certificate.converged) {
     s->termination = CertifyTerminationReason::kEigensolverFailed;
     s->message = certificate.message;

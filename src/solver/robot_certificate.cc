@@ -102,6 +102,8 @@ TeamVerification VerifyRobot(RobotCertificate& c, int robot, const Matrix& X_a, 
     internal::RunCertificateEigensolver(
         c, internal::RandomStartRows(options.random_vectors, c.size(), options.seed, robot), options,
         [&] { return c.BuildCoarse(X_a, options.coarse_floor_relative * v.scale); }, [&] { c.DropCoarse(); }, &v);
+    // Every rank holds the same v (team sums), so all take this branch or none.
+    internal::ApplyScaleTest(options, [&] { return c.Gram(X_a, X_a).trace(); }, [&] { return c.Cost(X_a); }, &v);
   } catch (const std::runtime_error& e) {
     v.converged = v.certified = false;
     v.message = std::string("the team did not complete the verification: ") + e.what();

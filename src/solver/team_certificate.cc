@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "asapp/common/check.h"
+#include "asapp/solver/certificate.h"
 #include "asapp/solver/lobpcg.h"
 #include "certificate_run.h"
 
@@ -87,6 +88,26 @@ void RunCertificateEigensolver(RowBlockOperator& op, const Matrix& start, const 
   v->certified = v->converged && v->lambda_min >= -v->eta;
 }
 
+void ApplyScaleTest(const TeamVerifyOptions& options, const std::function<double()>& squared_norm,
+                    const std::function<double()>& cost, TeamVerification* v) {
+  // What the team's eigensolver resolves: its residual tolerance (0.1 eta by default). The team's
+  // iterate is critical only to its gradient tolerance, so a smaller negative Ritz value can be
+  // real curvature there without making X a saddle (a noise-free ring at f = 0 showed -4e-7).
+  const double noise = options.tolerance_relative * v->scale;
+  if (!v->certified || !(v->lambda_min < -noise) || options.saddle_cost_relative <= 0.0 || v->eigenvector.size() == 0)
+    return;
+  const double norm2 = squared_norm();
+  const double f = cost();
+  if (!SaddleForScale(v->lambda_min, norm2, f, options.saddle_cost_relative, noise)) return;
+  v->certified = false;
+  v->scale_saddle = true;
+  std::ostringstream os;
+  os << "lambda_min " << v->lambda_min << " passed -eta but is a saddle for the map's scale (|lambda| ||X||^2 = "
+     << -v->lambda_min * norm2 << " > " << options.saddle_cost_relative << " |f| = " << options.saddle_cost_relative * std::abs(f)
+     << ")";
+  v->message = os.str();
+}
+
 void BacktrackEscape(double alpha0, double lambda, int max_halvings,
                      const std::function<double(double alpha, Matrix* point)>& trial, Matrix* accepted, TeamEscape* e) {
   Matrix point;
@@ -128,6 +149,8 @@ bool TeamVerifyOptions::IsValid(std::string* error) const {
     return fail("coarse_floor_relative must be finite and > 0");
   if (!(precondition_shift_relative > 0.0) || !std::isfinite(precondition_shift_relative))
     return fail("precondition_shift_relative must be finite and > 0");
+  if (!(saddle_cost_relative >= 0.0) || !std::isfinite(saddle_cost_relative))
+    return fail("saddle_cost_relative must be finite and >= 0");
   return true;
 }
 
@@ -149,6 +172,7 @@ TeamVerification VerifyTeam(TeamObjective& objective, const Matrix& X, const Tea
       op, StartBlock(objective, options), options,
       [&] { return objective.BuildCertificateCoarseSpace(X, options.coarse_floor_relative); },
       [&] { objective.DropCertificateCoarseSpace(); }, &v);
+  internal::ApplyScaleTest(options, [&] { return op.Gram(X, X).trace(); }, [&] { return objective.Cost(X); }, &v);
   const TeamTraffic& after = objective.traffic();
   v.exchanges = after.exchanges - before.exchanges;
   v.messages = Sum(after.messages_sent) - Sum(before.messages_sent);

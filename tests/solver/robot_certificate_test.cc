@@ -29,7 +29,7 @@ struct RobotRuns {
 };
 
 // Every robot verifies its block of the team vector X (and escapes when `escape`) on its thread.
-RobotRuns RunRobots(testing::TeamSetup& s, const Matrix& X_team, bool escape) {
+RobotRuns RunRobots(testing::TeamSetup& s, const Matrix& X_team, bool escape, const TeamVerifyOptions& options = {}) {
   const int n = s.partition.num_robots;
   testing::ThreadedBoard board(s.views, s.graph.dim());
   RobotRuns runs;
@@ -43,7 +43,7 @@ RobotRuns RunRobots(testing::TeamSetup& s, const Matrix& X_team, bool escape) {
       RobotCertificate c(*s.problems[static_cast<std::size_t>(a)], s.views[static_cast<std::size_t>(a)], n, link);
       const Matrix X_a = X_team.middleCols(s.team->offset(a), s.team->cols(a));
       const auto k = static_cast<std::size_t>(a);
-      runs.verifications[k] = VerifyRobot(c, a, X_a);
+      runs.verifications[k] = VerifyRobot(c, a, X_a, options);
       if (escape)
         runs.escapes[k] = EscapeSaddleRobot(c, X_a, runs.verifications[k].eigenvector, runs.verifications[k].lambda_min,
                                             &runs.escaped[k]);
@@ -114,6 +114,49 @@ TEST(RobotCertificate, EveryRobotFindsTheSaddleAndEscapesTogether) {
   }
   EXPECT_NEAR(s->team->Cost(next), runs.escapes[0].cost_after, 1e-9 * (1.0 + runs.escapes[0].cost_after));
   EXPECT_NEAR(LiftedStiefelError(next, 2), 0.0, 1e-10);
+}
+
+}  // namespace
+}  // namespace asapp
+
+namespace asapp {
+namespace {
+
+// An eta loose enough to pass the twisted point's negative eigenvalue: the scale test (team
+// sums of ||X||^2 and f) still calls it a saddle, on the in-process team and on every robot alike;
+// with the test off, the team would "certify" it.
+TEST(RobotCertificate, ScaleTestFindsTheSaddleALooseEtaPasses) {
+  const TwistedRing ring = MakeTwistedRing();
+  const Partition partition = PartitionGraph(ring.graph, 3);
+  auto s = testing::MakeTeam(ring.graph, partition);
+  std::mt19937 rng(4);
+  Matrix X = testing::ToTeam(*s, LiftPoses(ring.start, RandomLift(2, 2, rng)));
+  RtrOptions rtr;
+  rtr.gradient_tolerance = 1e-9;
+  MinimizeTrustRegion(*s->team, rtr, &X);
+  const TeamVerification strict = VerifyTeam(*s->team, X);
+  ASSERT_TRUE(strict.converged);
+  ASSERT_LT(strict.lambda_min, 0.0);
+  TeamVerifyOptions loose;
+  loose.eta_relative = 10.0 * -strict.lambda_min / strict.scale;
+  TeamVerifyOptions off = loose;
+  off.saddle_cost_relative = 0.0;
+  const TeamVerification fooled = VerifyTeam(*s->team, X, off);
+  ASSERT_TRUE(fooled.converged);
+  EXPECT_TRUE(fooled.certified) << "eta alone passes the twist";
+  EXPECT_FALSE(fooled.scale_saddle);
+  const TeamVerification team = VerifyTeam(*s->team, X, loose);
+  ASSERT_TRUE(team.converged);
+  EXPECT_FALSE(team.certified);
+  EXPECT_TRUE(team.scale_saddle) << team.message;
+  const RobotRuns runs = RunRobots(*s, X, /*escape=*/true, loose);
+  ExpectSameOnEveryRobot(runs, team);
+  for (std::size_t a = 0; a < runs.escapes.size(); ++a) {
+    SCOPED_TRACE("robot " + std::to_string(a));
+    EXPECT_TRUE(runs.verifications[a].scale_saddle);
+    ASSERT_TRUE(runs.escapes[a].escaped);
+    EXPECT_LT(runs.escapes[a].cost_after, runs.escapes[a].cost_before);
+  }
 }
 
 }  // namespace

@@ -50,6 +50,14 @@ Matrix ComputeLambdaBlocks(const SparseMatrix& Q, const Matrix& X, int d);
 /// S = Q - Lambda as a sparse (d+1)n square matrix (full symmetric storage). `lambda` is d x dn.
 SparseMatrix BuildCertificateMatrix(const SparseMatrix& Q, const Matrix& lambda, int d);
 
+/// The scale test of a negative lambda_min that passed -eta (certifying_solver.h "Scale of eta"):
+/// true when lambda_min < -noise and -lambda_min * squared_norm > relative * |cost|, with
+/// squared_norm = ||X||_F^2 and cost = f(X); the point is then a saddle after all. `noise` is the
+/// level below which a negative lambda_min is round-off (the first shift sigma_L = 1e-3 eta: its
+/// factorization succeeds at every optimum); without it a zero-cost optimum (noise-free data)
+/// would fail on round-off. False for relative <= 0.
+bool SaddleForScale(double lambda_min, double squared_norm, double cost, double relative, double noise);
+
 /// Options of the certificate test.
 struct CertificateOptions {
   double eta_relative = 1e-6;      ///< eta = eta_relative * max_i Q_ii (see file comment).

@@ -41,6 +41,13 @@ struct TeamVerifyOptions {
   unsigned seed = 1;                 ///< Of the random rows (robot a draws from seed and a).
   /// Stop as soon as a Ritz value proves lambda_min < -eta (enough for a saddle escape).
   bool stop_at_saddle = false;
+  /// The scale test of `asapp certify` (CertifyOptions::saddle_cost_relative): a negative Ritz
+  /// value that passed -eta still makes X a saddle when |lambda| ||X||_F^2 > this |f(X)| (one
+  /// more exchange and two sums, only then), for Ritz values below -tolerance_relative max_i Q_ii
+  /// (what the eigensolver resolves at an iterate that is critical only to the run's gradient
+  /// tolerance). The Ritz value bounds lambda_min from above, so the test can only find saddles,
+  /// never certify more. 0 turns it off.
+  double saddle_cost_relative = 1e-5;
 
   bool IsValid(std::string* error) const;
 };
@@ -48,7 +55,8 @@ struct TeamVerifyOptions {
 /// Outcome of one verification.
 struct TeamVerification {
   bool converged = false;    ///< The eigensolver met its stopping rule.
-  bool certified = false;    ///< converged and lambda_min >= -eta.
+  bool certified = false;    ///< converged, lambda_min >= -eta and the scale test passed.
+  bool scale_saddle = false; ///< lambda_min passed -eta but the scale test found a saddle.
   double lambda_min = 0.0;   ///< Lowest Ritz value of S (an upper bound on its lowest eigenvalue).
   double residual = 0.0;     ///< Its residual norm (lambda_min is that close to an eigenvalue).
   double eta = 0.0;          ///< The tolerance used.
