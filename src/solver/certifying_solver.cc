@@ -345,7 +345,8 @@ std::string CertifySummary::FullReport() const {
     if (s.certificate.converged) {
       os << "lambda_min = " << Num(s.certificate.lambda_min, 4) << (s.certificate.certified ? " >= " : " < ")
          << "-eta = " << Num(-s.certificate.eta, 4) << " (" << s.certificate.factorizations << " factorizations, "
-         << s.certificate.operations << " solves, " << Num(s.certificate.seconds, 3) << " s)\n";
+         << s.certificate.operations << " solves, " << Num(s.certificate.seconds, 3) << " s)"
+         << (s.certificate.certified && s.escape_step > 0.0 ? ", a saddle for the map's scale" : "") << "\n";
     } else {
       os << "not computed: " << s.certificate.message << "\n";
     }

@@ -103,8 +103,8 @@ void ApplyScaleTest(const TeamVerifyOptions& options, const std::function<double
   v->scale_saddle = true;
   std::ostringstream os;
   os << "lambda_min " << v->lambda_min << " passed -eta but is a saddle for the map's scale (|lambda| ||X||^2 = "
-     << -v->lambda_min * norm2 << " > " << options.saddle_cost_relative << " |f| = " << options.saddle_cost_relative * std::abs(f)
-     << ")";
+     << -v->lambda_min * norm2 << " > " << options.saddle_cost_relative
+     << " |f| = " << options.saddle_cost_relative * std::abs(f) << ")";
   v->message = os.str();
 }
 

@@ -53,6 +53,16 @@ RobotRuns RunRobots(testing::TeamSetup& s, const Matrix& X_team, bool escape, co
   return runs;
 }
 
+// The twisted start at rank 2, polished to its critical point (a saddle) by the team's trust region.
+Matrix TwistedCriticalPoint(const TwistedRing& ring, testing::TeamSetup& s) {
+  std::mt19937 rng(4);
+  Matrix X = testing::ToTeam(s, LiftPoses(ring.start, RandomLift(2, 2, rng)));
+  RtrOptions rtr;
+  rtr.gradient_tolerance = 1e-9;
+  MinimizeTrustRegion(*s.team, rtr, &X);
+  return X;
+}
+
 void ExpectSameOnEveryRobot(const RobotRuns& runs, const TeamVerification& team) {
   for (std::size_t a = 0; a < runs.verifications.size(); ++a) {
     SCOPED_TRACE("robot " + std::to_string(a));
@@ -86,14 +96,8 @@ TEST(RobotCertificate, EveryRobotCertifiesTheOptimumLikeTheTeam) {
 
 TEST(RobotCertificate, EveryRobotFindsTheSaddleAndEscapesTogether) {
   const TwistedRing ring = MakeTwistedRing();
-  const Partition partition = PartitionGraph(ring.graph, 3);
-  auto s = testing::MakeTeam(ring.graph, partition);
-  // The twisted start at rank 2, polished to its critical point by the team's trust region.
-  std::mt19937 rng(4);
-  Matrix X = testing::ToTeam(*s, LiftPoses(ring.start, RandomLift(2, 2, rng)));
-  RtrOptions rtr;
-  rtr.gradient_tolerance = 1e-9;
-  MinimizeTrustRegion(*s->team, rtr, &X);
+  auto s = testing::MakeTeam(ring.graph, PartitionGraph(ring.graph, 3));
+  const Matrix X = TwistedCriticalPoint(ring, *s);
   const TeamVerification team = VerifyTeam(*s->team, X);
   ASSERT_TRUE(team.converged) << BriefReport(team);
   ASSERT_FALSE(team.certified);
@@ -127,13 +131,8 @@ namespace {
 // with the test off, the team would "certify" it.
 TEST(RobotCertificate, ScaleTestFindsTheSaddleALooseEtaPasses) {
   const TwistedRing ring = MakeTwistedRing();
-  const Partition partition = PartitionGraph(ring.graph, 3);
-  auto s = testing::MakeTeam(ring.graph, partition);
-  std::mt19937 rng(4);
-  Matrix X = testing::ToTeam(*s, LiftPoses(ring.start, RandomLift(2, 2, rng)));
-  RtrOptions rtr;
-  rtr.gradient_tolerance = 1e-9;
-  MinimizeTrustRegion(*s->team, rtr, &X);
+  auto s = testing::MakeTeam(ring.graph, PartitionGraph(ring.graph, 3));
+  const Matrix X = TwistedCriticalPoint(ring, *s);
   const TeamVerification strict = VerifyTeam(*s->team, X);
   ASSERT_TRUE(strict.converged);
   ASSERT_LT(strict.lambda_min, 0.0);
