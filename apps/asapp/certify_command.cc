@@ -34,6 +34,7 @@ struct CertifyCommandOptions {
   bool json = false;
   bool allow_unknown_tags = false;
   RobustFlags robust;
+  bool gnc_calibrate = false;
 };
 
 // GNC options from the flags; InvalidInput for bad values and for GNC flags without gnc-tls.
@@ -43,6 +44,11 @@ GncOptions GncOptionsFromFlags(const CertifyCommandOptions& o) {
   if (o.robust.threshold_given) g.threshold_sq = o.robust.threshold_sq;
   g.mu_factor = o.robust.mu_factor;
   g.robust_odometry = o.robust.robust_odometry;
+  if (o.gnc_calibrate && o.robust.robust != "gnc-tls")
+    throw InvalidInput("certify: --gnc-calibrate needs --robust gnc-tls");
+  if (o.gnc_calibrate && o.robust.threshold_given)
+    throw InvalidInput("certify: --gnc-calibrate calibrates the default threshold; drop it or --gnc-threshold");
+  g.calibrate_threshold = o.gnc_calibrate;
   std::string error;
   if (!g.IsValid(&error)) throw InvalidInput("certify: " + error);
   return g;
@@ -142,7 +148,8 @@ int RunCertify(const CertifyCommandOptions& o, const GlobalOptions& global) {
   if (robust) {
     gnc.stage_callback = [](const GncStage& st) {
       std::ostringstream os;
-      os << std::setprecision(4) << "[gnc-tls] stage " << st.stage << ": mu " << st.mu << ", weights sum "
+      os << std::setprecision(4) << "[gnc-tls] " << (st.pass > 1 ? "calibrated pass, " : "") << "stage " << st.stage
+         << ": mu " << st.mu << ", weights sum "
          << st.weight_sum << ", rejected " << st.rejected << ", max r^2/cbar^2 " << st.max_ratio << ", "
          << (st.certified ? "certified" : "NOT certified") << ", " << st.seconds << " s";
       Log(LogLevel::kSummary, os.str());
@@ -218,7 +225,10 @@ void RegisterCertifyCommand(CLI::App& app, const GlobalOptions& global, CommandB
       "(i,j,weight,residual_sq,inlier), and summary.json gains robust, edges_rejected, gnc_stages,\n"
       "gnc_threshold_sq. There, certified means only: the weighted problem at the final weights is\n"
       "certified (TLS itself is not). Default threshold: the family-wise chi-square rule of\n"
-      "docs/DESIGN.md \"Outlier rejection (GNC-TLS)\".\n\n"
+      "docs/DESIGN.md \"Outlier rejection (GNC-TLS)\". --gnc-calibrate: when the accepted residuals\n"
+      "lie far inside it (10 x their 99th percentile below half of it: conservative information\n"
+      "matrices), GNC runs once more at that threshold (summary.json: gnc_calibrated); it helps where\n"
+      "outliers fit under the default (intel), and can drop a true closure that strains odometry.\n\n"
       "Example:\n"
       "  asapp certify $ASAPP_DATASETS/CSAIL.g2o --out out/csail\n"
       "  asapp certify data/tiny_3d.g2o --rank 3 --max-rank 6 --json\n"
@@ -235,6 +245,8 @@ void RegisterCertifyCommand(CLI::App& app, const GlobalOptions& global, CommandB
   cmd->add_flag("--json", opts->json, "Print summary.json to stdout instead of the report");
   cmd->add_flag("--allow-unknown-tags", opts->allow_unknown_tags, "Skip unknown g2o tags with a warning");
   RegisterRobustFlags(cmd, &opts->robust);
+  cmd->add_flag("--gnc-calibrate", opts->gnc_calibrate,
+                "gnc-tls: run again at a threshold calibrated to the accepted residuals (off by default)");
   cmd->callback([opts, &global, &body] { body = [opts, &global] { return RunCertify(*opts, global); }; });
 }
 

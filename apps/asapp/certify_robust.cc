@@ -27,6 +27,9 @@ void AddRobustKeys(const PoseGraph& graph, const GncResult& result, double parse
   j["edges_rejected"] = result.edges_rejected;
   j["gnc_stages"] = result.stages;
   j["gnc_threshold_sq"] = JsonNumber(result.threshold_sq);
+  j["gnc_threshold_default_sq"] = JsonNumber(result.threshold_sq_default);
+  j["gnc_calibrated_threshold_sq"] = JsonNumber(result.calibrated_threshold_sq);
+  j["gnc_calibrated"] = result.calibrated;
   j["gnc_termination"] = GncTerminationName(result.termination);
   j["gnc_mu_initial"] = JsonNumber(result.mu_initial);
   j["gnc_mu_final"] = JsonNumber(result.mu_final);
@@ -52,6 +55,7 @@ void AddRobustKeys(const PoseGraph& graph, const GncResult& result, double parse
   for (const GncStage& s : result.history) {
     nlohmann::json h;
     h["stage"] = s.stage;
+    h["pass"] = s.pass;
     h["mu"] = JsonNumber(s.mu);
     h["max_rank"] = s.max_rank;
     h["termination"] = CertifyTerminationName(s.termination);
@@ -74,6 +78,9 @@ std::string GncReport(const GncResult& result) {
      << " certified solves, threshold cbar^2 = " << std::setprecision(6) << result.threshold_sq << ", "
      << result.edges_rejected << " of " << result.weights.size() << " edges rejected";
   if (result.bridges > 0) os << ", " << result.bridges << " kept for connectivity";
+  if (result.calibrated)
+    os << "\ngnc-tls: threshold calibrated to the accepted residuals (default " << std::setprecision(6)
+       << result.threshold_sq_default << "; docs/DESIGN.md \"Outlier rejection (GNC-TLS)\")";
   os << "\n" << std::setprecision(10) << "gnc-tls: TLS cost " << result.tls_cost << ", " << std::setprecision(3)
      << result.seconds << " s; certified refers to the weighted problem at the final weights\n";
   return os.str();

@@ -40,6 +40,12 @@ bool GncOptions::IsValid(std::string* error) const {
   if (!(mu_factor > 1.0) || !std::isfinite(mu_factor))
     return fail("mu_factor must be finite and > 1, got " + std::to_string(mu_factor));
   if (max_stages < 1) return fail("max_stages must be >= 1, got " + std::to_string(max_stages));
+  if (!(calibration_factor > 0.0) || !std::isfinite(calibration_factor))
+    return fail("calibration_factor must be finite and > 0, got " + std::to_string(calibration_factor));
+  if (!(calibration_floor >= 0.0 && calibration_floor < 0.5))
+    return fail("calibration_floor must lie in [0, 0.5), got " + std::to_string(calibration_floor));
+  if (!(calibration_quantile > 0.0 && calibration_quantile <= 1.0))
+    return fail("calibration_quantile must lie in (0, 1], got " + std::to_string(calibration_quantile));
   if (!(weight_tolerance > 0.0 && weight_tolerance < 0.5))
     return fail("weight_tolerance must lie in (0, 0.5), got " + std::to_string(weight_tolerance));
   return true;
@@ -56,7 +62,12 @@ std::ostream& operator<<(std::ostream& os, const GncOptions& o) {
             << "max_stages = " << o.max_stages << "\n"
             << "weight_tolerance = " << o.weight_tolerance << "\n"
             << "robust_odometry = " << (o.robust_odometry ? "true" : "false") << "\n"
-            << "cap_intermediate_rank = " << (o.cap_intermediate_rank ? "true" : "false") << "\n";
+            << "cap_intermediate_rank = " << (o.cap_intermediate_rank ? "true" : "false") << "\n"
+            << "calibrate_threshold = " << (o.calibrate_threshold ? "true" : "false") << "\n"
+            << "calibration_factor = " << o.calibration_factor << "\n"
+            << "calibration_quantile = " << o.calibration_quantile << "\n"
+            << "calibration_min_edges = " << o.calibration_min_edges << "\n"
+            << "calibration_floor = " << o.calibration_floor << "\n";
 }
 
 std::string GncTerminationName(GncTermination termination) {
@@ -108,21 +119,19 @@ Measurements WeightedMeasurements(std::size_t n, const Measurements& ms, const s
   return out;
 }
 
-GncResult SolveRobustCertified(const PoseGraph& graph, const GncOptions& gnc, const CertifyOptions& certify,
-                               const Poses* initial) {
-  std::string error;
-  ASAPP_CHECK(gnc.IsValid(&error)) << "invalid GncOptions: " << error;
-  ASAPP_CHECK(certify.IsValid(graph.dim(), &error)) << "invalid CertifyOptions: " << error;
+namespace {
+
+// One GNC run at threshold cbar2 (gnc.h, steps 1-3), within certify.time_limit_s.
+GncResult RunGnc(const PoseGraph& graph, const GncOptions& gnc, const CertifyOptions& certify, const Poses* initial,
+                 const std::vector<bool>& trusted, double cbar2, int pass) {
   const Clock::time_point start = Clock::now();
   const int d = graph.dim();
   const std::size_t n = graph.num_poses();
   const Measurements& ms = graph.measurements();
 
   GncResult result;
-  result.trusted = gnc.robust_odometry ? std::vector<bool>(ms.size(), false) : OdometryMask(graph);
-  const auto robust_edges = static_cast<std::size_t>(std::count(result.trusted.begin(), result.trusted.end(), false));
-  result.threshold_sq = gnc.ThresholdSq(d, robust_edges);
-  const double cbar2 = result.threshold_sq;
+  result.trusted = trusted;
+  result.threshold_sq = cbar2;
   std::vector<double> weights(ms.size(), 1.0);
   Poses current;
   const Poses* warm = initial;
@@ -164,6 +173,7 @@ GncResult SolveRobustCertified(const PoseGraph& graph, const GncOptions& gnc, co
     max_r2 = MaxRobustResidual(result.residuals_sq, result.trusted);
     GncStage record;
     record.stage = stage;
+    record.pass = pass;
     record.mu = mu;
     record.max_rank = max_rank;
     record.weight_sum = std::accumulate(weights.begin(), weights.end(), 0.0);
@@ -235,6 +245,77 @@ GncResult SolveRobustCertified(const PoseGraph& graph, const GncOptions& gnc, co
   }
   result.seconds = Since(start);
   return result;
+}
+
+// TLS cost at residuals r2: trusted edges' r2, the others' min(r2, cbar2).
+double TlsCostOf(const std::vector<double>& r2, const std::vector<bool>& trusted, double cbar2) {
+  double c = 0.0;
+  for (std::size_t e = 0; e < r2.size(); ++e) c += trusted[e] ? r2[e] : TlsCost(r2[e], cbar2);
+  return c;
+}
+
+}  // namespace
+
+double CalibratedThresholdSq(const GncResult& result, double factor, double quantile, std::size_t min_edges) {
+  std::vector<double> kept;
+  for (std::size_t e = 0; e < result.residuals_sq.size(); ++e)
+    if (!result.trusted[e] && result.inliers[e]) kept.push_back(result.residuals_sq[e]);
+  if (kept.size() < std::max<std::size_t>(min_edges, 1)) return 0.0;
+  const auto k = std::min(kept.size() - 1, static_cast<std::size_t>(quantile * static_cast<double>(kept.size())));
+  std::nth_element(kept.begin(), kept.begin() + static_cast<std::ptrdiff_t>(k), kept.end());
+  return factor * kept[k];
+}
+
+GncResult SolveRobustCertified(const PoseGraph& graph, const GncOptions& gnc, const CertifyOptions& certify,
+                               const Poses* initial) {
+  std::string error;
+  ASAPP_CHECK(gnc.IsValid(&error)) << "invalid GncOptions: " << error;
+  ASAPP_CHECK(certify.IsValid(graph.dim(), &error)) << "invalid CertifyOptions: " << error;
+  const Clock::time_point start = Clock::now();
+  const std::vector<bool> trusted =
+      gnc.robust_odometry ? std::vector<bool>(graph.num_measurements(), false) : OdometryMask(graph);
+  const auto robust_edges = static_cast<std::size_t>(std::count(trusted.begin(), trusted.end(), false));
+  const double cbar2 = gnc.ThresholdSq(graph.dim(), robust_edges);
+  // The rest of the time limit, for a later run or pass.
+  auto remaining = [&]() {
+    CertifyOptions rest = certify;
+    rest.time_limit_s = certify.time_limit_s - Since(start);
+    return rest;
+  };
+  auto finish = [&](GncResult r) {
+    r.seconds = Since(start);
+    return r;
+  };
+  GncResult first = RunGnc(graph, gnc, certify, initial, trusted, cbar2, 1);
+  first.threshold_sq_default = cbar2;
+  // Calibration (gnc.h file comment): only for the default rule, after a run that converged.
+  const bool may_calibrate = gnc.calibrate_threshold && gnc.threshold_sq == 0.0 && first.converged;
+  const double calibrated = may_calibrate ? CalibratedThresholdSq(first, gnc.calibration_factor,
+                                                                  gnc.calibration_quantile, gnc.calibration_min_edges)
+                                          : 0.0;
+  first.calibrated_threshold_sq = calibrated;
+  if (!(calibrated >= gnc.calibration_floor * cbar2 && calibrated < 0.5 * cbar2)) return finish(std::move(first));
+  const CertifyOptions rest = remaining();
+  if (!(rest.time_limit_s > 0.0)) {
+    first.message = "calibrated threshold " + std::to_string(calibrated) + " not tried: no time left";
+    return finish(std::move(first));
+  }
+  // A pass 1 that ended with its plain solve leaves pass 2's plain solve nothing to do: start there.
+  const Poses* start_2 = first.history.size() == 1 ? &first.poses : initial;
+  GncResult second = RunGnc(graph, gnc, rest, start_2, trusted, calibrated, 2);
+  if (!second.converged) {
+    first.message = "the run at the calibrated threshold " + std::to_string(calibrated) + " stopped (" +
+                    GncTerminationName(second.termination) + "); the default threshold's result is kept";
+    return finish(std::move(first));
+  }
+  second.threshold_sq_default = cbar2;
+  second.calibrated_threshold_sq = calibrated;
+  second.calibrated = true;
+  second.stages += first.stages;
+  second.solve_seconds += first.solve_seconds;
+  for (const auto& [name, seconds] : first.solve_stages) second.solve_stages[name] += seconds;
+  second.history.insert(second.history.begin(), first.history.begin(), first.history.end());
+  return finish(std::move(second));
 }
 
 }  // namespace asapp

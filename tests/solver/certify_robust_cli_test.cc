@@ -46,6 +46,8 @@ TEST(CertifyRobustCli, WritesOutliersCsvFlaggingThePlantedEdges) {
   EXPECT_EQ(summary["gnc_trusted_edges"].get<std::size_t>(), planted.graph.num_measurements() - closures);
   EXPECT_TRUE(summary["certified"].get<bool>());
   EXPECT_EQ(summary["edges"].get<std::size_t>(), planted.graph.num_measurements());
+  EXPECT_FALSE(summary["gnc_calibrated"].get<bool>()) << "calibration is opt-in";
+  EXPECT_EQ(summary["gnc_threshold_default_sq"].get<double>(), summary["gnc_threshold_sq"].get<double>());
   EXPECT_EQ(nlohmann::json::parse(ReadText(dir + "/out/summary.json")), summary);
 
   const std::vector<std::string> lines = Lines(ReadText(dir + "/out/outliers.csv"));
@@ -100,6 +102,29 @@ TEST(CertifyRobustCli, GivenThresholdIsUsed) {
   EXPECT_EQ(summary["gnc_trusted_edges"].get<std::size_t>(), 0u);
 }
 
+// --gnc-calibrate on the same survey with its weights 10x too cautious: the second run's threshold
+// is reported, it is below half the chi-square rule's, and the planted edges are still the rejected ones.
+TEST(CertifyRobustCli, CalibrateRunsAgainAtTheCalibratedThreshold) {
+  const std::string dir = testing::TempDir();
+  const PoseGraph calibrated = testing::CalibratedSurvey2D(80, 10, 7);
+  Measurements ms = calibrated.measurements();
+  for (RelativeMeasurement& m : ms) {
+    m.kappa *= 0.1;
+    m.tau *= 0.1;
+  }
+  const PlantedOutliers planted = PlantOutliers(PoseGraph(2, calibrated.ids(), std::move(ms)), 0.2, 2);
+  WriteG2o(dir + "/cautious.g2o", planted.graph);
+  const auto r = RunCli({"certify", dir + "/cautious.g2o", "--robust", "gnc-tls", "--gnc-calibrate", "--out",
+                         dir + "/out", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json s = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(s["gnc_calibrated"].get<bool>());
+  EXPECT_EQ(s["gnc_threshold_sq"].get<double>(), s["gnc_calibrated_threshold_sq"].get<double>());
+  EXPECT_LT(s["gnc_threshold_sq"].get<double>(), 0.5 * s["gnc_threshold_default_sq"].get<double>());
+  EXPECT_EQ(s["edges_rejected"].get<std::size_t>(), planted.planted.size());
+  EXPECT_EQ(s["gnc_history"].back()["pass"].get<int>(), 2);
+}
+
 TEST(CertifyRobustCli, BadValuesExitWithTwo) {
   const std::string dir = testing::TempDir();
   const std::string graph = testing::DataPath("tiny_2d.g2o");
@@ -113,6 +138,8 @@ TEST(CertifyRobustCli, BadValuesExitWithTwo) {
       {"--robust", "gnc-tls", "--gnc-mu-factor", "0.5"},
       {"--gnc-threshold", "5"},
       {"--robust", "none", "--robust-odometry"},
+      {"--gnc-calibrate"},
+      {"--robust", "gnc-tls", "--gnc-calibrate", "--gnc-threshold", "5"},
   };
   for (const std::vector<std::string>& flags : bad) {
     std::vector<std::string> args{"certify", graph, "--out", dir + "/o"};

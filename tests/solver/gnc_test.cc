@@ -125,6 +125,57 @@ TEST(Gnc, FlagsExactlyThePlantedOutliers3D) {
   ExpectPlantedOutliersRecovered(SimulateScenario(o).graph, 0.2, 2);
 }
 
+// The calibration (gnc.h "Calibration"): the survey with weights 10x below its noise's (as on
+// intel, where the default threshold lies far above every inlier's residual), 20% planted
+// outliers; pass 2 runs at 10 x the 99th percentile of pass 1's kept closures' r2 and flags
+// exactly the planted edges. A graph whose weights match its noise keeps the default threshold.
+// (That the calibration rescues intel is a benchmark result: docs/outliers-snapshot.md.)
+TEST(Gnc, CalibratesAConservativeThresholdToTheAcceptedResiduals) {
+  const PoseGraph calibrated_clean = testing::CalibratedSurvey2D(80, 10, 7);  // then 10x too cautious
+  Measurements ms = calibrated_clean.measurements();
+  for (RelativeMeasurement& m : ms) {
+    m.kappa *= 0.1;
+    m.tau *= 0.1;
+  }
+  const PoseGraph clean(2, calibrated_clean.ids(), std::move(ms));
+  const PlantedOutliers corrupted = PlantOutliers(clean, 0.2, 2);
+  const GncResult first = SolveRobustCertified(corrupted.graph, GncOptions{}, CertifyOptions{});  // off by default
+  EXPECT_FALSE(first.calibrated);
+  ASSERT_TRUE(first.converged);
+  // cbar2_cal by hand: 10 x the 0.99 quantile (index floor(0.99 k)) of the kept closures' r2.
+  std::vector<double> kept;
+  for (std::size_t e = 0; e < first.residuals_sq.size(); ++e)
+    if (!first.trusted[e] && first.inliers[e]) kept.push_back(first.residuals_sq[e]);
+  std::sort(kept.begin(), kept.end());
+  const double by_hand = 10.0 * kept[std::min(kept.size() - 1, static_cast<std::size_t>(0.99 * kept.size()))];
+  EXPECT_DOUBLE_EQ(CalibratedThresholdSq(first, 10.0, 0.99, 20), by_hand);
+  EXPECT_EQ(CalibratedThresholdSq(first, 10.0, 0.99, kept.size() + 1), 0.0) << "too few kept edges";
+
+  GncOptions calibrate;
+  calibrate.calibrate_threshold = true;
+  const GncResult r = SolveRobustCertified(corrupted.graph, calibrate, CertifyOptions{});
+  ExpectConsistentResult(corrupted.graph, r);
+  ASSERT_TRUE(r.converged) << r.message;
+  EXPECT_TRUE(r.calibrated);
+  EXPECT_EQ(r.threshold_sq_default, first.threshold_sq);
+  EXPECT_DOUBLE_EQ(r.calibrated_threshold_sq, by_hand);
+  EXPECT_EQ(r.threshold_sq, r.calibrated_threshold_sq);
+  EXPECT_LT(r.threshold_sq, 0.5 * r.threshold_sq_default);
+  ASSERT_EQ(r.history.size(), first.history.size() + (r.history.size() - first.history.size()));
+  EXPECT_EQ(r.history.front().pass, 1);
+  EXPECT_EQ(r.history.back().pass, 2);
+  EXPECT_EQ(r.stages, static_cast<int>(r.history.size()));
+  EXPECT_EQ(Rejected(r), corrupted.planted);
+  EXPECT_TRUE(r.final_solve.certified);
+
+  const PlantedOutliers calibrated = PlantOutliers(testing::CalibratedSurvey2D(80, 10, 7), 0.2, 2);
+  const GncResult c = SolveRobustCertified(calibrated.graph, calibrate, CertifyOptions{});
+  EXPECT_FALSE(c.calibrated);
+  EXPECT_EQ(c.threshold_sq, c.threshold_sq_default);
+  EXPECT_GE(c.calibrated_threshold_sq, 0.5 * c.threshold_sq_default);
+  EXPECT_EQ(Rejected(c), calibrated.planted);
+}
+
 TEST(Gnc, OdometryIsTrustedUnlessRobustOdometry) {
   PoseGraph clean = testing::NoisySurvey2D(60, 10, 11);
   Measurements ms = clean.measurements();

@@ -25,6 +25,35 @@
 /// manhattan: 324 for 195): local solutions of the early stages mislead the reweighting, as the
 /// paper's use of global solvers at every stage suggests. Hence the default: every stage climbs.
 
+/// Calibration of the default threshold (calibrate_threshold, off by default: `asapp certify
+/// --gnc-calibrate`). The chi-square rule assumes information matrices that match the noise; many
+/// public graphs' are far more pessimistic (at their certified optima the 99th percentile of the
+/// loop closures' r2 is 0.39 on intel, 1.1 on CSAIL and kitti_00, 0.002 on parking-garage, against
+/// 13 for the model), and with a threshold that far above the residuals GNC can end in a wrong
+/// basin: intel with 10% planted outliers kept 3 of them and ended 95 deg off at the default 40.9,
+/// although the right answer has the lower TLS cost; at 2.5, 10, 15 or 20 it rejects exactly the
+/// planted 79 (but at 15.44 it keeps 1 and loses 2 inliers: the outcome is erratic in that range,
+/// while 2.5-10.3 were exact). So after a run at the default rule that converged, cbar2_cal =
+/// calibration_factor (10) x the calibration_quantile (0.99) quantile of r2 over the robust edges
+/// it kept (at least calibration_min_edges of them); when cbar2_cal is below half the default (and
+/// above calibration_floor of it: noise-free data have every r2 ~ 0), GNC runs once more from the
+/// start at cbar2_cal (from pass 1's estimate when pass 1 ended with its plain solve, which then is
+/// pass 2's plain solve too); a pass-2 result that does not converge in the time left is dropped,
+/// with a message, for pass 1's. The factor leaves room: the largest clean r2 is at most 7.6x the
+/// 99th percentile on the ten benchmark graphs (parking-garage; 1.0-3.3x on the others), and a
+/// calibrated graph's 10 x q99 (2D: 133) is above the default (16-51), so the rule only lowers
+/// thresholds, and only where the data are far inside the model. It needs a mostly right pass 1:
+/// kept outliers above 1% of the kept edges put q99 on an outlier and the rule does not fire
+/// (measured on an 80-pose survey with 10x-100x conservative weights: whenever the default kept an
+/// outlier there, the rule stayed off). An explicit threshold_sq is never changed. Why it is not
+/// the default: a threshold that low can make TLS itself disagree with the truth where a true
+/// closure strains trusted odometry. kitti_00 with 10%, 20% and 50% planted (3 seeds) kept every
+/// planted edge out either way but, calibrated (8.3), also dropped its closure from the last pose
+/// to the first: keeping it raises the other edges' cost by ~28 > 8.3, so TLS prefers rejecting it
+/// (at the default 34.3 it stays: exact). Measured (`asapp bench outliers`, certify-gnc, 3 seeds):
+/// intel 10% exact 3 of 3 (default: 0 of 3), 20% 2 of 3, 30% and 50% still off by 5-25 edges;
+/// kitti_00 at 10%, 20%, 50% one inlier lost (inlier gap 0.3-1.0 of f*).
+///
 /// The weighted problem. An edge with w_e below weight_tolerance is left out, unless leaving it out
 /// would split the measurement graph: then the fewest such edges are kept (a spanning forest over
 /// the components, edges in input order) with their full information. Each kept one is then a cut
@@ -53,6 +82,7 @@ namespace asapp {
 /// What the stage callback sees: one weighted solve.
 struct GncStage {
   int stage = 0;                ///< 0 for the plain solve, then 1, 2, ... (a final re-solve repeats its stage)
+  int pass = 1;                 ///< 1 at the first threshold, 2 at the calibrated one (file comment).
   double mu = 0.0;              ///< mu of the weights of this solve (0 for stage 0).
   int max_rank = 0;             ///< Staircase rank cap of this solve.
   CertifyTerminationReason termination = CertifyTerminationReason::kCertified;  ///< The solver's.
@@ -79,6 +109,13 @@ struct GncOptions {
   /// Stop every solve at the initial rank and give only a final one the full staircase (file
   /// comment): faster on outlier-heavy graphs, but worse (measured there); off by default.
   bool cap_intermediate_rank = false;
+  /// Calibrate the default threshold to the accepted residuals (file comment, "Calibration").
+  bool calibrate_threshold = false;
+  double calibration_factor = 10.0;    ///< cbar2_cal = this x the quantile below.
+  double calibration_quantile = 0.99;  ///< Quantile of r2 over the robust edges kept by pass 1, in (0, 1].
+  std::size_t calibration_min_edges = 20;  ///< Fewer kept robust edges: no calibration.
+  /// No calibration to below this share of the default (noise-free data: every r2 ~ 0).
+  double calibration_floor = 1e-4;
   /// Called after every solve (may be empty).
   std::function<void(const GncStage&)> stage_callback;
 
@@ -116,7 +153,10 @@ struct GncResult {
   std::size_t edges_rejected = 0;    ///< Edges that are not inliers.
   std::size_t bridges = 0;           ///< Weight-0 edges kept in the final problem for connectivity.
   int stages = 0;                    ///< Certified solves done, the plain one included.
-  double threshold_sq = 0.0;         ///< cbar2 used.
+  double threshold_sq = 0.0;         ///< cbar2 of the returned run.
+  double threshold_sq_default = 0.0; ///< cbar2 of pass 1 (the option, or the chi-square rule).
+  double calibrated_threshold_sq = 0.0;  ///< cbar2_cal computed after pass 1 (0: not computed).
+  bool calibrated = false;           ///< The result is pass 2's, at calibrated_threshold_sq.
   double mu_initial = 0.0;           ///< mu0 (0 when stage 0 already had every residual below cbar2).
   double mu_final = 0.0;             ///< mu of the final weights (0 likewise).
   double tls_cost = 0.0;             ///< sum of r2 over trusted edges + sum of min(r2, cbar2) over the others.
@@ -133,6 +173,10 @@ struct GncResult {
 /// edge indices go to `bridges` when non-null). Returns the measurements in edge order.
 Measurements WeightedMeasurements(std::size_t n, const Measurements& ms, const std::vector<double>& weights,
                                   double drop_below, std::vector<std::size_t>* bridges = nullptr);
+
+/// cbar2_cal of `result` (file comment, "Calibration"): factor x the `quantile` quantile of
+/// residuals_sq over its kept robust edges; 0 when fewer than min_edges were kept.
+double CalibratedThresholdSq(const GncResult& result, double factor, double quantile, std::size_t min_edges);
 
 /// GNC-TLS over `graph` (file comment). Options must be valid (checked); certify.time_limit_s
 /// bounds the whole run; certify.callback sees every stage's RTR iterations.
