@@ -247,13 +247,6 @@ GncResult RunGnc(const PoseGraph& graph, const GncOptions& gnc, const CertifyOpt
   return result;
 }
 
-// TLS cost at residuals r2: trusted edges' r2, the others' min(r2, cbar2).
-double TlsCostOf(const std::vector<double>& r2, const std::vector<bool>& trusted, double cbar2) {
-  double c = 0.0;
-  for (std::size_t e = 0; e < r2.size(); ++e) c += trusted[e] ? r2[e] : TlsCost(r2[e], cbar2);
-  return c;
-}
-
 }  // namespace
 
 double CalibratedThresholdSq(const GncResult& result, double factor, double quantile, std::size_t min_edges) {
@@ -276,12 +269,6 @@ GncResult SolveRobustCertified(const PoseGraph& graph, const GncOptions& gnc, co
       gnc.robust_odometry ? std::vector<bool>(graph.num_measurements(), false) : OdometryMask(graph);
   const auto robust_edges = static_cast<std::size_t>(std::count(trusted.begin(), trusted.end(), false));
   const double cbar2 = gnc.ThresholdSq(graph.dim(), robust_edges);
-  // The rest of the time limit, for a later run or pass.
-  auto remaining = [&]() {
-    CertifyOptions rest = certify;
-    rest.time_limit_s = certify.time_limit_s - Since(start);
-    return rest;
-  };
   auto finish = [&](GncResult r) {
     r.seconds = Since(start);
     return r;
@@ -295,7 +282,8 @@ GncResult SolveRobustCertified(const PoseGraph& graph, const GncOptions& gnc, co
                                           : 0.0;
   first.calibrated_threshold_sq = calibrated;
   if (!(calibrated >= gnc.calibration_floor * cbar2 && calibrated < 0.5 * cbar2)) return finish(std::move(first));
-  const CertifyOptions rest = remaining();
+  CertifyOptions rest = certify;  // what is left of the time limit
+  rest.time_limit_s = certify.time_limit_s - Since(start);
   if (!(rest.time_limit_s > 0.0)) {
     first.message = "calibrated threshold " + std::to_string(calibrated) + " not tried: no time left";
     return finish(std::move(first));

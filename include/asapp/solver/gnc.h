@@ -165,7 +165,7 @@ struct GncResult {
   double solve_seconds = 0.0;        ///< Seconds inside the certifying solver, all stages.
   std::map<std::string, double> solve_stages;  ///< The certifying solver's stage seconds, summed over solves.
   double seconds = 0.0;              ///< Total seconds.
-  std::string message;               ///< Details of a failure, empty otherwise.
+  std::string message;               ///< Details of a failure, or why a calibrated run was not used; else empty.
 };
 
 /// The weighted problem of `weights` over n poses (file comment): kappa and tau scaled by the
