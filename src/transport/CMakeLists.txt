@@ -30,6 +30,7 @@ if(ASAPP_WITH_LCM)
   target_sources(asapp PRIVATE
     lcm/lcm_admission.cc
     lcm/lcm_auth.cc
+    lcm/lcm_options.cc
     lcm/lcm_transport.cc
     lcm/lcm_wire.cc
   )
