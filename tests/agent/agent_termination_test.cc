@@ -8,16 +8,10 @@
 #include "asapp/agent/agent.h"
 #include "hand_team.h"
 
-namespace asapp {
+// In asapp::testing, with the hand team (hand_team.h).
+namespace asapp::testing {
 namespace {
 
-using testing::ExactScenario;
-using testing::HandTeam;
-using testing::kRank;
-using testing::MakeExactScenario;
-using testing::PairFixture;
-using testing::RecordingTransport;
-using testing::TerminationOptions;
 
 TEST(AgentTermination, SilentPeerIsLeftOutAfterItsTimeout) {
   constexpr double kDt = 1e-3;           // one update per virtual millisecond
@@ -239,4 +233,4 @@ TEST(AgentTelemetry, UnalignedRobotPublishesNothing) {
 }
 
 }  // namespace
-}  // namespace asapp
+}  // namespace asapp::testing

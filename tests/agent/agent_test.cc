@@ -17,16 +17,10 @@
 #include "testing/test_util.h"
 #include "hand_team.h"
 
-namespace asapp {
+// In asapp::testing, with the hand team (hand_team.h).
+namespace asapp::testing {
 namespace {
 
-using testing::ExactScenario;
-using testing::HandTeam;
-using testing::kRank;
-using testing::MakeExactScenario;
-using testing::PairFixture;
-using testing::RecordingTransport;
-using testing::TerminationOptions;
 
 constexpr double kExactAlignment = 1e-9;     // noise-free measurements: the frame is exact
 constexpr double kMisalignment = 1e-2;       // a wrong frame is off by far more than this
@@ -272,4 +266,4 @@ TEST(AgentAlignment, LateRobotJoinsTheNeighboursLiftedFrameOnceTheyMoved) {
 }
 
 }  // namespace
-}  // namespace asapp
+}  // namespace asapp::testing
