@@ -47,12 +47,13 @@
 /// (measured on an 80-pose survey with 10x-100x conservative weights: whenever the default kept an
 /// outlier there, the rule stayed off). An explicit threshold_sq is never changed. Why it is not
 /// the default: a threshold that low can make TLS itself disagree with the truth where a true
-/// closure strains trusted odometry. kitti_00 with 10%, 20% and 50% planted (3 seeds) kept every
+/// closure strains trusted odometry. kitti_00 with 10% and 20% planted (3 seeds) kept every
 /// planted edge out either way but, calibrated (8.3), also dropped its closure from the last pose
-/// to the first: keeping it raises the other edges' cost by ~28 > 8.3, so TLS prefers rejecting it
+/// to the first in every run: keeping it raises the other edges' cost by ~28 > 8.3, so TLS prefers rejecting it
 /// (at the default 34.3 it stays: exact). Measured (`asapp bench outliers`, certify-gnc, 3 seeds):
 /// intel 10% exact 3 of 3 (default: 0 of 3), 20% 2 of 3, 30% and 50% still off by 5-25 edges;
-/// kitti_00 at 10%, 20%, 50% one inlier lost (inlier gap 0.3-1.0 of f*).
+/// kitti_00 one inlier lost in each run at 10% and 20% (inlier gap 0.3-1.0 of f*), at 50% 1, 0 and
+/// 10 inliers lost (seeds 1-3).
 ///
 /// The weighted problem. An edge with w_e below weight_tolerance is left out, unless leaving it out
 /// would split the measurement graph: then the fewest such edges are kept (a spanning forest over
