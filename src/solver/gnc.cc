@@ -269,7 +269,7 @@ GncResult SolveRobustCertified(const PoseGraph& graph, const GncOptions& gnc, co
       gnc.robust_odometry ? std::vector<bool>(graph.num_measurements(), false) : OdometryMask(graph);
   const auto robust_edges = static_cast<std::size_t>(std::count(trusted.begin(), trusted.end(), false));
   const double cbar2 = gnc.ThresholdSq(graph.dim(), robust_edges);
-  auto finish = [&](GncResult r) {
+  auto finish = [&start](GncResult r) {  // every return: the total time, both runs
     r.seconds = Since(start);
     return r;
   };

@@ -161,7 +161,10 @@ TEST(Gnc, CalibratesAConservativeThresholdToTheAcceptedResiduals) {
   EXPECT_DOUBLE_EQ(r.calibrated_threshold_sq, by_hand);
   EXPECT_EQ(r.threshold_sq, r.calibrated_threshold_sq);
   EXPECT_LT(r.threshold_sq, 0.5 * r.threshold_sq_default);
-  ASSERT_EQ(r.history.size(), first.history.size() + (r.history.size() - first.history.size()));
+  // Pass 1 is the uncalibrated run (deterministic: the same solves), pass 2 follows it.
+  const auto pass_1 = std::count_if(r.history.begin(), r.history.end(), [](const GncStage& g) { return g.pass == 1; });
+  EXPECT_EQ(static_cast<std::size_t>(pass_1), first.history.size());
+  ASSERT_GT(r.history.size(), first.history.size());
   EXPECT_EQ(r.history.front().pass, 1);
   EXPECT_EQ(r.history.back().pass, 2);
   EXPECT_EQ(r.stages, static_cast<int>(r.history.size()));
