@@ -256,9 +256,10 @@ void RegisterSolveCommand(CLI::App& app, const GlobalOptions& /*global*/, Comman
       ->capture_default_str();
   cmd->add_option("--refine-coarse", o->solve.refine_coarse_levels,
                   "Levels of the refinement's coarse preconditioner: besides its own factor, each robot corrects "
-                  "the rigid motion (level 1) and smooth bends (levels 2..) of whole robots from one small team "
-                  "system, the modes block Jacobi alone is slow on (long trajectories, many robots); 0: block "
-                  "Jacobi alone")
+                  "the rigid motion (1 level) or piecewise-linear bends (L hat functions along its poses) of whole "
+                  "robots from one small team system, the modes block Jacobi alone is slow on (long trajectories, "
+                  "many robots, strongly coupled robots); capped so that the team's coarse dimension stays near "
+                  "512; 0: block Jacobi alone; 0..64")
       ->capture_default_str();
   cmd->add_option("--initial", o->initial, "Warm start from an estimate (g2o VERTEX lines)")->check(CLI::ExistingFile);
   cmd->add_option("--step", o->step,

@@ -129,8 +129,8 @@ bool SolveOptions::IsValid(std::string* error) const {
     std::string why;
     if (!robust.IsValid(&why)) return Fail(error, "--robust gnc-tls: " + why);
   }
-  if (refine_coarse_levels < 0 || refine_coarse_levels > 16)
-    return Fail(error, "--refine-coarse must be in 0..16, got " + std::to_string(refine_coarse_levels));
+  if (refine_coarse_levels < 0 || refine_coarse_levels > 64)
+    return Fail(error, "--refine-coarse must be in 0..64, got " + std::to_string(refine_coarse_levels));
   if (refine == TeamRefine::kRtr && executor == ExecutorKind::kLcm)
     return Fail(error, "--refine rtr runs in rounds with team sums: threads, sim and mpi only for now (leave it at auto)");
   if (max_rank != 0 && max_rank < rank)

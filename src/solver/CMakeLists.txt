@@ -6,6 +6,7 @@ target_sources(asapp PRIVATE
   certifying_solver.cc
   chordal_initialization.cc
   cholmod_factor.cc
+  coarse_space.cc
   gnc.cc
   lifted_kernels.cc
   lifted_objective.cc

@@ -69,31 +69,6 @@ bool FactorCertificateBlock(const SparseMatrix& Q, const Matrix& lambda, int d, 
   return false;
 }
 
-Matrix CoarseBasis(const Matrix& X_a, int d, int levels) {
-  const Index b = d + 1, n = X_a.cols() / b, r = X_a.rows();
-  levels = std::max(1, levels);
-  Matrix U = Matrix::Zero((r + 1) * levels, X_a.cols());
-  for (Index k = 0; k < n; ++k) {
-    // Level l weighs pose k by s^l, s running from -1 to 1 along the robot's own pose order.
-    const double s = n > 1 ? 2.0 * static_cast<double>(k) / static_cast<double>(n - 1) - 1.0 : 0.0;
-    double w = 1.0;
-    for (int l = 0; l < levels; ++l, w *= s) {
-      U.block(l * (r + 1), k * b, r, b) = w * X_a.middleCols(k * b, b);
-      U(l * (r + 1) + r, k * b + b - 1) = w;
-    }
-  }
-  // Orthonormal rows spanning U's: from the eigenvectors of the small Gram matrix U U^T.
-  Eigen::SelfAdjointEigenSolver<Matrix> eig(U * U.transpose());
-  const Vector& lambda = eig.eigenvalues();  // ascending
-  const double top = lambda.size() > 0 ? lambda(lambda.size() - 1) : 0.0;
-  Index first = 0;
-  // Singular values below 1e-6 of the largest: dependent up to the eigensolver's rounding.
-  while (first < lambda.size() && !(lambda(first) > 1e-12 * top)) ++first;
-  const Index kept = lambda.size() - first;
-  const Vector scale = lambda.tail(kept).cwiseSqrt().cwiseInverse();
-  return scale.asDiagonal() * eig.eigenvectors().rightCols(kept).transpose() * U;
-}
-
 bool FactorShiftedBlock(const SparseMatrix& Q, double delta_relative, SparseCholesky* factor, double* scale,
                         std::string* why) {
   const double top = Q.rows() > 0 ? Q.diagonal().cwiseAbs().maxCoeff() : 0.0;

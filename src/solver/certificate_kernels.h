@@ -12,6 +12,7 @@
 #include "asapp/graph/partition.h"
 #include "asapp/problem/local_problem.h"
 #include "asapp/solver/sparse_cholesky.h"
+#include "coarse_space.h"
 #include "lifted_kernels.h"
 
 namespace asapp {
@@ -48,11 +49,7 @@ bool FactorCertificateBlock(const SparseMatrix& Q_aa, const Matrix& lambda, int 
 bool FactorShiftedBlock(const SparseMatrix& Q_aa, double delta_relative, SparseCholesky* factor, double* scale,
                         std::string* why);
 
-/// The robot's coarse vectors: orthonormal rows spanning X_a's rows and its translation indicator
-/// (directions below 1e-10 of the largest singular value dropped); with levels > 1 also those
-/// rows with pose k weighted by s_k^l, l < levels, s_k running from -1 to 1 along the robot's own
-/// pose order (smooth bending of a robot's trajectory, not only its rigid motion).
-Matrix CoarseBasis(const Matrix& X_a, int d, int levels = 1);
+/// The robot's coarse vectors (CoarseBasis, CoarseSpace) are in coarse_space.h.
 
 /// The refinement's coarse level (TeamObjective::UseCoarseLevel, RobotObjective): |eigenvalues|
 /// of U Q U^T below this fraction of max_i Q_ii are raised to it (the team's own gauge directions,

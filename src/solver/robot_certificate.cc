@@ -18,7 +18,7 @@ struct RobotCertificate::Impl : internal::RobotShare {
   using RobotShare::RobotShare;
   Matrix lambda, M, out, V_hat;
   SparseCholesky factor;
-  Matrix coarse;          // its coarse rows (own columns)
+  internal::CoarseSpace coarse;  // its coarse vectors (own columns)
   Index coarse_offset = 0;
   Matrix coarse_inverse;  // every robot's copy; empty: no coarse level
 };
@@ -54,9 +54,9 @@ double RobotCertificate::TeamMax(double value) { return impl_->Max(value); }
 
 Index RobotCertificate::BuildCoarse(const Matrix& X_a, double floor) {
   Impl& m = *impl_;
-  m.coarse = internal::CoarseBasis(X_a, m.d);
+  m.coarse.Build(X_a, m.d, 1);
   m.coarse_inverse.resize(0, 0);
-  const Matrix S0 = m.CoarseGram(m.coarse, &m.lambda, &m.coarse_offset);  // U S U^T
+  const Matrix S0 = m.CoarseGram(m.coarse.dense(), &m.lambda, &m.coarse_offset);  // U S U^T
   if (S0.size() == 0) return 0;
   m.coarse_inverse = internal::FlooredInverse(S0, floor);
   return S0.rows();

@@ -19,7 +19,7 @@ struct RobotObjective::Impl : internal::RobotShare {
   double team_scale = 0.0;  // the team's (the first coarse build asks for it)
   int coarse_levels = 0;
   Matrix X_a, lambda, M, out, V_hat;
-  Matrix coarse;          // its coarse rows (own columns)
+  internal::CoarseSpace coarse;  // its coarse vectors (own columns)
   Index coarse_offset = 0;
   Matrix coarse_inverse;  // (U Q U^T + floor I)^{-1}, every robot's copy; empty: none
   void BuildCoarse();
@@ -27,8 +27,8 @@ struct RobotObjective::Impl : internal::RobotShare {
 
 void RobotObjective::Impl::BuildCoarse() {
   coarse_inverse.resize(0, 0);
-  coarse = internal::CoarseBasis(X_a, d, internal::RefineCoarseLevels(coarse_levels, num_robots, X_a.rows()));
-  const Matrix UQU = CoarseGram(coarse, nullptr, &coarse_offset);
+  coarse.Build(X_a, d, internal::RefineCoarseLevels(coarse_levels, num_robots, X_a.rows()));
+  const Matrix UQU = CoarseGram(coarse.dense(), nullptr, &coarse_offset);
   if (UQU.size() == 0) return;
   if (!(team_scale > 0.0)) team_scale = Max(scale);  // max_i Q_ii over the team, once
   coarse_inverse = internal::RefineCoarseInverse(UQU, internal::kRefineCoarseFloor * team_scale);

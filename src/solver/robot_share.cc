@@ -73,13 +73,15 @@ Matrix RobotShare::CoarseGram(const Matrix& coarse, const Matrix* lambda, Index*
   return G;
 }
 
-void RobotShare::AddCoarseCorrection(const Matrix& V, const Matrix& coarse, Index offset, const Matrix& inverse,
+void RobotShare::AddCoarseCorrection(const Matrix& V, const CoarseSpace& coarse, Index offset, const Matrix& inverse,
                                      Matrix* out) {
-  Matrix coefficients = Matrix::Zero(V.rows(), inverse.rows());
-  coefficients.middleCols(offset, coarse.rows()).noalias() = V * coarse.transpose();
+  Matrix coefficients = Matrix::Zero(V.rows(), inverse.rows()), own;
+  coarse.Coefficients(V, &own);
+  coefficients.middleCols(offset, coarse.size()) = own;
   Sum(&coefficients);
-  const Matrix weighted = coefficients * inverse;
-  out->noalias() += weighted.middleCols(offset, coarse.rows()) * coarse;
+  // Only this robot's columns of the weighted coefficients are needed.
+  const Matrix weighted = coefficients * inverse.middleCols(offset, coarse.size());
+  coarse.AddCorrection(weighted, out);
 }
 
 }  // namespace internal

@@ -12,6 +12,7 @@
 #include "asapp/graph/partition.h"
 #include "asapp/problem/local_problem.h"
 #include "asapp/solver/robot_certificate.h"
+#include "coarse_space.h"
 #include "lifted_kernels.h"
 
 namespace asapp {
@@ -43,7 +44,7 @@ struct RobotShare {
   Matrix CoarseGram(const Matrix& coarse, const Matrix* lambda, Index* offset);
   /// *out += this robot's columns of ((V U^T) inverse) U, the coarse level's correction (the
   /// coefficients V U^T are one team sum).
-  void AddCoarseCorrection(const Matrix& V, const Matrix& coarse, Index offset, const Matrix& inverse, Matrix* out);
+  void AddCoarseCorrection(const Matrix& V, const CoarseSpace& coarse, Index offset, const Matrix& inverse, Matrix* out);
 };
 
 }  // namespace internal

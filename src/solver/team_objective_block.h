@@ -12,6 +12,7 @@
 #include "asapp/problem/local_problem.h"
 #include "asapp/solver/sparse_cholesky.h"
 #include "asapp/solver/team_objective.h"
+#include "coarse_space.h"
 #include "lifted_kernels.h"
 #include "tangent_hessian.h"
 
@@ -33,7 +34,7 @@ struct TeamObjective::Block {
   SparseCholesky certificate_factor;  // S_aa + sigma I, or Q_aa + sigma I (FactorCertificateBlocks)
   bool certificate_ok = false;        // the former
   Matrix gram;                        // its share of the last Gram
-  Matrix coarse;                      // its coarse vectors (rows, own columns only)
+  internal::CoarseSpace coarse_space;  // its coarse vectors (own columns; coarse_space.h)
   Index coarse_offset = 0;            // their first index among the team's coarse vectors
   // Tangent mode: the exact Hessian block 2 B^T (Q_aa - Lambda_a) B, refactorized per point.
   std::vector<internal::EdgeTerm> private_local;  // both ends own

@@ -17,42 +17,44 @@ void TeamObjective::UseCoarseLevel(int levels) {
 
 Index TeamObjective::BuildCoarseVectors(const Matrix& X, int levels) {
   ASAPP_CHECK(X.cols() == total_cols_) << "X is not a team vector";
-  ForEachRobot([&](Block& blk) { blk.coarse = internal::CoarseBasis(X.middleCols(blk.offset, blk.cols), d_, levels); });
+  ForEachRobot([&](Block& blk) { blk.coarse_space.Build(X.middleCols(blk.offset, blk.cols), d_, levels); });
   Index total = 0;
   for (auto& blk : blocks_) {
     blk->coarse_offset = total;
-    total += blk->coarse.rows();
+    total += blk->coarse_space.size();
   }
   return total;
 }
 
 Matrix TeamObjective::CoarseOperator(bool with_lambda) {
   Index total = 0;
-  for (const auto& blk : blocks_) total += blk->coarse.rows();
+  for (const auto& blk : blocks_) total += blk->coarse_space.size();
   // Robot a's columns of U A are non-zero only in the rows of its own coarse vectors (U_a A_aa)
   // and its neighbours' (their separator columns times Q_sa: each robot sends its coarse
   // vectors' separator columns, one exchange), and column block a of U A U^T is those rows times
-  // U_a^T: every robot writes its own column block.
+  // U_a^T: every robot writes its own column block (the product with U_a^T in the raw vectors'
+  // coordinates, CoarseSpace::Coefficients).
   Matrix S0 = Matrix::Zero(total, total);
   const Index b = d_ + 1;
   ForEachRobot([&](Block& blk) {
-    const Index own = blk.coarse.rows();
+    const internal::CoarseSpace& own = blk.coarse_space;
     const Matrix no_lambda = Matrix::Zero(blk.lambda.rows(), blk.lambda.cols());
-    Matrix rows;
-    internal::CertificateRows(blk.coarse, Matrix(), blk.problem->Q_aa(), blk.Q_sa, with_lambda ? blk.lambda : no_lambda,
+    Matrix rows, projected;
+    internal::CertificateRows(own.dense(), Matrix(), blk.problem->Q_aa(), blk.Q_sa, with_lambda ? blk.lambda : no_lambda,
                               d_, &rows);
-    S0.block(blk.coarse_offset, blk.coarse_offset, own, own).noalias() = rows * blk.coarse.transpose();
+    own.Coefficients(rows, &projected);  // U_a A_aa U_a^T
+    S0.block(blk.coarse_offset, blk.coarse_offset, own.size(), own.size()) = projected;
     for (int q : blk.neighbours) {
       const Block& other = *blocks_[static_cast<std::size_t>(q)];
-      Matrix V_hat = Matrix::Zero(other.coarse.rows(), b * static_cast<Index>(blk.source.size()));
+      const Matrix raw = other.coarse_space.dense();
+      Matrix V_hat = Matrix::Zero(raw.rows(), b * static_cast<Index>(blk.source.size()));
       for (std::size_t k = 0; k < blk.source.size(); ++k) {
         const Index column = blk.source[k];
         if (column >= other.offset && column < other.offset + other.cols)
-          V_hat.middleCols(static_cast<Index>(k) * b, b) = other.coarse.middleCols(column - other.offset, b);
+          V_hat.middleCols(static_cast<Index>(k) * b, b) = raw.middleCols(column - other.offset, b);
       }
-      const Matrix neighbour_rows = V_hat * blk.Q_sa;
-      S0.block(other.coarse_offset, blk.coarse_offset, other.coarse.rows(), own).noalias() =
-          neighbour_rows * blk.coarse.transpose();
+      own.Coefficients(V_hat * blk.Q_sa, &projected);  // U_q A_qa U_a^T
+      S0.block(other.coarse_offset, blk.coarse_offset, other.coarse_space.size(), own.size()) = projected;
     }
   });
   // The coarse vectors' separator columns travel like one team vector of their rows.
@@ -61,7 +63,7 @@ Matrix TeamObjective::CoarseOperator(bool with_lambda) {
     for (std::size_t k = 0; k < blk->neighbours.size(); ++k) {
       ++traffic_.messages_sent[static_cast<std::size_t>(blk->robot)];
       traffic_.bytes_sent[static_cast<std::size_t>(blk->robot)] +=
-          blk->separators_sent_to[k] * static_cast<std::uint64_t>(blk->coarse.rows() * (d_ + 1)) * sizeof(double);
+          blk->separators_sent_to[k] * static_cast<std::uint64_t>(blk->coarse_space.size() * (d_ + 1)) * sizeof(double);
     }
   ++traffic_.reductions;  // the blocks of U A U^T to every robot
   return 0.5 * (S0 + S0.transpose());
@@ -78,11 +80,18 @@ Index TeamObjective::BuildCertificateCoarseSpace(const Matrix& X, double floor_r
 Matrix TeamObjective::CoarseWeights(const Matrix& V, const Matrix& inverse) {
   Matrix coefficients = Matrix::Zero(V.rows(), inverse.rows());
   ForEachRobot([&](Block& blk) {  // its own coefficients: disjoint columns, no race
-    coefficients.middleCols(blk.coarse_offset, blk.coarse.rows()).noalias() =
-        V.middleCols(blk.offset, blk.cols) * blk.coarse.transpose();
+    Matrix own;
+    blk.coarse_space.Coefficients(V.middleCols(blk.offset, blk.cols), &own);
+    coefficients.middleCols(blk.coarse_offset, blk.coarse_space.size()) = own;
   });
   ++traffic_.reductions;  // every robot's coefficients to every robot
-  return coefficients * inverse;
+  // Each robot needs only its own columns of the weighted coefficients.
+  Matrix weighted(V.rows(), inverse.cols());
+  ForEachRobot([&](Block& blk) {
+    weighted.middleCols(blk.coarse_offset, blk.coarse_space.size()).noalias() =
+        coefficients * inverse.middleCols(blk.coarse_offset, blk.coarse_space.size());
+  });
+  return weighted;
 }
 
 void TeamObjective::CertificatePrecondition(const Matrix& V, Matrix* TV) {
@@ -94,8 +103,9 @@ void TeamObjective::CertificatePrecondition(const Matrix& V, Matrix* TV) {
   if (coarse_inverse_.size() == 0) return;
   const Matrix weighted = CoarseWeights(V, coarse_inverse_);
   ForEachRobot([&](Block& blk) {
-    TV->middleCols(blk.offset, blk.cols).noalias() +=
-        weighted.middleCols(blk.coarse_offset, blk.coarse.rows()) * blk.coarse;
+    blk.out = TV->middleCols(blk.offset, blk.cols);
+    blk.coarse_space.AddCorrection(weighted.middleCols(blk.coarse_offset, blk.coarse_space.size()), &blk.out);
+    TV->middleCols(blk.offset, blk.cols) = blk.out;
   });
 }
 
@@ -113,7 +123,7 @@ void TeamObjective::PreconditionTwoLevel(const Matrix& V, Matrix* PV) {
   const Matrix weighted = CoarseWeights(V, refine_coarse_inverse_);
   ForEachRobot([&](Block& blk) {
     blk.factor.SolveRight(V.middleCols(blk.offset, blk.cols), &blk.out);
-    blk.out.noalias() += weighted.middleCols(blk.coarse_offset, blk.coarse.rows()) * blk.coarse;
+    blk.coarse_space.AddCorrection(weighted.middleCols(blk.coarse_offset, blk.coarse_space.size()), &blk.out);
     internal::ProjectTangentInPlace(blk.X_a, d_, &blk.out);
     PV->middleCols(blk.offset, blk.cols) = 0.5 * blk.out;
   });

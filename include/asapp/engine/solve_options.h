@@ -72,10 +72,10 @@ struct SolveOptions {
   InitMethod init = InitMethod::kChordal;  ///< --init (kWarmStart with --initial)
   ChordalSolver chordal_solver = ChordalSolver::kAuto;  ///< --chordal-solver
   TeamRefine refine = TeamRefine::kAuto;  ///< --refine
-  /// --refine-coarse: levels of the refinement's coarse preconditioner level (each robot's rigid
-  /// motion and smooth bends along its poses; TeamObjective::UseCoarseLevel); 0: block Jacobi
-  /// alone.
-  int refine_coarse_levels = 4;
+  /// --refine-coarse: hat functions of the refinement's coarse preconditioner (each robot's rigid
+  /// motion and piecewise-linear bends along its poses; TeamObjective::UseCoarseLevel; capped so
+  /// that the team's coarse dimension stays near 512); 0: block Jacobi alone.
+  int refine_coarse_levels = 16;
   /// The refinement in force: rtr when auto on threads or mpi (any team size: a team of one
   /// runs the trust region on its whole graph; no simulated network or clock), else as given;
   /// never on lcm.

@@ -73,9 +73,10 @@ class TeamObjective : public RiemannianObjective {
 
   /// Two-level preconditioning from the next Linearize on (block Jacobi stays the fine level;
   /// not in tangent mode): the coarse vectors are each robot's rows of X_a and its translation
-  /// indicator, also weighted by s^l (l < levels) along its own poses (internal CoarseBasis): the
-  /// rigid and smoothly bending motions of whole robots, which block Jacobi alone corrects slowly
-  /// when the team is large or its trajectories long. Precondition adds 1/2 ((V U^T) S_0^{-1}) U
+  /// indicator, weighted pose by pose by `levels` hat functions along its own poses (internal
+  /// CoarseSpace, src/solver/coarse_space.h): the rigid and piecewise-linearly bending motions of
+  /// whole robots, which block Jacobi alone corrects slowly when the team is large, its
+  /// trajectories long or its robots' blocks strongly coupled. Precondition adds 1/2 ((V U^T) S_0^{-1}) U
   /// to each robot's block answer before the projection (additive Schwarz), S_0 = U Q U^T +
   /// 1e-6 max_i Q_ii I. Per Linearize one exchange of the coarse vectors and one reduction; per
   /// Precondition one reduction of coarse coefficients. In large teams fewer levels are used, so
