@@ -105,11 +105,12 @@ TEST_P(RobotObjectiveInLockstep, EveryRobotTakesTheTeamsStepsToTheCertifiedOptim
       EXPECT_NEAR(r.final_cost, certified.f_star, 1e-8 * certified.f_star);
       EXPECT_NEAR(r.final_cost, team.final_cost, 1e-9 * team.final_cost);
       // Its block is the team's block up to the rounding of differently ordered sums, which this
-      // graph's soft modes amplify at gradnorm 1e-7 (a step of size g / lambda_min costs nothing):
-      // measured 2e-4 relative with the coarse level's hats, 1e-13 with block Jacobi alone.
+      // graph's soft modes amplify before gradnorm 1e-7 (measured: moving the team's own start by
+      // 1e-13 moves its final iterate by 7.7e-4 with the coarse level, 7.4e-5 without; the
+      // robots' blocks differ from the team's by 3e-4 relative with the coarse level).
       const Matrix& mine = runs.blocks[a];
       const Matrix theirs = X_team.middleCols(s->team->offset(static_cast<int>(a)), s->team->cols(static_cast<int>(a)));
-      EXPECT_LE((mine - theirs).norm(), (levels > 0 ? 1e-3 : 1e-9) * (1.0 + theirs.norm()));
+      EXPECT_LE((mine - theirs).norm(), (levels > 0 ? 1e-3 : 1e-5) * (1.0 + theirs.norm()));
     }
     // The same number of trust-region steps as the team, give or take the rounding of one test.
     EXPECT_NEAR(runs.summaries[0].iterations, team.iterations, 1);
