@@ -56,7 +56,7 @@ Index RobotCertificate::BuildCoarse(const Matrix& X_a, double floor) {
   Impl& m = *impl_;
   m.coarse.Build(X_a, m.d, 1);
   m.coarse_inverse.resize(0, 0);
-  const Matrix S0 = m.CoarseGram(m.coarse.dense(), &m.lambda, &m.coarse_offset);  // U S U^T
+  const Matrix S0 = m.CoarseGram(m.coarse, &m.lambda, &m.coarse_offset);  // U S U^T
   if (S0.size() == 0) return 0;
   m.coarse_inverse = internal::FlooredInverse(S0, floor);
   return S0.rows();

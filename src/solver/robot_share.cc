@@ -46,10 +46,10 @@ Matrix RobotShare::WithNeighbours(const Matrix& X) {
   return Z;
 }
 
-Matrix RobotShare::CoarseGram(const Matrix& coarse, const Matrix* lambda, Index* offset) {
+Matrix RobotShare::CoarseGram(const CoarseSpace& coarse, const Matrix* lambda, Index* offset) {
   // Every robot's count, then the offsets (the same on every robot).
   Matrix counts = Matrix::Zero(1, num_robots);
-  counts(0, view.robot) = static_cast<double>(coarse.rows());
+  counts(0, view.robot) = static_cast<double>(coarse.size());
   Sum(&counts);
   Index total = 0;
   for (int b = 0; b < num_robots; ++b) {
@@ -58,17 +58,23 @@ Matrix RobotShare::CoarseGram(const Matrix& coarse, const Matrix* lambda, Index*
   }
   if (total == 0) return Matrix();
   // This robot's rows of U are its coarse vectors, zero elsewhere; its columns of U A need its
-  // neighbours' rows at its neighbour poses (one exchange); its column block is U A U_a^T.
-  Matrix U = Matrix::Zero(total, cols), U_hat, UA;
-  U.middleRows(*offset, coarse.rows()) = coarse;
+  // neighbours' rows at its neighbour poses (one exchange): U_hat Q_sa, plus its own rows
+  // U_a A_aa. Its share of U A U^T is the row block U_a (U A)^T, taken in the coarse vectors'
+  // raw coordinates (CoarseSpace::Coefficients) rather than over all of U.
+  const Matrix own = coarse.dense();
+  Matrix U = Matrix::Zero(total, cols), U_hat, UA, own_rows, G_rows;
+  U.middleRows(*offset, own.rows()) = own;
   Exchange(U, &U_hat);
+  UA = U_hat.cols() > 0 ? Matrix(U_hat * Q_sa) : Matrix::Zero(total, cols);
   if (lambda != nullptr) {
-    CertificateRows(U, U_hat, problem.Q_aa(), Q_sa, *lambda, d, &UA);
+    CertificateRows(own, Matrix(), problem.Q_aa(), Q_sa, *lambda, d, &own_rows);
   } else {
-    MultiplyRight(U, problem.Q_aa(), &UA);
-    if (U_hat.cols() > 0) UA.noalias() += U_hat * Q_sa;
+    MultiplyRight(own, problem.Q_aa(), &own_rows);
   }
-  Matrix G = U * UA.transpose();
+  UA.middleRows(*offset, own.rows()) += own_rows;
+  coarse.Coefficients(UA, &G_rows);  // (U A) U_a^T: total x K_a
+  Matrix G = Matrix::Zero(total, total);
+  G.middleRows(*offset, own.rows()) = G_rows.transpose();
   Sum(&G);
   return G;
 }

@@ -41,7 +41,7 @@ struct RobotShare {
   /// The team's U A U^T for every robot's coarse vectors (`coarse`: this robot's rows, own
   /// columns), A = Q - Lambda with `lambda`, Q without (null): one sum of the counts, one exchange
   /// of U's separator columns, one sum of the blocks. *offset: this robot's first coarse index.
-  Matrix CoarseGram(const Matrix& coarse, const Matrix* lambda, Index* offset);
+  Matrix CoarseGram(const CoarseSpace& coarse, const Matrix* lambda, Index* offset);
   /// *out += this robot's columns of ((V U^T) inverse) U, the coarse level's correction (the
   /// coefficients V U^T are one team sum).
   void AddCoarseCorrection(const Matrix& V, const CoarseSpace& coarse, Index offset, const Matrix& inverse, Matrix* out);

@@ -32,29 +32,30 @@ Matrix TeamObjective::CoarseOperator(bool with_lambda) {
   // Robot a's columns of U A are non-zero only in the rows of its own coarse vectors (U_a A_aa)
   // and its neighbours' (their separator columns times Q_sa: each robot sends its coarse
   // vectors' separator columns, one exchange), and column block a of U A U^T is those rows times
-  // U_a^T: every robot writes its own column block (the product with U_a^T in the raw vectors'
-  // coordinates, CoarseSpace::Coefficients).
+  // U_a^T: every robot writes its own column block. The products run on the raw vectors
+  // (U = R B, coarse_space.h), whose columns are each in at most two levels.
   Matrix S0 = Matrix::Zero(total, total);
   const Index b = d_ + 1;
   ForEachRobot([&](Block& blk) {
     const internal::CoarseSpace& own = blk.coarse_space;
     const Matrix no_lambda = Matrix::Zero(blk.lambda.rows(), blk.lambda.cols());
     Matrix rows, projected;
-    internal::CertificateRows(own.dense(), Matrix(), blk.problem->Q_aa(), blk.Q_sa, with_lambda ? blk.lambda : no_lambda,
+    internal::CertificateRows(own.raw(), Matrix(), blk.problem->Q_aa(), blk.Q_sa, with_lambda ? blk.lambda : no_lambda,
                               d_, &rows);
-    own.Coefficients(rows, &projected);  // U_a A_aa U_a^T
-    S0.block(blk.coarse_offset, blk.coarse_offset, own.size(), own.size()) = projected;
+    own.Coefficients(rows, &projected);  // B_a A_aa U_a^T
+    S0.block(blk.coarse_offset, blk.coarse_offset, own.size(), own.size()).noalias() = own.transform() * projected;
     for (int q : blk.neighbours) {
       const Block& other = *blocks_[static_cast<std::size_t>(q)];
-      const Matrix raw = other.coarse_space.dense();
+      const Matrix& raw = other.coarse_space.raw();
       Matrix V_hat = Matrix::Zero(raw.rows(), b * static_cast<Index>(blk.source.size()));
       for (std::size_t k = 0; k < blk.source.size(); ++k) {
         const Index column = blk.source[k];
         if (column >= other.offset && column < other.offset + other.cols)
           V_hat.middleCols(static_cast<Index>(k) * b, b) = raw.middleCols(column - other.offset, b);
       }
-      own.Coefficients(V_hat * blk.Q_sa, &projected);  // U_q A_qa U_a^T
-      S0.block(other.coarse_offset, blk.coarse_offset, other.coarse_space.size(), own.size()) = projected;
+      own.Coefficients(V_hat * blk.Q_sa, &projected);  // B_q A_qa U_a^T
+      S0.block(other.coarse_offset, blk.coarse_offset, other.coarse_space.size(), own.size()).noalias() =
+          other.coarse_space.transform() * projected;
     }
   });
   // The coarse vectors' separator columns travel like one team vector of their rows.
