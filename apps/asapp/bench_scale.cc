@@ -35,6 +35,8 @@ namespace fs = std::filesystem;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr std::array<double, 3> kThresholds = {1e-1, 1e-2, 1e-3};
+// The target per run: global gradnorm <= 1e-2 and relative lifted gap <= 1e-5 at once.
+constexpr double kTargetGradnorm = 1e-2, kTargetRelativeGap = 1e-5;
 constexpr std::array<const char*, 3> kThresholdNames = {"1e-1", "1e-2", "1e-3"};
 constexpr int kMinSimPosesPerRobot = 4;  // sim teams with fewer poses per robot are skipped
 
@@ -70,6 +72,7 @@ struct RunRecord {
   int exit_code = -1;
   std::string termination;                 // summary.json's, else how the child ended
   std::array<double, 3> to_threshold{};   // seconds (init included) to each gradnorm threshold; inf = not reached
+  double to_target = kInf;                 // seconds (init included) to kTargetGradnorm with kTargetRelativeGap
   double final_gradnorm = kNaN, rel_gap = kNaN, updates = kNaN, messages = kNaN, bytes = kNaN;
   double refine_tcg = kNaN;                // tCG iterations of the team refinement in rounds (0: none)
   double init_s = kNaN, optimize_s = kNaN, wall_s = kNaN, rss_mb = kNaN;
@@ -232,15 +235,19 @@ void ReadRunOutputs(const std::string& dir, RunRecord& r) {
   const double init = std::isfinite(r.init_s) ? r.init_s : 0.0;
   while (std::getline(trace, line)) {
     std::stringstream ss(line);
-    std::string time, updates, cost, gradnorm;
+    std::string time, updates, cost, gradnorm, gap;
     std::getline(ss, time, ',');
     std::getline(ss, updates, ',');
     std::getline(ss, cost, ',');
     std::getline(ss, gradnorm, ',');
-    const auto t = ParseNumber(time), g = ParseNumber(gradnorm);
+    std::getline(ss, gap, ',');
+    const auto t = ParseNumber(time), g = ParseNumber(gradnorm), lifted_gap = ParseNumber(gap);
     if (!t || !g) continue;
     for (std::size_t k = 0; k < kThresholds.size(); ++k)
       if (*g <= kThresholds[k] && !std::isfinite(r.to_threshold[k])) r.to_threshold[k] = *t + init;
+    if (lifted_gap && std::isfinite(f_star) && f_star != 0.0 && *g <= kTargetGradnorm &&
+        *lifted_gap <= kTargetRelativeGap * std::abs(f_star) && !std::isfinite(r.to_target))
+      r.to_target = *t + init;
   }
 }
 
@@ -298,7 +305,7 @@ std::string ProgressLine(std::size_t k, std::size_t n, const RunRecord& r) {
 const char* kRunColumns =
     "graph,poses,edges,transport,robots,run,seed,time_limit_s,f_star,exit_code,termination,time_1e-1_s,time_1e-2_s,"
     "time_1e-3_s,rel_gap,final_gradnorm,total_updates,refine_tcg,messages_per_robot,bytes_per_robot,init_s,optimize_s,wall_s,"
-    "peak_rss_mb\n";
+    "peak_rss_mb,time_target_s\n";
 
 std::string RunCsvRow(const ScaleOptions& o, const RunRecord& r) {
   const GraphInfo& g = *r.job.graph;
@@ -309,7 +316,7 @@ std::string RunCsvRow(const ScaleOptions& o, const RunRecord& r) {
   for (double t : r.to_threshold) s << ',' << Cell(t);
   s << ',' << Cell(r.rel_gap) << ',' << Cell(r.final_gradnorm) << ',' << Cell(r.updates, "%.0f") << ','
     << Cell(r.refine_tcg, "%.0f") << ',' << Cell(r.messages, "%.0f") << ',' << Cell(r.bytes, "%.0f") << ',' << Cell(r.init_s) << ',' << Cell(r.optimize_s)
-    << ',' << Cell(r.wall_s) << ',' << Cell(r.rss_mb, "%.1f") << '\n';
+    << ',' << Cell(r.wall_s) << ',' << Cell(r.rss_mb, "%.1f") << ',' << Cell(r.to_target) << '\n';
   return s.str();
 }
 
@@ -320,6 +327,7 @@ struct GroupSummary {
   int robots = 0, runs = 0;
   std::array<int, 3> reached{};
   std::array<double, 3> to_threshold{};  // median with not-reached as infinite: inf when most runs missed it
+  double to_target = kInf;               // the same for RunRecord::to_target
   double rel_gap = kNaN, final_gradnorm = kNaN, updates = kNaN, messages = kNaN, bytes = kNaN, init_s = kNaN,
          wall_s = kNaN, rss_mb = kNaN;
   std::string terminations;  // e.g. "converged x3" or "converged x2, time_limit x1"
@@ -344,6 +352,9 @@ GroupSummary Summarise(const std::vector<RunRecord>& runs) {
     g.reached[k] = static_cast<int>(std::count_if(t.begin(), t.end(), [](double x) { return std::isfinite(x); }));
     g.to_threshold[k] = Median(t);
   }
+  std::vector<double> target;
+  for (const RunRecord& r : runs) target.push_back(r.to_target);
+  g.to_target = Median(target);
   g.rel_gap = MedianOf(runs, &RunRecord::rel_gap);
   g.final_gradnorm = MedianOf(runs, &RunRecord::final_gradnorm);
   g.updates = MedianOf(runs, &RunRecord::updates);
@@ -374,7 +385,8 @@ std::vector<GroupSummary> SummariseAll(const std::vector<RunRecord>& records) {
 std::string SummaryCsv(const std::vector<GroupSummary>& groups) {
   std::ostringstream s;
   s << "graph,poses,edges,transport,robots,runs,reached_1e-1,reached_1e-2,reached_1e-3,time_1e-1_s,time_1e-2_s,time_1e-3_s,"
-       "rel_gap,final_gradnorm,total_updates,messages_per_robot,bytes_per_robot,init_s,wall_s,peak_rss_mb,terminations\n";
+       "rel_gap,final_gradnorm,total_updates,messages_per_robot,bytes_per_robot,init_s,wall_s,peak_rss_mb,terminations,"
+       "time_target_s\n";
   for (const GroupSummary& g : groups) {
     s << g.graph->stem << ',' << g.graph->poses << ',' << g.graph->edges << ',' << g.transport << ',' << g.robots << ','
       << g.runs;
@@ -382,7 +394,7 @@ std::string SummaryCsv(const std::vector<GroupSummary>& groups) {
     for (double t : g.to_threshold) s << ',' << Cell(t);
     s << ',' << Cell(g.rel_gap) << ',' << Cell(g.final_gradnorm) << ',' << Cell(g.updates, "%.0f") << ','
       << Cell(g.messages, "%.0f") << ',' << Cell(g.bytes, "%.0f") << ',' << Cell(g.init_s) << ',' << Cell(g.wall_s) << ','
-      << Cell(g.rss_mb, "%.1f") << ',' << g.terminations << '\n';
+      << Cell(g.rss_mb, "%.1f") << ',' << g.terminations << ',' << Cell(g.to_target) << '\n';
   }
   return s.str();
 }
@@ -391,13 +403,14 @@ std::string MdTime(double t) { return std::isfinite(t) ? Fmt(t, "%.3g") : "-"; }
 
 std::string SummaryMarkdown(const ScaleOptions& o, const std::vector<GroupSummary>& groups) {
   std::ostringstream s;
-  s << "| graph | poses | edges | transport | robots | runs | to 1e-1 s | to 1e-2 s | to 1e-3 s | rel gap | gradnorm | "
-       "updates | msgs/robot | KB/robot | init s | wall s | RSS MB | termination |\n"
-       "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  s << "| graph | poses | edges | transport | robots | runs | to 1e-1 s | to 1e-2 s | to 1e-3 s | to target s | rel gap | "
+       "gradnorm | updates | msgs/robot | KB/robot | init s | wall s | RSS MB | termination |\n"
+       "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const GroupSummary& g : groups) {
     s << "| " << g.graph->stem << " | " << g.graph->poses << " | " << g.graph->edges << " | " << g.transport << " | "
       << g.robots << " | " << g.runs;
     for (double t : g.to_threshold) s << " | " << MdTime(t);
+    s << " | " << MdTime(g.to_target);
     s << " | " << (std::isfinite(g.rel_gap) ? Fmt(g.rel_gap, "%.2g") : "-") << " | " << Fmt(g.final_gradnorm, "%.2g")
       << " | " << Fmt(g.updates, "%.0f") << " | " << Fmt(g.messages, "%.0f") << " | " << Fmt(g.bytes / 1024.0, "%.0f")
       << " | " << Fmt(g.init_s, "%.2f") << " | " << Fmt(g.wall_s, "%.1f") << " | " << Fmt(g.rss_mb, "%.0f") << " | "
@@ -409,7 +422,8 @@ std::string SummaryMarkdown(const ScaleOptions& o, const std::vector<GroupSummar
     << (o.sim_refine ? ", with --refine rtr: each exchange round 1 ms of virtual time" : "") << "), each a "
        "child process. 'to G s': seconds until the first trace.csv row with global gradnorm <= G, plus "
        "seconds.init, so initialisation counts (init runs in rounds before the clock starts and is wall-clock time on "
-       "both executors; trace rows every 0.05 s, the solve default); '-' when most runs did not reach G. 'rel gap': summary.json's "
+       "both executors; trace rows every 0.05 s, the solve default); '-' when most runs did not reach G. 'to target s': "
+       "the same to the first row with gradnorm <= 1e-2 and lifted gap <= 1e-5 f* at once (needs f*). 'rel gap': summary.json's "
        "optimality_gap / f* = (cost of the rounded estimate - f*) / f*, '-' without f*; "
        "an f* read from a table is only as exact as its digits, so gaps below that precision may be negative. msgs/robot and KB/robot: "
        "median over robots of messages_sent and bytes_sent. RSS: the child's peak resident set (wait4 ru_maxrss). "

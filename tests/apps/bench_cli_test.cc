@@ -153,6 +153,13 @@ TEST(BenchCli, ScaleOnATinyGraph) {
     // Work was done: asynchronous updates, or tCG rounds of the team refinement (threads).
     EXPECT_GT(std::stod(row.at("total_updates")) + std::stod(row.at("refine_tcg")), 0.0);
     EXPECT_LT(std::abs(std::stod(row.at("rel_gap"))), 1e-3) << "the tiny graph is solved in 2 s";
+    // The refined threads runs reach the target (gradnorm 1e-2 with lifted gap 1e-5 f*), not
+    // before gradnorm 1e-2.
+    ExpectNumberOrEmpty(row, "time_target_s");
+    if (row.at("transport") == "threads") {
+      ExpectFinite(row, {"time_target_s", "time_1e-2_s"}, "scale.csv");
+      EXPECT_GE(std::stod(row.at("time_target_s")), std::stod(row.at("time_1e-2_s")));
+    }
   }
   const auto summary = ReadCsv(out + "/scale_summary.csv");
   ASSERT_EQ(summary.size(), 3u);
