@@ -49,7 +49,7 @@ bool FactorCertificateBlock(const SparseMatrix& Q_aa, const Matrix& lambda, int 
 bool FactorShiftedBlock(const SparseMatrix& Q_aa, double delta_relative, SparseCholesky* factor, double* scale,
                         std::string* why);
 
-/// The robot's coarse vectors (CoarseBasis, CoarseSpace) are in coarse_space.h.
+/// The robot's coarse vectors (CoarseSpace) are in coarse_space.h.
 
 /// The refinement's coarse level (TeamObjective::UseCoarseLevel, RobotObjective): |eigenvalues|
 /// of U Q U^T below this fraction of max_i Q_ii are raised to it (the team's own gauge directions,

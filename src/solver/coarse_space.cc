@@ -93,11 +93,5 @@ void CoarseSpace::AddCorrection(const Matrix& E, Matrix* out) const {
   }
 }
 
-Matrix CoarseBasis(const Matrix& X_a, int d, int levels) {
-  CoarseSpace space;
-  space.Build(X_a, d, levels);
-  return space.dense();
-}
-
 }  // namespace internal
 }  // namespace asapp

@@ -61,10 +61,6 @@ class CoarseSpace {
   Matrix R_;  // size() x B_.rows()
 };
 
-/// The coarse vectors of CoarseSpace as one dense matrix (the certificate's, levels = 1: the
-/// rows of X_a and the translation indicator, orthonormalized).
-Matrix CoarseBasis(const Matrix& X_a, int d, int levels = 1);
-
 }  // namespace internal
 }  // namespace asapp
 

@@ -142,7 +142,7 @@ class TeamObjective : public RiemannianObjective {
   /// (beside its own block), of a direction (`direction`) into its V_hat. Runs on a worker.
   void Receive(const Matrix& V, bool direction, Block& blk) const;
   void FactorizeTangent(Block& blk);
-  /// Every robot's coarse vectors at X (CoarseBasis with `levels`) and their team offsets;
+  /// Every robot's coarse vectors at X (internal CoarseSpace with `levels`) and their team offsets;
   /// returns the team's coarse dimension.
   Index BuildCoarseVectors(const Matrix& X, int levels);
   /// U A U^T robot by robot, A = Q - Lambda (with_lambda) or Q; counts the exchange and the
