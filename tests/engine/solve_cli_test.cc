@@ -74,7 +74,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"UnknownRobust", {"--robust", "huber"}, "tiny_2d.g2o", {"--robust", "huber"}},
         BadCase{"GncFlagWithoutRobust", {"--gnc-threshold", "5"}, "tiny_2d.g2o", {"--gnc-threshold", "--robust gnc-tls"}},
         BadCase{"ZeroGncThreshold", {"--robust", "gnc-tls", "--gnc-threshold", "0"}, "tiny_2d.g2o", {"--gnc-threshold"}},
-        BadCase{"GncMuFactorOne", {"--robust", "gnc-tls", "--gnc-mu-factor", "1"}, "tiny_2d.g2o", {"mu_factor"}}),
+        BadCase{"GncMuFactorOne", {"--robust", "gnc-tls", "--gnc-mu-factor", "1"}, "tiny_2d.g2o", {"mu_factor"}},
+        BadCase{"TooManyCoarseLevels", {"--refine-coarse", "65"}, "tiny_2d.g2o", {"--refine-coarse", "0..64", "65"}},
+        BadCase{"NegativeCoarseLevels", {"--refine-coarse=-1"}, "tiny_2d.g2o", {"--refine-coarse", "-1"}}),
     [](const ::testing::TestParamInfo<BadCase>& info) { return info.param.name; });
 
 TEST(SolveCli, MissingGraphFileIsBadInput) {
