@@ -44,14 +44,13 @@ class CoarseSpace {
   const Matrix& transform() const { return R_; }
 
   /// *C = V U^T for V with any number of rows p and this robot's columns: p x size().
-  void Coefficients(const Matrix& V, Matrix* C) const;
-  /// *out += E U for E of size p x size() (out p x (d+1) n).
-  void AddCorrection(const Matrix& E, Matrix* out) const;
+  void Coefficients(const Eigen::Ref<const Matrix>& V, Matrix* C) const;
+  /// out += E U for E of size p x size() (out p x (d+1) n, e.g. a robot's columns of a team vector).
+  void AddCorrection(const Eigen::Ref<const Matrix>& E, Eigen::Ref<Matrix> out) const;
 
  private:
   int d_ = 0;
-  Index r_ = 0, n_ = 0;
-  int levels_ = 0;
+  Index n_ = 0;
   // Level l's raw vectors (orthonormalized within the level) on the columns where its weight is
   // non-zero (a hat's support is a run of consecutive poses): B's rows offset_[l] onward,
   // columns first_[l] onward.

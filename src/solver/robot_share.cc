@@ -87,7 +87,7 @@ void RobotShare::AddCoarseCorrection(const Matrix& V, const CoarseSpace& coarse,
   Sum(&coefficients);
   // Only this robot's columns of the weighted coefficients are needed.
   const Matrix weighted = coefficients * inverse.middleCols(offset, coarse.size());
-  coarse.AddCorrection(weighted, out);
+  coarse.AddCorrection(weighted, *out);
 }
 
 }  // namespace internal

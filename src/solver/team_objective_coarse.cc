@@ -104,9 +104,8 @@ void TeamObjective::CertificatePrecondition(const Matrix& V, Matrix* TV) {
   if (coarse_inverse_.size() == 0) return;
   const Matrix weighted = CoarseWeights(V, coarse_inverse_);
   ForEachRobot([&](Block& blk) {
-    blk.out = TV->middleCols(blk.offset, blk.cols);
-    blk.coarse_space.AddCorrection(weighted.middleCols(blk.coarse_offset, blk.coarse_space.size()), &blk.out);
-    TV->middleCols(blk.offset, blk.cols) = blk.out;
+    blk.coarse_space.AddCorrection(weighted.middleCols(blk.coarse_offset, blk.coarse_space.size()),
+                                   TV->middleCols(blk.offset, blk.cols));
   });
 }
 
@@ -124,7 +123,7 @@ void TeamObjective::PreconditionTwoLevel(const Matrix& V, Matrix* PV) {
   const Matrix weighted = CoarseWeights(V, refine_coarse_inverse_);
   ForEachRobot([&](Block& blk) {
     blk.factor.SolveRight(V.middleCols(blk.offset, blk.cols), &blk.out);
-    blk.coarse_space.AddCorrection(weighted.middleCols(blk.coarse_offset, blk.coarse_space.size()), &blk.out);
+    blk.coarse_space.AddCorrection(weighted.middleCols(blk.coarse_offset, blk.coarse_space.size()), blk.out);
     internal::ProjectTangentInPlace(blk.X_a, d_, &blk.out);
     PV->middleCols(blk.offset, blk.cols) = 0.5 * blk.out;
   });

@@ -160,25 +160,21 @@ TEST(AgentTermination, PeerAnnouncingDoneEndsTheRun) {
   s.send_time = 0.1;
   s.ready = true;
   s.gradnorm = 1.0;
-  team.agent(0).OnStatus(s);
-  team.agent(0).PublishStatus(team.wire(0), 0.1);
+  // Robot 0 hears robot 1's status `sequence` (done or not), then runs its own status step.
+  auto hear = [&](std::uint64_t sequence, bool done, double now) {
+    StatusMessage m = s;
+    m.sequence = sequence;
+    m.done = done;
+    team.agent(0).OnStatus(m);
+    team.agent(0).PublishStatus(team.wire(0), now);
+  };
+  hear(5, false, 0.1);
   EXPECT_FALSE(team.agent(0).done());
-  // A reordered, older record saying done is ignored.
-  StatusMessage old_done = s;
-  old_done.sequence = 3;
-  old_done.done = true;
-  team.agent(0).OnStatus(old_done);
-  team.agent(0).PublishStatus(team.wire(0), 0.12);
+  hear(3, true, 0.12);  // a reordered, older record saying done is ignored
   EXPECT_FALSE(team.agent(0).done());
-  StatusMessage done = s;
-  done.sequence = 6;
-  done.done = true;
-  team.agent(0).OnStatus(done);
-  team.agent(0).PublishStatus(team.wire(0), 0.14);
+  hear(6, true, 0.14);
   EXPECT_FALSE(team.agent(0).done()) << "one done status (maybe forged) must not end the run";
-  done.sequence = 7;  // the sender's next status confirms it
-  team.agent(0).OnStatus(done);
-  team.agent(0).PublishStatus(team.wire(0), 0.16);
+  hear(7, true, 0.16);  // the sender's next status confirms it
   EXPECT_TRUE(team.agent(0).done());
   EXPECT_TRUE(team.wire(0).statuses.back().done) << "the robot passes the announcement on";
   // Robot 0's own gradnorm never passed: only the announcement ended it.

@@ -63,7 +63,7 @@ TEST(CoarseSpaceTest, OrthonormalAndTheStructuredProductsMatchTheDenseOnes) {
       const Matrix E = Random(p, space.size(), 20 + p);
       Matrix out = Random(p, X.cols(), 30 + p);
       const Matrix expected = out + E * U;
-      space.AddCorrection(E, &out);
+      space.AddCorrection(E, out);
       EXPECT_LT((out - expected).norm(), 1e-10 * (1.0 + expected.norm())) << "levels " << levels << ", rows " << p;
     }
   }
