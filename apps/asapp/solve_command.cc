@@ -29,6 +29,7 @@ struct SolveCliOptions {
   std::string init = "chordal";
   std::string chordal_solver = "auto";
   std::string refine = "auto";
+  std::string gnc_stages = "auto";
   std::string accel = "none";
   std::string initial;
   std::string step = "auto";
@@ -87,6 +88,9 @@ SolveOptions Resolve(SolveCliOptions& o) {
   const auto refine = ParseTeamRefine(o.refine);
   if (!refine) throw InvalidInput("expected --refine auto, rtr or none, found '" + QuoteInput(o.refine) + "'");
   s.refine = *refine;
+  const auto gnc_stages = ParseGncStages(o.gnc_stages);
+  if (!gnc_stages) throw InvalidInput("expected --gnc-stages auto, rounds or loop, found '" + QuoteInput(o.gnc_stages) + "'");
+  s.gnc_stages = *gnc_stages;
   if (o.accel != "none" && o.accel != "momentum")
     throw InvalidInput("expected --accel none or momentum, found '" + QuoteInput(o.accel) + "'");
   s.momentum = o.accel == "momentum";
@@ -108,6 +112,7 @@ SolveOptions Resolve(SolveCliOptions& o) {
   s.safeguard = !o.no_safeguard;
   if (o.have_f_star) s.f_star = o.f_star;
   CheckRobustFlags(o.robust, "solve");
+  if (!o.robust.enabled() && o.gnc_stages != "auto") throw InvalidInput("solve: --gnc-stages needs --robust gnc-tls");
   s.robust.enabled = o.robust.enabled();
   if (o.robust.threshold_given) s.robust.threshold_sq = o.robust.threshold_sq;
   s.robust.mu_factor = o.robust.mu_factor;
@@ -253,6 +258,13 @@ void RegisterSolveCommand(CLI::App& app, const GlobalOptions& /*global*/, Comman
                   "period plus --latency of virtual time), none (straight to the asynchronous ASAPP loop), auto (rtr "
                   "on threads and mpi unless --latency, --drop-rate, --straggle, --comm-period > 0 or --rate > 0 is "
                   "given; none in sim and lcm)")
+      ->capture_default_str();
+  cmd->add_option("--gnc-stages", o->gnc_stages,
+                  "gnc-tls: what solves the weighted problem between a robot's stage ends (each robot still "
+                  "decides its own weights, from its own poses and its neighbours' separators): rounds (the "
+                  "team's trust-region rounds; threads, sim with --refine rtr), loop (the asynchronous loop's "
+                  "updates; every transport, slow on long trajectories), auto (rounds where the team refines in "
+                  "rounds on threads or sim, else loop)")
       ->capture_default_str();
   cmd->add_option("--refine-coarse", o->solve.refine_coarse_levels,
                   "Levels of the refinement's coarse preconditioner: besides its own factor, each robot corrects "

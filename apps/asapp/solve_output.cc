@@ -103,6 +103,8 @@ nlohmann::json SolveSummaryJson(const PoseGraph& graph, const SolveOptions& opti
                  {"tcg_iterations", r.refine.tcg_iterations},
                  {"tangent_from_iteration", r.refine.tangent_from_iteration},
                  {"coarse_levels", r.refine.coarse_levels},
+                 {"gnc_passes", r.refine.gnc_passes},
+                 {"gnc_reweighs", r.refine.gnc_reweighs},
                  {"exchanges", r.refine.exchanges},
                  {"seconds", r.refine.seconds},
                  {"lifted_cost", JsonNumber(r.refine.method.empty() ? NAN : r.refine.lifted_cost)},

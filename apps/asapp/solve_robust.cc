@@ -26,6 +26,7 @@ void AddSolveRobustKeys(const RobustReport& robust, nlohmann::json* summary) {
   j["cost_means"] = "cost, lifted_cost and gradnorm are those of the weighted problem at the final weights";
   j["edges_rejected"] = robust.edges_rejected;
   j["gnc_stages"] = robust.stages;
+  j["gnc_stages_in"] = robust.stages_in;
   j["gnc_threshold_sq"] = JsonNumber(robust.threshold_sq);
   j["gnc_settled"] = robust.settled;
   j["gnc_shared_weight_mismatches"] = robust.shared_weight_mismatches;

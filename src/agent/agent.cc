@@ -475,15 +475,30 @@ LocalStepResult Agent::Update(double now, std::uint64_t global_updates) {
   } else {
     ++updates_on_same_values_;
   }
-  if (robust_.enabled() && !robust_.settled()) {
-    const int stage_before = robust_.stage();
-    robust_.AfterUpdate(fresh_gradnorm(), X_a_, Xhat_, PeerResiduals(now));
-    if (robust_.stage() != stage_before) robust_stage_start_ = now;
-    robust_stage_.store(robust_.stage(), std::memory_order_relaxed);
-    robust_rejected_.store(static_cast<int>(robust_.rejected_owned()), std::memory_order_relaxed);
-    robust_settled_.store(robust_.settled(), std::memory_order_relaxed);
-  }
+  if (robust_.enabled() && !robust_.settled()) RobustStageTest(fresh_gradnorm(), PeerResiduals(now), now);
   return result;
+}
+
+bool Agent::RobustStageTest(double gradnorm, const TeamResiduals& team, double now) {
+  const int stage_before = robust_.stage();
+  const bool changed = robust_.AfterUpdate(gradnorm, X_a_, Xhat_, team);
+  if (robust_.stage() != stage_before) robust_stage_start_ = now;
+  robust_stage_.store(robust_.stage(), std::memory_order_relaxed);
+  robust_rejected_.store(static_cast<int>(robust_.rejected_owned()), std::memory_order_relaxed);
+  robust_settled_.store(robust_.settled(), std::memory_order_relaxed);
+  return changed;
+}
+
+bool Agent::RobustAfterRound(double gradnorm, const TeamResiduals& team) {
+  if (!robust_.enabled() || robust_.settled()) return false;
+  cache_.Read(&Xhat_, &entries_);
+  return RobustStageTest(gradnorm, team, clock_);
+}
+
+bool Agent::ApplyWeightChanges() {
+  if (!robust_.TakeChange()) return false;
+  RebuildWeightedProblem();
+  return true;
 }
 
 TeamResiduals Agent::PeerResiduals(double now) const {

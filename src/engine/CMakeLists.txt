@@ -9,6 +9,7 @@ target_sources(asapp PRIVATE
   solve_options.cc
   team.cc
   team_robust.cc
+  team_gnc_rounds.cc
   team_refine.cc
   team_verify.cc
   verification_steps.cc

@@ -77,6 +77,7 @@ SolveResult SolveInProcess(const PoseGraph& graph, const SolveOptions& options, 
   run(team, options, &result);
   if (options.verify) VerifyAndClimb(team, options, run, interrupt, &result);
   team.Finish(team.Snapshot(), &result);
+  if (result.robust.method != "none") result.robust.stages_in = options.GncStagesInRounds() ? "rounds" : "loop";
   if (!std::isfinite(result.lifted_cost) || !std::isfinite(result.gradnorm)) {
     result.termination = TerminationReason::kFailed;
     result.message = "the iterate diverged (non-finite cost): try a smaller --step";

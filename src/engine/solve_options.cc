@@ -67,6 +67,29 @@ std::optional<TeamRefine> ParseTeamRefine(const std::string& name) {
   return std::nullopt;
 }
 
+std::string GncStagesName(GncStages stages) {
+  switch (stages) {
+    case GncStages::kAuto:
+      return "auto";
+    case GncStages::kRounds:
+      return "rounds";
+    case GncStages::kLoop:
+      break;
+  }
+  return "loop";
+}
+
+std::optional<GncStages> ParseGncStages(const std::string& name) {
+  for (GncStages g : {GncStages::kAuto, GncStages::kRounds, GncStages::kLoop})
+    if (GncStagesName(g) == name) return g;
+  return std::nullopt;
+}
+
+bool SolveOptions::GncStagesInRounds() const {
+  if (!robust.enabled || gnc_stages == GncStages::kLoop) return false;
+  return RefineInRounds() && (executor == ExecutorKind::kThreads || executor == ExecutorKind::kSim);
+}
+
 bool SolveOptions::RefineInRounds() const {
   if (refine == TeamRefine::kNone) return false;
   if (refine == TeamRefine::kRtr) return executor != ExecutorKind::kLcm;
@@ -129,6 +152,9 @@ bool SolveOptions::IsValid(std::string* error) const {
     std::string why;
     if (!robust.IsValid(&why)) return Fail(error, "--robust gnc-tls: " + why);
   }
+  if (gnc_stages == GncStages::kRounds && !GncStagesInRounds())
+    return Fail(error, std::string("--gnc-stages rounds needs --robust gnc-tls and the team's rounds in one process: ") +
+                           "threads (with --refine auto or rtr and no simulated network) or sim with --refine rtr");
   if (refine_coarse_levels < 0 || refine_coarse_levels > 64)
     return Fail(error, "--refine-coarse must be in 0..64, got " + std::to_string(refine_coarse_levels));
   if (refine == TeamRefine::kRtr && executor == ExecutorKind::kLcm)

@@ -12,6 +12,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "asapp/engine/executors.h"
 #include "asapp/solver/riemannian_trust_region.h"
@@ -21,10 +22,11 @@ namespace asapp {
 
 class TeamObjective;
 
-/// The team's objective over the agents' problems and views, factorized with the agents' delta on
-/// as many workers as the machine has cores (the rounds run while the robots' threads rest);
-/// null with the reason when a factorization fails.
-std::unique_ptr<TeamObjective> MakeTeamObjective(Team& team, std::string* message);
+/// The team's objective over the agents' problems and views (robust runs: the views with the
+/// edges at their current weights, kept in `views`, which must outlive it), factorized with the
+/// agents' delta on as many workers as the machine has cores (the rounds run while the robots'
+/// threads rest); null with the reason when a factorization fails.
+std::unique_ptr<TeamObjective> MakeTeamObjective(Team& team, std::vector<RobotView>* views, std::string* message);
 /// The agents' states side by side in `objective`'s layout (rank rows), and back.
 Matrix GatherTeamVector(Team& team, const TeamObjective& objective, int rank);
 void ScatterTeamVector(const Matrix& X, const TeamObjective& objective, Team& team);

@@ -112,6 +112,7 @@ bool TeamObjective::Setup(double delta_relative, std::string* message, int threa
 
 Index TeamObjective::offset(int a) const { return blocks_.at(static_cast<std::size_t>(a))->offset; }
 Index TeamObjective::cols(int a) const { return blocks_.at(static_cast<std::size_t>(a))->cols; }
+double TeamObjective::block_gradient_norm(int a) const { return blocks_.at(static_cast<std::size_t>(a))->gradnorm; }
 
 void TeamObjective::CountExchange(const Matrix& V) {
   ASAPP_CHECK(V.cols() == total_cols_) << "team vector has " << V.cols() << " columns, expected " << total_cols_;
@@ -181,6 +182,7 @@ double TeamObjective::Linearize(const Matrix& X, Matrix* gradient) {
     const Matrix X_a = X.middleCols(blk.offset, blk.cols);
     internal::SubtractLambda(X_a, blk.lambda, d_, &blk.M);
     gradient->middleCols(blk.offset, blk.cols) = 2.0 * blk.M;
+    blk.gradnorm = 2.0 * blk.M.norm();
     blk.X_a = X_a;
     if (blk.tangent) FactorizeTangent(blk);
   });

@@ -46,6 +46,7 @@ struct TeamObjective::Block {
   Matrix V_hat;      // neighbour columns of the last exchanged direction
   Matrix M, lambda, out, X_a;
   double cost = 0.0;   // its share of the last Cost or Linearize
+  double gradnorm = 0.0;  // ||its block of the Riemannian gradient|| at the last Linearize
   double inner = 0.0;  // its share of the last Inner
 };
 

@@ -2,7 +2,8 @@
 // small graph with planted outliers the sim executor (deterministic) rejects exactly the planted
 // edges and ends at the certified optimum of the graph without them, every shared edge's two ends
 // agree on the owner's weight, a clean graph keeps every edge; threads reject the planted edges
-// (every planted edge, precision bounded). MPI and LCM runs: tests/mpi/mpi_solve_test.cc and
+// (every planted edge, precision bounded), with the stages in the team's rounds (their default)
+// and in the asynchronous loop (--gnc-stages loop). MPI and LCM runs: tests/mpi/mpi_solve_test.cc and
 // tests/transport/lcm_robust_test.cc.
 #include <gtest/gtest.h>
 
@@ -80,18 +81,75 @@ TEST(RobustSolve, ACleanGraphKeepsEveryEdgeWithoutAStage) {
   EXPECT_EQ(r.robust.refactorizations, 0u);
 }
 
-TEST(RobustSolve, ThreadsRejectThePlantedOutliers) {
+// The stages' weighted problems solved by the team's rounds (engine/team_gnc_rounds.h), each
+// robot still ending its own stages: deterministic on threads (the rounds run in one thread), so
+// exact here, at the inlier graph's optimum, with no asynchronous update at all.
+TEST(RobustSolve, StagesInRoundsRejectExactlyThePlantedOutliers) {
   const PlantedOutliers corrupted = PlantOutliers(testing::CalibratedSurvey2D(80, 10, 7), 0.3, 1);
-  const SolveResult r = SolveInProcess(corrupted.graph, RobustOptionsFor(ExecutorKind::kThreads), nullptr);
+  const std::set<std::size_t> planted(corrupted.planted.begin(), corrupted.planted.end());
+  const CertifySummary inliers = SolveCertified(testing::WithoutEdges(corrupted.graph, corrupted.planted), CertifyOptions{});
+  ASSERT_TRUE(inliers.certified);
+  SolveOptions threads = RobustOptionsFor(ExecutorKind::kThreads);
+  ASSERT_TRUE(threads.GncStagesInRounds());  // the default there
+  SolveOptions sim = RobustOptionsFor(ExecutorKind::kSim);
+  sim.refine = TeamRefine::kRtr;
+  ASSERT_TRUE(sim.GncStagesInRounds());
+  for (const SolveOptions& o : {threads, sim}) {
+    SCOPED_TRACE(ExecutorName(o.executor));
+    const SolveResult r = SolveInProcess(corrupted.graph, o, nullptr);
+    ASSERT_EQ(TerminationName(r.termination), "converged") << r.message;
+    ExpectReportConsistent(corrupted.graph, r);
+    EXPECT_EQ(r.robust.stages_in, "rounds") << r.refine.termination << " passes " << r.refine.gnc_passes;
+    EXPECT_EQ(Rejected(r), planted);
+    EXPECT_GT(r.robust.stages, 1);
+    EXPECT_GT(r.refine.gnc_reweighs, 1) << "every stage end rebuilds the rounds' objective; refinement: " << r.refine.termination
+                                        << ", passes " << r.refine.gnc_passes;
+    EXPECT_GE(r.refine.gnc_passes, r.refine.gnc_reweighs);
+    EXPECT_EQ(r.total_updates, 0u) << "the rounds finished the job";
+    EXPECT_NEAR(r.lifted_cost, inliers.f_star, kInlierOptimumRel * inliers.f_star);
+  }
+}
+
+// --gnc-stages loop keeps the asynchronous loop's first-order stages on threads. Threads are not
+// deterministic there: before a robot's stage rule counted only neighbour statuses sent after its
+// stage began, about one run in eight here lost a cluster of 7-12 inliers with the outliers
+// (docs/DESIGN.md "Asynchronous GNC"); since then 40 of 40 runs were exact. The bound below still
+// catches that failure while tolerating one stray.
+TEST(RobustSolve, ThreadsLoopStagesRejectThePlantedOutliers) {
+  const PlantedOutliers corrupted = PlantOutliers(testing::CalibratedSurvey2D(80, 10, 7), 0.3, 1);
+  SolveOptions o = RobustOptionsFor(ExecutorKind::kThreads);
+  o.gnc_stages = GncStages::kLoop;
+  ASSERT_FALSE(o.GncStagesInRounds());
+  const SolveResult r = SolveInProcess(corrupted.graph, o, nullptr);
   ASSERT_EQ(TerminationName(r.termination), "converged") << r.message;
   ExpectReportConsistent(corrupted.graph, r);
-  // Every planted edge is rejected. Threads are not deterministic: before a robot's stage rule
-  // counted only neighbour statuses sent after its stage began, about one run in eight here lost a
-  // cluster of 7-12 inliers with the outliers (docs/DESIGN.md "Asynchronous GNC"); since then 40 of
-  // 40 runs were exact. The bound below still catches that failure while tolerating one stray.
+  EXPECT_EQ(r.robust.stages_in, "loop");
+  EXPECT_EQ(r.refine.gnc_passes, 0);
+  EXPECT_GT(r.total_updates, 0u);
   const std::set<std::size_t> rejected = Rejected(r);
   for (std::size_t e : corrupted.planted) EXPECT_EQ(rejected.count(e), 1u) << "planted edge " << e << " kept";
   EXPECT_LE(rejected.size(), corrupted.planted.size() + 2);
+}
+
+TEST(RobustSolve, StagesInRoundsNeedTheRoundsInOneProcess) {
+  std::string why;
+  SolveOptions mpi = RobustOptionsFor(ExecutorKind::kMpi);
+  EXPECT_FALSE(mpi.GncStagesInRounds()) << "auto: the loop across processes";
+  mpi.gnc_stages = GncStages::kRounds;
+  EXPECT_FALSE(mpi.IsValid(&why));
+  EXPECT_NE(why.find("--gnc-stages rounds"), std::string::npos) << why;
+  SolveOptions sim = RobustOptionsFor(ExecutorKind::kSim);  // sim does not refine unless asked
+  EXPECT_FALSE(sim.GncStagesInRounds());
+  SolveOptions plain = RobustOptionsFor(ExecutorKind::kThreads);
+  plain.robust.enabled = false;
+  EXPECT_FALSE(plain.GncStagesInRounds());
+  plain.gnc_stages = GncStages::kRounds;
+  EXPECT_FALSE(plain.IsValid(&why));
+  SolveOptions lossy = RobustOptionsFor(ExecutorKind::kThreads);
+  lossy.latency = 0.001;  // auto refines only without a simulated network
+  EXPECT_FALSE(lossy.GncStagesInRounds());
+  EXPECT_TRUE(ParseGncStages("rounds") == GncStages::kRounds);
+  EXPECT_FALSE(ParseGncStages("round").has_value());
 }
 
 TEST(RobustSolve, EveryExecutorTakesItAndBadOptionsAreRefused) {

@@ -219,6 +219,17 @@ class Agent : public MessageHandler {
   int robust_stage() const { return robust_stage_.load(std::memory_order_relaxed); }
   int robust_rejected() const { return robust_rejected_.load(std::memory_order_relaxed); }
   bool robust_settled() const { return robust_settled_.load(std::memory_order_relaxed); }
+  /// Robust runs whose pose solver between stage ends is the team's rounds
+  /// (engine/team_gnc_rounds.h): the stage test an update would run (RobustWeights::AfterUpdate),
+  /// at its state, its cache and `gradnorm` (its block of the team's gradient); `team` is what it
+  /// knows of its peers. True when its owned weights changed. Not while Update runs.
+  bool RobustAfterRound(double gradnorm, const TeamResiduals& team);
+  /// New weights (its own or an owner's) since the last look: rebuilds the local problem and its
+  /// factor, as the next update would. True when it did. Not while Update runs.
+  bool ApplyWeightChanges();
+  /// Its GNC stages count `min_updates`..`max_updates` calls of the stage test from now on
+  /// (RobustWeights::SetStageUpdates).
+  void CountRobustStagesInSteps(int min_updates, int max_updates) { robust_.SetStageUpdates(min_updates, max_updates); }
   /// Time of the first update (none before).
   std::optional<double> first_update_time() const { return first_update_time_; }
 
@@ -226,6 +237,9 @@ class Agent : public MessageHandler {
   void SetOwnPoses(const Poses& team_poses);
   /// The plain-stage residual maxima its peers published (robust runs).
   TeamResiduals PeerResiduals(double now) const;
+  /// The GNC stage test after an update or a round (robust runs, not settled): true when its
+  /// owned weights changed.
+  bool RobustStageTest(double gradnorm, const TeamResiduals& team, double now);
   /// (Re)initializes the configured stepper on problem_ (its factorization); false with the reason.
   bool InitializeStepper(std::string* message);
   /// Rebuilds the local problem (and the stepper's factor) from the current edge weights.

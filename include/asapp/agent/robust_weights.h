@@ -93,6 +93,13 @@ class RobustWeights {
   /// weights changed.
   bool AfterUpdate(double gradnorm, const Matrix& X_a, const Matrix& Xhat, const TeamResiduals& team);
 
+  /// A stage's update counts (RobustOptions::min_stage_updates, max_stage_updates) from now on:
+  /// the team's rounds (engine/team_gnc_rounds.h) count accepted trust-region steps, not updates.
+  void SetStageUpdates(int min_updates, int max_updates) {
+    options_.min_stage_updates = min_updates;
+    options_.max_stage_updates = max_updates;
+  }
+
   /// The weights of the shared edges this robot owns, for its separator message.
   void FillMessage(std::vector<EdgeWeight>* out) const;
   /// Takes the weights `sender` published for the shared edges it owns with this robot (entries

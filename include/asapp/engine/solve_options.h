@@ -64,6 +64,17 @@ enum class TeamRefine {
 std::string TeamRefineName(TeamRefine refine);
 std::optional<TeamRefine> ParseTeamRefine(const std::string& name);
 
+/// Where a robust run's GNC stages solve their weighted problems between the robots' stage ends
+/// (docs/DESIGN.md "GNC stages in rounds").
+enum class GncStages {
+  kAuto,    ///< rounds where the team refines in rounds in one process (threads; sim with --refine rtr), else loop
+  kRounds,  ///< the team's trust-region rounds (engine/team_gnc_rounds.h); threads and sim
+  kLoop,    ///< the asynchronous loop's first-order updates (every executor)
+};
+/// "auto", "rounds", "loop"; and back (nullopt for an unknown name).
+std::string GncStagesName(GncStages stages);
+std::optional<GncStages> ParseGncStages(const std::string& name);
+
 /// Options of one distributed solve.
 struct SolveOptions {
   ExecutorKind executor = ExecutorKind::kThreads;  ///< --transport
@@ -118,6 +129,9 @@ struct SolveOptions {
   /// --robust gnc-tls (enabled), --gnc-threshold, --gnc-mu-factor, --robust-odometry: the robots'
   /// asynchronous GNC-TLS (agent/robust_weights.h), on every executor.
   RobustOptions robust;
+  GncStages gnc_stages = GncStages::kAuto;  ///< --gnc-stages
+  /// Robust, and the GNC stages run in the rounds (auto: wherever RefineInRounds on threads or sim).
+  bool GncStagesInRounds() const;
   /// --verify: after the solve the team computes its own certificate (solver/team_certificate.h)
   /// and, at a saddle, climbs the staircase up to --max-rank (engine/team_verify.h). sim and
   /// threads for now.

@@ -72,6 +72,11 @@ struct RefineReport {
   double gradnorm = 0.0;         ///< Global gradnorm at its end.
   /// Process executors: this robot's own block of the gradient at its end (its local gradnorm).
   double robot_gradnorm = std::numeric_limits<double>::quiet_NaN();
+  /// Robust runs with the GNC stages in rounds (engine/team_gnc_rounds.h): passes of the robots'
+  /// stage tests, and those after which some robot's weights changed (each rebuilds the rounds'
+  /// objective).
+  int gnc_passes = 0;
+  int gnc_reweighs = 0;
 };
 
 /// What the robots' asynchronous GNC-TLS did (--robust gnc-tls; `method` "none" otherwise).
@@ -85,6 +90,8 @@ struct RobustReport {
   std::vector<bool> inliers;       ///< weight >= 0.5.
   std::size_t edges_rejected = 0;  ///< Edges that are not inliers.
   int stages = 0;                  ///< Most GNC stages of any robot (0: every robot stayed at the plain weights).
+  /// What solved the stages' weighted problems: "rounds" or "loop" (SolveOptions::gnc_stages).
+  std::string stages_in = "loop";
   bool settled = false;            ///< Every robot's weights were final at the end.
   /// Shared edges whose non-owning end held a weight other than the owner's at the end (in-process
   /// runs check the owner rule; 0 when every published weight arrived).

@@ -90,6 +90,9 @@ class TeamObjective : public RiemannianObjective {
   /// Robot a's own block as columns [offset(a), offset(a) + cols(a)) of a team vector.
   Index offset(int a) const;
   Index cols(int a) const;
+  /// The norm of robot a's block of the Riemannian gradient at the last Linearize (its local
+  /// gradnorm with fresh separators).
+  double block_gradient_norm(int a) const;
   /// Columns of a team vector.
   Index total_cols() const { return total_cols_; }
 

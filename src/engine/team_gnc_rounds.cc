@@ -1,0 +1,62 @@
+// GNC stages with the team's rounds as the pose solver (see engine/team_gnc_rounds.h).
+#include "engine/team_gnc_rounds.h"
+
+#include <algorithm>
+
+#include "asapp/solver/team_objective.h"
+
+namespace asapp {
+
+GncRounds::GncRounds(Team& team) : team_(team) {
+  for (int a = 0; a < team_.size(); ++a) team_.agent(a).CountRobustStagesInSteps(kGncRoundsMinSteps, kGncRoundsMaxSteps);
+}
+
+bool GncRounds::open() const {
+  for (int a = 0; a < team_.size(); ++a)
+    if (team_.agent(a).robust().enabled() && !team_.agent(a).robust().settled()) return true;
+  return false;
+}
+
+TeamResiduals GncRounds::PeersOf(int a, const TeamObjective& objective, bool converged) const {
+  TeamResiduals t;
+  for (int b = 0; b < team_.size(); ++b) {
+    if (b == a) continue;
+    const RobustWeights& w = team_.agent(b).robust();
+    if (w.plain_max_r2() < 0.0) {
+      t.all_reported = false;
+    } else {
+      t.max_r2 = std::max(t.max_r2, w.plain_max_r2());
+    }
+    if (!w.settled()) t.min_open_stage = std::min(t.min_open_stage, w.stage());
+  }
+  if (converged) return t;  // neighbour_gradnorm 0
+  for (int b : team_.views()[static_cast<std::size_t>(a)].neighbours)
+    t.neighbour_gradnorm = std::max(t.neighbour_gradnorm, objective.block_gradient_norm(b));
+  return t;
+}
+
+bool GncRounds::Pass(const TeamObjective& objective, double now, bool converged) {
+  ++passes_;
+  team_.ExchangeSeparatorsOnce(now);  // every cache at the current state
+  bool changed = false;
+  for (int a = 0; a < team_.size(); ++a)
+    changed = team_.agent(a).RobustAfterRound(converged ? 0.0 : objective.block_gradient_norm(a),
+                                              PeersOf(a, objective, converged)) ||
+              changed;
+  if (!changed) return false;
+  ++reweighs_;
+  team_.ExchangeSeparatorsOnce(now);  // the owners' new weights to the other ends
+  for (int a = 0; a < team_.size(); ++a) team_.agent(a).ApplyWeightChanges();
+  return true;
+}
+
+bool GncRounds::Settle(const TeamObjective& objective, double now) {
+  // Each pass is one look per robot; a stage needs kGncRoundsMinSteps looks, and a robot held
+  // back by a peer at a lower stage (the stage skew rule) moves once that peer has.
+  const int bound = kGncRoundsMinSteps + 2 * team_.size() + 2;
+  for (int k = 0; k < bound && open(); ++k)
+    if (Pass(objective, now, /*converged=*/true)) return true;
+  return false;
+}
+
+}  // namespace asapp

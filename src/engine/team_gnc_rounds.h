@@ -1,0 +1,61 @@
+/// \file
+/// GncRounds: the GNC stages of a robust in-process run (threads; sim with --refine rtr) with the
+/// team's trust-region rounds (engine/team_refine.h) as the pose solver between the stage ends.
+/// The weights stay each robot's, decided by the rule of the asynchronous loop
+/// (agent/robust_weights.h): after every accepted step each robot that is not settled runs its own
+/// stage test (its block of the team gradient and its neighbours' blocks fell to 1% of the
+/// stage's first, at least two looks, counted in steps) and, when it passes, reweighs the
+/// candidate edges it owns from its own poses and its neighbours' separators. The owners' new
+/// weights reach the other ends with the next exchange, and the rounds go on over the robots'
+/// new weighted problems. Nothing makes a robot's weights wait for another robot's decision; the
+/// rounds themselves are synchronous. docs/DESIGN.md "GNC stages in rounds".
+#ifndef ASAPP_ENGINE_TEAM_GNC_ROUNDS_H_
+#define ASAPP_ENGINE_TEAM_GNC_ROUNDS_H_
+
+#include "asapp/agent/robust_weights.h"
+#include "engine/team.h"
+
+namespace asapp {
+
+class TeamObjective;
+
+/// Accepted steps per stage in rounds: at least (the first look records the stage's first
+/// gradnorm), at most (then the stage ends whatever the gradients).
+constexpr int kGncRoundsMinSteps = 2;
+constexpr int kGncRoundsMaxSteps = 200;
+
+class GncRounds {
+ public:
+  /// Switches every robot's stage counts to steps (kGncRoundsMinSteps, kGncRoundsMaxSteps).
+  explicit GncRounds(Team& team);
+
+  /// Some robot's weights may still change.
+  bool open() const;
+  /// Every unsettled robot's stage test once at the team's current state (the agents hold it;
+  /// their caches are refreshed first), with `objective`'s gradient blocks from its last
+  /// Linearize at that state. When weights changed, one more exchange carries the owners' weights
+  /// and every robot rebuilds its weighted problem; returns true then (the rounds' objective must
+  /// be rebuilt too).
+  bool Pass(const TeamObjective& objective, double now) { return Pass(objective, now, false); }
+  /// At a point where the rounds converged (to their tolerance, or as far as the arithmetic goes:
+  /// every gradient block then counts as 0): passes until weights change (true) or no robot is
+  /// open or a bounded number of passes changed nothing (false).
+  bool Settle(const TeamObjective& objective, double now);
+  /// Stage tests run and the passes that changed weights (the report).
+  int passes() const { return passes_; }
+  int reweighs() const { return reweighs_; }
+
+ private:
+  /// What robot a knows of its peers: their plain-stage maxima and stages (as their status
+  /// messages would carry), its neighbours' gradient blocks.
+  TeamResiduals PeersOf(int a, const TeamObjective& objective, bool converged) const;
+  bool Pass(const TeamObjective& objective, double now, bool converged);
+
+  Team& team_;
+  int passes_ = 0;
+  int reweighs_ = 0;
+};
+
+}  // namespace asapp
+
+#endif  // ASAPP_ENGINE_TEAM_GNC_ROUNDS_H_
