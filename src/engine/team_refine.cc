@@ -83,8 +83,10 @@ std::optional<TerminationReason> RefineInRounds(Team& team, const SolveOptions& 
   };
   const double start = clock();
   if (!(options.time_limit - start > 0.0)) return TerminationReason::kTimeLimit;  // the start used it all
-  // Robust runs with their GNC stages in rounds (engine/team_gnc_rounds.h): the plain problem
-  // first, to the rounds' tolerance, then each robot's stage tests after every accepted step.
+  // Robust runs with their GNC stages in rounds (engine/team_gnc_rounds.h): each robot's stage
+  // tests after every accepted step from the first, the plain stage included (ending it at 1% of
+  // the first gradnorm instead of the rounds' tolerance: kitti_00 with 10% planted 7,608 -> 4,907
+  // tCG; on the ten clean graphs every robot settles there and the rounds go on unchanged).
   std::optional<GncRounds> gnc;
   if (options.GncStagesInRounds()) gnc.emplace(team);
   bool tangent = false;
@@ -105,7 +107,7 @@ std::optional<TerminationReason> RefineInRounds(Team& team, const SolveOptions& 
     objective.UseCoarseLevel(options.refine_coarse_levels);
     if (tangent) objective.UseTangentPreconditioner();
     Matrix X = GatherTeamVector(team, objective, team.rank());
-    const bool stages = gnc && gnc->open() && gnc->passes() > 0;  // the plain problem converges first
+    const bool stages = gnc && gnc->open();
     bool reweighed = false;
     if (stages) {
       Matrix g;
