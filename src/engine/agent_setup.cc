@@ -133,6 +133,16 @@ AgentOptions MakeAgentOptions(const SolveOptions& options, double step, bool war
   return ao;
 }
 
+void AddRobustCounters(const Agent& agent, RobotReport* report) {
+  const RobustWeights& w = agent.robust();
+  if (!w.enabled()) return;
+  report->gnc_stage = static_cast<std::uint64_t>(w.stage());
+  report->gnc_settled = w.settled() ? 1 : 0;
+  report->gnc_refactorizations = agent.telemetry().robust_refactorizations;
+  report->gnc_refactorize_seconds = agent.telemetry().robust_refactorize_seconds;
+  report->gnc_threshold_sq = w.threshold_sq();
+}
+
 RobotReport MakeRobotReport(const AgentTelemetry& t, double final_local_gradnorm) {
   RobotReport r;
   r.updates = t.updates;

@@ -66,6 +66,9 @@ AgentOptions MakeAgentOptions(const SolveOptions& options, double step, bool war
 
 /// summary.json's per-robot record from an agent's telemetry.
 RobotReport MakeRobotReport(const AgentTelemetry& telemetry, double final_local_gradnorm);
+/// Robust runs: its GNC stage, settled flag, refactorizations and threshold into `report`
+/// (nothing otherwise).
+void AddRobustCounters(const Agent& agent, RobotReport* report);
 
 /// Global metrics of X (lifted cost, Riemannian gradnorm).
 TraceSample EvaluateLifted(const LiftedProblem& problem, const Matrix& X, double time_s, std::uint64_t updates);

@@ -32,14 +32,7 @@ RobotReport OwnReport(const TeamCollectives& team, const Agent& agent, const Age
   if (loop.ready_time) r.ready_time = team.TeamTime(*loop.ready_time);
   if (loop.first_update_time) r.first_update_time = team.TeamTime(*loop.first_update_time);
   r.own_poses = agent.view().own_poses.size();
-  const RobustWeights& w = agent.robust();
-  if (w.enabled()) {
-    r.gnc_stage = static_cast<std::uint64_t>(w.stage());
-    r.gnc_settled = w.settled() ? 1 : 0;
-    r.gnc_refactorizations = agent.telemetry().robust_refactorizations;
-    r.gnc_refactorize_seconds = agent.telemetry().robust_refactorize_seconds;
-    r.gnc_threshold_sq = w.threshold_sq();
-  }
+  AddRobustCounters(agent, &r);
   return r;
 }
 

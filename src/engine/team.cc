@@ -184,7 +184,10 @@ TraceSample Team::Evaluate(const Matrix& X, double time_s, std::uint64_t updates
 
 void Team::Finish(const Matrix& X, SolveResult* result) const {
   result->robots.clear();
-  for (const auto& agent : agents_) result->robots.push_back(MakeRobotReport(agent->telemetry(), agent->last_gradnorm()));
+  for (const auto& agent : agents_) {
+    result->robots.push_back(MakeRobotReport(agent->telemetry(), agent->last_gradnorm()));
+    AddRobustCounters(*agent, &result->robots.back());
+  }
   if (!agents_.empty() && agents_.front()->robust().enabled()) {
     FinishRobust(X, result);
     return;

@@ -10,6 +10,7 @@
 #include <set>
 
 #include "asapp/engine/executors.h"
+#include "asapp/geometry/rotation.h"
 #include "asapp/graph/outliers.h"
 #include "asapp/solver/certifying_solver.h"
 #include "solver/solver_test_graphs.h"
@@ -108,6 +109,34 @@ TEST(RobustSolve, StagesInRoundsRejectExactlyThePlantedOutliers) {
     EXPECT_EQ(r.total_updates, 0u) << "the rounds finished the job";
     EXPECT_NEAR(r.lifted_cost, inliers.f_star, kInlierOptimumRel * inliers.f_star);
   }
+}
+
+// Each robot keeps its own schedule in the rounds: with wrong closures only inside robot 0's
+// poses, the other robots' residuals are inside the threshold at the end of their plain stage
+// and they settle there, at weight 1, while robot 0 runs its stages and rejects exactly those.
+TEST(RobustSolve, StagesInRoundsFollowEachRobotsOwnSchedule) {
+  const PoseGraph clean = testing::CalibratedSurvey2D(80, 10, 7);
+  Measurements ms = clean.measurements();
+  std::set<std::size_t> wrong;
+  for (std::size_t e = 0; e < ms.size() && wrong.size() < 3; ++e) {
+    RelativeMeasurement& m = ms[e];
+    const bool closure = m.i + 1 != m.j && m.j + 1 != m.i;
+    if (!closure || std::max(m.i, m.j) >= 20) continue;  // robot 0 of 3 owns poses 0..26
+    m.t = m.t + Vector::Constant(2, 4.0);
+    m.R = Rotation2D(1.5) * m.R;
+    wrong.insert(e);
+  }
+  ASSERT_EQ(wrong.size(), 3u);
+  const PoseGraph corrupted(2, clean.ids(), std::move(ms));
+  const SolveResult r = SolveInProcess(corrupted, RobustOptionsFor(ExecutorKind::kThreads), nullptr);
+  ASSERT_EQ(TerminationName(r.termination), "converged") << r.message;
+  ExpectReportConsistent(corrupted, r);
+  EXPECT_EQ(Rejected(r), wrong);
+  ASSERT_EQ(r.robots.size(), 3u);
+  EXPECT_GT(r.robots[0].gnc_stage, 1u);
+  EXPECT_EQ(r.robots[1].gnc_stage, 0u);
+  EXPECT_EQ(r.robots[2].gnc_stage, 0u);
+  for (const RobotReport& robot : r.robots) EXPECT_EQ(robot.gnc_settled, 1u);
 }
 
 // --gnc-stages loop keeps the asynchronous loop's first-order stages on threads. Threads are not
