@@ -136,9 +136,17 @@ bool RobustWeights::EndStage(const Matrix& X_a, const Matrix& Xhat, const TeamRe
   } else {
     std::vector<double> used;
     for (std::size_t e : owned_candidates_) used.push_back(weights_[e]);
-    if (WeightsAreBinary(used, options_.weight_tolerance) || stage_ >= options_.max_stages) {
+    const bool binary = WeightsAreBinary(used, options_.weight_tolerance);
+    if (binary || stage_ >= options_.max_stages) {
       settled_ = true;
       stage_updates_ = 0;
+      if (binary) {
+        for (std::size_t e : owned_candidates_) {
+          const double rounded = weights_[e] >= 0.5 ? 1.0 : 0.0;
+          if (rounded != weights_[e]) *weights_changed = true;
+          weights_[e] = rounded;
+        }
+      }
       return true;
     }
     mu_ *= options_.mu_factor;

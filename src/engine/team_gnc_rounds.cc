@@ -8,7 +8,8 @@
 namespace asapp {
 
 GncRounds::GncRounds(Team& team) : team_(team) {
-  for (int a = 0; a < team_.size(); ++a) team_.agent(a).CountRobustStagesInSteps(kGncRoundsMinSteps, kGncRoundsMaxSteps);
+  for (int a = 0; a < team_.size(); ++a)
+    team_.agent(a).ScheduleRobustStages(kGncRoundsMinSteps, kGncRoundsMaxSteps, kGncRoundsRelativeDecrease);
 }
 
 bool GncRounds::open() const {

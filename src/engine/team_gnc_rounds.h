@@ -3,8 +3,8 @@
 /// team's trust-region rounds (engine/team_refine.h) as the pose solver between the stage ends.
 /// The weights stay each robot's, decided by the rule of the asynchronous loop
 /// (agent/robust_weights.h): after every accepted step each robot that is not settled runs its own
-/// stage test (its block of the team gradient and its neighbours' blocks fell to 1% of the
-/// stage's first, at least two looks, counted in steps) and, when it passes, reweighs the
+/// stage test (its block of the team gradient and its neighbours' blocks fell to
+/// kGncRoundsRelativeDecrease of the stage's first, at least two looks, counted in steps) and, when it passes, reweighs the
 /// candidate edges it owns from its own poses and its neighbours' separators. The owners' new
 /// weights reach the other ends with the next exchange, and the rounds go on over the robots'
 /// new weighted problems. Nothing makes a robot's weights wait for another robot's decision; the
@@ -23,10 +23,17 @@ class TeamObjective;
 /// gradnorm), at most (then the stage ends whatever the gradients).
 constexpr int kGncRoundsMinSteps = 2;
 constexpr int kGncRoundsMaxSteps = 200;
+/// A stage in rounds ends once the gradients fell to this fraction of its first (or below the
+/// local tolerance): nearly converged, as the centralized GNC's certified stages; the rounds
+/// converge superlinearly, so it costs few steps over the loop's 1% (measured on CSAIL with
+/// 30% planted, seed 1: exact at 1e-4 and 1e-3, two inliers lost at 1e-2; kitti_00 20% and 30%,
+/// 3 seeds: exact at all three, 15-26 s).
+constexpr double kGncRoundsRelativeDecrease = 1e-4;
 
 class GncRounds {
  public:
-  /// Switches every robot's stage counts to steps (kGncRoundsMinSteps, kGncRoundsMaxSteps).
+  /// Switches every robot's stage schedule to steps (kGncRoundsMinSteps, kGncRoundsMaxSteps,
+  /// kGncRoundsRelativeDecrease).
   explicit GncRounds(Team& team);
 
   /// Some robot's weights may still change.

@@ -227,9 +227,11 @@ class Agent : public MessageHandler {
   /// New weights (its own or an owner's) since the last look: rebuilds the local problem and its
   /// factor, as the next update would. True when it did. Not while Update runs.
   bool ApplyWeightChanges();
-  /// Its GNC stages count `min_updates`..`max_updates` calls of the stage test from now on
-  /// (RobustWeights::SetStageUpdates).
-  void CountRobustStagesInSteps(int min_updates, int max_updates) { robust_.SetStageUpdates(min_updates, max_updates); }
+  /// Its GNC stages count `min_updates`..`max_updates` calls of the stage test from now on, and
+  /// end at `relative_decrease` of their first gradnorm (RobustWeights::SetStageSchedule).
+  void ScheduleRobustStages(int min_updates, int max_updates, double relative_decrease) {
+    robust_.SetStageSchedule(min_updates, max_updates, relative_decrease);
+  }
   /// Time of the first update (none before).
   std::optional<double> first_update_time() const { return first_update_time_; }
 

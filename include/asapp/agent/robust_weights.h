@@ -24,7 +24,8 @@
 ///     <= cbar2: settled, all weights stay 1; else it goes on at the plain weights until every
 ///     live peer has published its own, then mu = mu0 = InitialMu of the team's largest r2 (as
 ///     the centralized GNC's, from the whole graph's residuals) and the first weights;
-///   stage k >= 1: the weights of this stage were binary (within weight_tolerance): settled; else
+///   stage k >= 1: the weights of this stage were binary (within weight_tolerance): settled, each
+///     weight rounded to 0 or 1 (an outlier's leftover 1e-4 would still pull the solution); else
 ///     mu <- mu_factor mu and new weights TlsWeight(r2, cbar2, mu).
 /// A settled robot keeps its weights. cbar2 is threshold_sq or the chi-square rule over the team's
 /// candidate count (team_candidates, DefaultTlsThresholdSq). Weights below weight_floor enter
@@ -93,11 +94,13 @@ class RobustWeights {
   /// weights changed.
   bool AfterUpdate(double gradnorm, const Matrix& X_a, const Matrix& Xhat, const TeamResiduals& team);
 
-  /// A stage's update counts (RobustOptions::min_stage_updates, max_stage_updates) from now on:
-  /// the team's rounds (engine/team_gnc_rounds.h) count accepted trust-region steps, not updates.
-  void SetStageUpdates(int min_updates, int max_updates) {
+  /// A stage's update counts and relative decrease (RobustOptions::min_stage_updates,
+  /// max_stage_updates, stage_relative_decrease) from now on: the team's rounds
+  /// (engine/team_gnc_rounds.h) count accepted trust-region steps, not updates.
+  void SetStageSchedule(int min_updates, int max_updates, double relative_decrease) {
     options_.min_stage_updates = min_updates;
     options_.max_stage_updates = max_updates;
+    options_.stage_relative_decrease = relative_decrease;
   }
 
   /// The weights of the shared edges this robot owns, for its separator message.
