@@ -84,9 +84,10 @@ std::optional<TerminationReason> RefineInRounds(Team& team, const SolveOptions& 
   const double start = clock();
   if (!(options.time_limit - start > 0.0)) return TerminationReason::kTimeLimit;  // the start used it all
   // Robust runs with their GNC stages in rounds (engine/team_gnc_rounds.h): each robot's stage
-  // tests after every accepted step from the first, the plain stage included (ending it at 1% of
-  // the first gradnorm instead of the rounds' tolerance: kitti_00 with 10% planted 7,608 -> 4,907
-  // tCG; on the ten clean graphs every robot settles there and the rounds go on unchanged).
+  // tests after every accepted step from the first, the plain stage included (it ends by the
+  // stages' relative rule, not at the rounds' tolerance: kitti_00 with 10% planted, at a 1% rule,
+  // 7,608 -> 4,907 tCG; on the ten clean graphs every robot settles there and the rounds go on
+  // unchanged, with the same tCG counts).
   std::optional<GncRounds> gnc;
   if (options.GncStagesInRounds()) gnc.emplace(team);
   bool tangent = false;

@@ -143,6 +143,21 @@ TEST(RobustWeights, StagesFollowTheClosedFormWeights) {
   for (int k = 0; k < 3; ++k) w.AfterUpdate(0.0, X_a, Xhat, team);
   EXPECT_EQ(w.stage(), 2);
   EXPECT_DOUBLE_EQ(w.mu(), mu0 * s.options.mu_factor);
+  // At these fixed residuals mu grows until the weights are binary; the robot then settles with
+  // each weight rounded to exactly 0 or 1, the TLS indicator of r2 < cbar2.
+  for (int k = 0; k < 3 * s.options.max_stages && !w.settled(); ++k) w.AfterUpdate(0.0, X_a, Xhat, team);
+  ASSERT_TRUE(w.settled());
+  EXPECT_LT(w.stage(), s.options.max_stages) << "settled by binary weights, not by the stage cap";
+  std::size_t rejected = 0;
+  for (std::size_t e = 0; e < w.weights().size(); ++e) {
+    if (!w.candidate(e) || w.owners()[e] != 0) continue;
+    const RelativeMeasurement& m = e < np ? v.private_edges[e] : v.shared_edges[e - np];
+    const double r2 = m.kappa * 4.0 * (1.0 - std::cos(std::atan2(m.R(1, 0), m.R(0, 0)))) + m.tau * m.t.squaredNorm();
+    EXPECT_EQ(w.weights()[e], r2 < w.threshold_sq() ? 1.0 : 0.0) << e;
+    rejected += w.weights()[e] == 0.0 ? 1 : 0;
+  }
+  EXPECT_EQ(rejected, w.rejected_owned());
+  EXPECT_GT(rejected, 0u);
 }
 
 }  // namespace
