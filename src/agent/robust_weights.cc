@@ -137,7 +137,8 @@ bool RobustWeights::EndStage(const Matrix& X_a, const Matrix& Xhat, const TeamRe
     std::vector<double> used;
     for (std::size_t e : owned_candidates_) used.push_back(weights_[e]);
     const bool binary = WeightsAreBinary(used, options_.weight_tolerance);
-    if (binary || stage_ >= options_.max_stages) {
+    binary_ = binary;
+    if ((binary && team.peers_binary) || stage_ >= options_.max_stages) {
       settled_ = true;
       stage_updates_ = 0;
       if (binary) {

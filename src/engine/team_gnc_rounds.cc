@@ -29,6 +29,7 @@ TeamResiduals GncRounds::PeersOf(int a, const TeamObjective& objective, bool con
       t.max_r2 = std::max(t.max_r2, w.plain_max_r2());
     }
     if (!w.settled()) t.min_open_stage = std::min(t.min_open_stage, w.stage());
+    if (!w.settled() && !w.binary()) t.peers_binary = false;
   }
   if (converged) return t;  // neighbour_gradnorm 0
   for (int b : team_.views()[static_cast<std::size_t>(a)].neighbours)

@@ -24,9 +24,10 @@
 ///     <= cbar2: settled, all weights stay 1; else it goes on at the plain weights until every
 ///     live peer has published its own, then mu = mu0 = InitialMu of the team's largest r2 (as
 ///     the centralized GNC's, from the whole graph's residuals) and the first weights;
-///   stage k >= 1: the weights of this stage were binary (within weight_tolerance): settled, each
-///     weight rounded to 0 or 1 (an outlier's leftover 1e-4 would still pull the solution); else
-///     mu <- mu_factor mu and new weights TlsWeight(r2, cbar2, mu).
+///   stage k >= 1: the weights of this stage were binary (within weight_tolerance) and so were its
+///     peers' (TeamResiduals::peers_binary): settled, each weight rounded to 0 or 1 (an outlier's
+///     leftover 1e-4 would still pull the solution); else mu <- mu_factor mu and new weights
+///     TlsWeight(r2, cbar2, mu).
 /// A settled robot keeps its weights. cbar2 is threshold_sq or the chi-square rule over the team's
 /// candidate count (team_candidates, DefaultTlsThresholdSq). Weights below weight_floor enter
 /// the local problem as weight_floor (kappa, tau > 0 is the measurements' invariant).
@@ -74,6 +75,13 @@ struct TeamResiduals {
   double neighbour_gradnorm = 0.0;
   /// The lowest GNC stage of the live peers whose weights are not final (a large number when none).
   int min_open_stage = 1 << 30;
+  /// Every live peer's weights are final or were binary in its last stage. The asynchronous loop
+  /// leaves it true (each robot settles on its own weights); the team's rounds
+  /// (engine/team_gnc_rounds.h) know it, and a robot there settles only with the whole team
+  /// binary, as the centralized GNC stops: before, a robot froze its weights while its peers'
+  /// outliers still bent the map (CSAIL with 10% planted, seed 2: one inlier rejected for good at
+  /// a residual that ended 40x below the threshold).
+  bool peers_binary = true;
 };
 
 /// One robot's edge weights (file comment). Edges are the view's private edges, then its shared
@@ -117,6 +125,8 @@ class RobustWeights {
 
   /// Own GNC ended (or nothing to reweigh): the owned weights are final.
   bool settled() const { return settled_; }
+  /// Its owned weights were binary in its last weighted stage (settled or not).
+  bool binary() const { return binary_; }
   int stage() const { return stage_; }
   double mu() const { return mu_; }
   double threshold_sq() const { return threshold_sq_; }
@@ -151,6 +161,7 @@ class RobustWeights {
   int stage_updates_ = 0;
   double stage_first_gradnorm_ = 0.0;
   bool settled_ = true;
+  bool binary_ = false;
   bool changed_ = false;
 };
 
