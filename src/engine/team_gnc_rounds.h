@@ -5,7 +5,8 @@
 /// (agent/robust_weights.h): after every accepted step each robot that is not settled runs its own
 /// stage test (its block of the team gradient and its neighbours' blocks fell to
 /// kGncRoundsRelativeDecrease of the stage's first, at least two looks, counted in steps) and, when it passes, reweighs the
-/// candidate edges it owns from its own poses and its neighbours' separators. The owners' new
+/// candidate edges it owns from its own poses and its neighbours' separators; a robot whose weights
+/// are binary settles once every open peer's are binary too. The owners' new
 /// weights reach the other ends with the next exchange, and the rounds go on over the robots'
 /// new weighted problems. Nothing makes a robot's weights wait for another robot's decision; the
 /// rounds themselves are synchronous. docs/DESIGN.md "GNC stages in rounds".

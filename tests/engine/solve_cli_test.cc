@@ -75,6 +75,12 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"GncFlagWithoutRobust", {"--gnc-threshold", "5"}, "tiny_2d.g2o", {"--gnc-threshold", "--robust gnc-tls"}},
         BadCase{"ZeroGncThreshold", {"--robust", "gnc-tls", "--gnc-threshold", "0"}, "tiny_2d.g2o", {"--gnc-threshold"}},
         BadCase{"GncMuFactorOne", {"--robust", "gnc-tls", "--gnc-mu-factor", "1"}, "tiny_2d.g2o", {"mu_factor"}},
+        BadCase{"GncStagesWithoutRobust", {"--gnc-stages", "rounds"}, "tiny_2d.g2o", {"--gnc-stages", "--robust gnc-tls"}},
+        BadCase{"UnknownGncStages", {"--robust", "gnc-tls", "--gnc-stages", "round"}, "tiny_2d.g2o", {"--gnc-stages", "round"}},
+        BadCase{"GncStagesRoundsOnLcm",
+                {"--robust", "gnc-tls", "--gnc-stages", "rounds", "--transport", "lcm", "--robot", "0"},
+                "tiny_2d.g2o",
+                {"--gnc-stages rounds", "threads"}},
         BadCase{"TooManyCoarseLevels", {"--refine-coarse", "65"}, "tiny_2d.g2o", {"--refine-coarse", "0..64", "65"}},
         BadCase{"NegativeCoarseLevels", {"--refine-coarse=-1"}, "tiny_2d.g2o", {"--refine-coarse", "-1"}}),
     [](const ::testing::TestParamInfo<BadCase>& info) { return info.param.name; });
@@ -98,7 +104,8 @@ TEST(SolveCli, RobustRunWritesEveryEdgesWeight) {
   EXPECT_EQ(static_cast<long>(rows.size()) - 1, count) << "one row per input edge";
   const std::string summary = testing::ReadText(out + "/summary.json");
   for (const char* key : {"\"robust\": \"gnc-tls\"", "\"edges_rejected\"", "\"gnc_stages\"", "\"gnc_threshold_sq\"",
-                          "\"gnc_settled\": true", "\"gnc_shared_weight_mismatches\": 0"})
+                          "\"gnc_settled\": true", "\"gnc_shared_weight_mismatches\": 0", "\"gnc_stages_in\": \"rounds\"",
+                          "\"gnc_passes\"", "\"gnc_reweighs\""})
     EXPECT_NE(summary.find(key), std::string::npos) << key << " missing in " << summary;
 }
 
