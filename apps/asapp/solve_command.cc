@@ -30,6 +30,7 @@ struct SolveCliOptions {
   std::string chordal_solver = "auto";
   std::string refine = "auto";
   std::string gnc_stages = "auto";
+  bool gnc_calibrate = false;
   std::string accel = "none";
   std::string initial;
   std::string step = "auto";
@@ -91,6 +92,7 @@ SolveOptions Resolve(SolveCliOptions& o) {
   const auto gnc_stages = ParseGncStages(o.gnc_stages);
   if (!gnc_stages) throw InvalidInput("expected --gnc-stages auto, rounds or loop, found '" + QuoteInput(o.gnc_stages) + "'");
   s.gnc_stages = *gnc_stages;
+  s.gnc_calibrate = o.gnc_calibrate;
   if (o.accel != "none" && o.accel != "momentum")
     throw InvalidInput("expected --accel none or momentum, found '" + QuoteInput(o.accel) + "'");
   s.momentum = o.accel == "momentum";
@@ -112,7 +114,8 @@ SolveOptions Resolve(SolveCliOptions& o) {
   s.safeguard = !o.no_safeguard;
   if (o.have_f_star) s.f_star = o.f_star;
   CheckRobustFlags(o.robust, "solve");
-  if (!o.robust.enabled() && o.gnc_stages != "auto") throw InvalidInput("solve: --gnc-stages needs --robust gnc-tls");
+  if (!o.robust.enabled() && (o.gnc_stages != "auto" || o.gnc_calibrate))
+    throw InvalidInput("solve: --gnc-stages and --gnc-calibrate need --robust gnc-tls");
   s.robust.enabled = o.robust.enabled();
   if (o.robust.threshold_given) s.robust.threshold_sq = o.robust.threshold_sq;
   s.robust.mu_factor = o.robust.mu_factor;
@@ -266,6 +269,11 @@ void RegisterSolveCommand(CLI::App& app, const GlobalOptions& /*global*/, Comman
                   "updates; every transport, slow on long trajectories), auto (rounds where the team refines in "
                   "rounds on threads or sim, else loop)")
       ->capture_default_str();
+  cmd->add_flag("--gnc-calibrate", o->gnc_calibrate,
+                "gnc-tls with the stages in rounds: after every robot settled, pool the residuals of the kept "
+                "closures; when 10x their 99th percentile is below half the default threshold (information "
+                "matrices far more conservative than the noise), run GNC again from the start at that "
+                "threshold (as `asapp certify --gnc-calibrate`; off by default)");
   cmd->add_option("--refine-coarse", o->solve.refine_coarse_levels,
                   "Levels of the refinement's coarse preconditioner: besides its own factor, each robot corrects "
                   "the rigid motion (1 level) or piecewise-linear bends (L hat functions along its poses) of whole "

@@ -27,6 +27,8 @@ void AddSolveRobustKeys(const RobustReport& robust, nlohmann::json* summary) {
   j["edges_rejected"] = robust.edges_rejected;
   j["gnc_stages"] = robust.stages;
   j["gnc_stages_in"] = robust.stages_in;
+  j["gnc_calibrated"] = robust.calibrated;
+  j["gnc_calibrated_threshold_sq"] = JsonNumber(robust.calibrated_threshold_sq);
   j["gnc_threshold_sq"] = JsonNumber(robust.threshold_sq);
   j["gnc_settled"] = robust.settled;
   j["gnc_shared_weight_mismatches"] = robust.shared_weight_mismatches;

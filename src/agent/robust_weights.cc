@@ -109,12 +109,11 @@ bool RobustWeights::AfterUpdate(double gradnorm, const Matrix& X_a, const Matrix
   return weights_changed;
 }
 
-bool RobustWeights::EndStage(const Matrix& X_a, const Matrix& Xhat, const TeamResiduals& team, bool* weights_changed) {
+std::vector<double> RobustWeights::OwnedResidualsSq(const Matrix& X_a, const Matrix& Xhat) const {
   const int d = view_.dim;
   const Index b = d + 1, n_own = static_cast<Index>(view_.own_poses.size());
   auto block = [&](Index k) { return k < n_own ? X_a.middleCols(k * b, b) : Xhat.middleCols((k - n_own) * b, b); };
   std::vector<double> r2(owned_candidates_.size());
-  double max_r2 = 0.0;
   for (std::size_t k = 0; k < owned_candidates_.size(); ++k) {
     const RelativeMeasurement& m = Edge(owned_candidates_[k]);
     const auto Xi = block(LocalBlock(m.i));
@@ -122,8 +121,37 @@ bool RobustWeights::EndStage(const Matrix& X_a, const Matrix& Xhat, const TeamRe
     const Matrix dR = Xj.leftCols(d) - Xi.leftCols(d) * m.R;
     const Vector dt = Xj.col(d) - Xi.col(d) - Xi.leftCols(d) * m.t;
     r2[k] = m.kappa * dR.squaredNorm() + m.tau * dt.squaredNorm();
-    max_r2 = std::max(max_r2, r2[k]);
   }
+  return r2;
+}
+
+std::vector<double> RobustWeights::KeptResidualsSq(const Matrix& X_a, const Matrix& Xhat) const {
+  const std::vector<double> r2 = OwnedResidualsSq(X_a, Xhat);
+  std::vector<double> kept;
+  for (std::size_t k = 0; k < owned_candidates_.size(); ++k)
+    if (weights_[owned_candidates_[k]] >= 0.5) kept.push_back(r2[k]);
+  return kept;
+}
+
+void RobustWeights::Restart(double threshold_sq) {
+  if (!options_.enabled) return;
+  threshold_sq_ = threshold_sq;
+  for (std::size_t e = 0; e < weights_.size(); ++e) {
+    if (candidate_[e] && weights_[e] != 1.0) changed_ = true;
+    if (candidate_[e]) weights_[e] = 1.0;
+  }
+  stage_ = 0;
+  stage_updates_ = 0;
+  mu_ = 0.0;
+  binary_ = false;
+  settled_ = owned_candidates_.empty();
+  plain_max_r2_ = owned_candidates_.empty() ? 0.0 : -1.0;
+}
+
+bool RobustWeights::EndStage(const Matrix& X_a, const Matrix& Xhat, const TeamResiduals& team, bool* weights_changed) {
+  const std::vector<double> r2 = OwnedResidualsSq(X_a, Xhat);
+  double max_r2 = 0.0;
+  for (double x : r2) max_r2 = std::max(max_r2, x);
   if (stage_ == 0) {
     plain_max_r2_ = max_r2;
     if (max_r2 <= threshold_sq_) {

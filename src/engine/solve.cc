@@ -77,7 +77,11 @@ SolveResult SolveInProcess(const PoseGraph& graph, const SolveOptions& options, 
   run(team, options, &result);
   if (options.verify) VerifyAndClimb(team, options, run, interrupt, &result);
   team.Finish(team.Snapshot(), &result);
-  if (result.robust.method != "none") result.robust.stages_in = options.GncStagesInRounds() ? "rounds" : "loop";
+  if (result.robust.method != "none") {
+    result.robust.stages_in = options.GncStagesInRounds() ? "rounds" : "loop";
+    result.robust.calibrated = result.refine.gnc_calibrated;
+    result.robust.calibrated_threshold_sq = result.refine.gnc_calibrated_threshold_sq;
+  }
   if (!std::isfinite(result.lifted_cost) || !std::isfinite(result.gradnorm)) {
     result.termination = TerminationReason::kFailed;
     result.message = "the iterate diverged (non-finite cost): try a smaller --step";

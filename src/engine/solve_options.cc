@@ -155,6 +155,10 @@ bool SolveOptions::IsValid(std::string* error) const {
   if (gnc_stages == GncStages::kRounds && !GncStagesInRounds())
     return Fail(error, std::string("--gnc-stages rounds needs --robust gnc-tls and the team's rounds in one process: ") +
                            "threads (with --refine auto or rtr and no simulated network) or sim with --refine rtr");
+  if (gnc_calibrate && !GncStagesInRounds())
+    return Fail(error, "--gnc-calibrate needs --robust gnc-tls with the stages in rounds (threads, or sim with --refine rtr)");
+  if (gnc_calibrate && robust.threshold_sq > 0.0)
+    return Fail(error, "--gnc-calibrate calibrates the default threshold: drop --gnc-threshold");
   if (refine_coarse_levels < 0 || refine_coarse_levels > 64)
     return Fail(error, "--refine-coarse must be in 0..64, got " + std::to_string(refine_coarse_levels));
   if (refine == TeamRefine::kRtr && executor == ExecutorKind::kLcm)

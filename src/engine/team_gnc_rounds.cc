@@ -3,13 +3,44 @@
 
 #include <algorithm>
 
+#include "asapp/solver/gnc.h"
 #include "asapp/solver/team_objective.h"
 
 namespace asapp {
 
-GncRounds::GncRounds(Team& team) : team_(team) {
-  for (int a = 0; a < team_.size(); ++a)
+GncRounds::GncRounds(Team& team) : team_(team), start_(static_cast<std::size_t>(team.size())) {
+  for (int a = 0; a < team_.size(); ++a) {
     team_.agent(a).ScheduleRobustStages(kGncRoundsMinSteps, kGncRoundsMaxSteps, kGncRoundsRelativeDecrease);
+    team_.agent(a).CopyState(&start_[static_cast<std::size_t>(a)]);
+  }
+}
+
+bool GncRounds::Recalibrate(double now) {
+  if (tried_calibration_ || open()) return false;
+  tried_calibration_ = true;
+  team_.ExchangeSeparatorsOnce(now);  // every cache at the final state
+  std::vector<double> kept;
+  double threshold = 0.0;
+  for (int a = 0; a < team_.size(); ++a) {
+    const std::vector<double> r2 = team_.agent(a).RobustKeptResidualsSq();
+    kept.insert(kept.end(), r2.begin(), r2.end());
+    threshold = std::max(threshold, team_.agent(a).robust().threshold_sq());
+  }
+  const GncOptions rule;  // the centralized calibration's constants
+  if (kept.size() < std::max<std::size_t>(rule.calibration_min_edges, 1)) return false;
+  const auto k = std::min(kept.size() - 1, static_cast<std::size_t>(rule.calibration_quantile * static_cast<double>(kept.size())));
+  std::nth_element(kept.begin(), kept.begin() + static_cast<std::ptrdiff_t>(k), kept.end());
+  calibrated_threshold_sq_ = rule.calibration_factor * kept[k];
+  if (!(calibrated_threshold_sq_ >= rule.calibration_floor * threshold && calibrated_threshold_sq_ < 0.5 * threshold))
+    return false;
+  calibrated_ = true;
+  for (int a = 0; a < team_.size(); ++a) {
+    team_.agent(a).SetState(start_[static_cast<std::size_t>(a)]);
+    team_.agent(a).RestartRobust(calibrated_threshold_sq_);
+    team_.agent(a).ApplyWeightChanges();
+  }
+  team_.ExchangeSeparatorsOnce(now);
+  return true;
 }
 
 bool GncRounds::open() const {

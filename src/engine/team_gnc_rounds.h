@@ -13,6 +13,8 @@
 #ifndef ASAPP_ENGINE_TEAM_GNC_ROUNDS_H_
 #define ASAPP_ENGINE_TEAM_GNC_ROUNDS_H_
 
+#include <vector>
+
 #include "asapp/agent/robust_weights.h"
 #include "engine/team.h"
 
@@ -49,6 +51,16 @@ class GncRounds {
   /// every gradient block then counts as 0): passes until weights change (true) or no robot is
   /// open or a bounded number of passes changed nothing (false).
   bool Settle(const TeamObjective& objective, double now);
+  /// --gnc-calibrate, once every robot settled at the default threshold: the r2 of the candidate
+  /// edges each robot kept are pooled (scalars, no poses), cbar2_cal = calibration_factor x their
+  /// calibration_quantile quantile (GncOptions' defaults, the centralized rule of solver/gnc.h);
+  /// when that is below half the threshold used (and at least calibration_floor of it, with at
+  /// least calibration_min_edges kept edges), every robot returns to its state at the start of the
+  /// rounds and runs its GNC again from the plain stage at cbar2_cal. True when it did; once per run.
+  bool Recalibrate(double now);
+  /// cbar2_cal computed by Recalibrate (0: not computed), and whether the run restarted at it.
+  double calibrated_threshold_sq() const { return calibrated_threshold_sq_; }
+  bool calibrated() const { return calibrated_; }
   /// Stage tests run and the passes that changed weights (the report).
   int passes() const { return passes_; }
   int reweighs() const { return reweighs_; }
@@ -60,6 +72,10 @@ class GncRounds {
   bool Pass(const TeamObjective& objective, double now, bool converged);
 
   Team& team_;
+  std::vector<Matrix> start_;  // every robot's state when the rounds began
+  bool tried_calibration_ = false;
+  bool calibrated_ = false;
+  double calibrated_threshold_sq_ = 0.0;
   int passes_ = 0;
   int reweighs_ = 0;
 };

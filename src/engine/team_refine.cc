@@ -178,15 +178,24 @@ std::optional<TerminationReason> RefineInRounds(Team& team, const SolveOptions& 
     const RtrTerminationReason t = summary.termination;
     const bool converged = t == RtrTerminationReason::kGradientTolerance || t == RtrTerminationReason::kStagnation ||
                            t == RtrTerminationReason::kTrustRegionTooSmall;
-    if (!converged || !gnc || !gnc->open()) break;
-    Matrix g;
-    objective.Linearize(X, &g);
-    if (!gnc->Settle(objective, clock())) break;  // nothing moved: the loop takes what is left
+    if (!converged || !gnc) break;
+    if (gnc->open()) {
+      Matrix g;
+      objective.Linearize(X, &g);
+      if (gnc->Settle(objective, clock())) continue;  // new weights: a new objective
+      if (gnc->open()) break;                          // nothing moved: the loop takes what is left
+    }
+    // Every robot settled at this point. --gnc-calibrate: once, from the start at the threshold
+    // the kept residuals call for.
+    if (options.gnc_calibrate && gnc->Recalibrate(clock())) continue;
+    break;
   }
   team.ExchangeSeparatorsOnce(clock());
   if (gnc) {
     report.gnc_passes = gnc->passes();
     report.gnc_reweighs = gnc->reweighs();
+    report.gnc_calibrated = gnc->calibrated();
+    report.gnc_calibrated_threshold_sq = gnc->calibrated_threshold_sq();
   }
   report.termination = RtrTerminationName(summary.termination);
   report.exchanges = exchanges_before;

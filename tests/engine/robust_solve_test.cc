@@ -139,6 +139,45 @@ TEST(RobustSolve, StagesInRoundsFollowEachRobotsOwnSchedule) {
   for (const RobotReport& robot : r.robots) EXPECT_EQ(robot.gnc_settled, 1u);
 }
 
+// --gnc-calibrate: on information 20x more conservative than the noise a planted edge fits within
+// the chi-square threshold (26 of 27 rejected); the team pools its kept residuals, restarts at
+// 10x their 99th percentile and rejects exactly the planted edges. Without the flag nothing is
+// calibrated.
+TEST(RobustSolve, CalibrationRestartsAtTheKeptResidualsThreshold) {
+  const PoseGraph survey = testing::CalibratedSurvey2D(300, 15, 7);
+  Measurements ms = survey.measurements();
+  for (RelativeMeasurement& m : ms) {
+    m.kappa *= 0.05;
+    m.tau *= 0.05;
+  }
+  const PlantedOutliers corrupted = PlantOutliers(PoseGraph(2, survey.ids(), std::move(ms)), 0.1, 1);
+  const std::set<std::size_t> planted(corrupted.planted.begin(), corrupted.planted.end());
+  SolveOptions o = RobustOptionsFor(ExecutorKind::kThreads);
+  const SolveResult plain = SolveInProcess(corrupted.graph, o, nullptr);
+  ASSERT_EQ(TerminationName(plain.termination), "converged") << plain.message;
+  EXPECT_FALSE(plain.robust.calibrated);
+  EXPECT_EQ(plain.robust.calibrated_threshold_sq, 0.0);
+  EXPECT_NE(Rejected(plain), planted) << "at the default threshold a planted edge fits (the reason for the flag)";
+  o.gnc_calibrate = true;
+  const SolveResult r = SolveInProcess(corrupted.graph, o, nullptr);
+  ASSERT_EQ(TerminationName(r.termination), "converged") << r.message;
+  ExpectReportConsistent(corrupted.graph, r);
+  EXPECT_TRUE(r.robust.calibrated);
+  EXPECT_EQ(r.robust.threshold_sq, r.robust.calibrated_threshold_sq) << "the robots' final threshold is the calibrated one";
+  EXPECT_LT(r.robust.calibrated_threshold_sq, 0.5 * plain.robust.threshold_sq);
+  EXPECT_GT(r.robust.calibrated_threshold_sq, 0.0);
+  EXPECT_EQ(Rejected(r), planted);
+  // Refused where it cannot run: stages in the loop, or a threshold given.
+  SolveOptions loop = o;
+  loop.gnc_stages = GncStages::kLoop;
+  std::string why;
+  EXPECT_FALSE(loop.IsValid(&why));
+  EXPECT_NE(why.find("--gnc-calibrate"), std::string::npos) << why;
+  SolveOptions given = o;
+  given.robust.threshold_sq = 5.0;
+  EXPECT_FALSE(given.IsValid(&why));
+}
+
 // --gnc-stages loop keeps the asynchronous loop's first-order stages on threads. Threads are not
 // deterministic there: before a robot's stage rule counted only neighbour statuses sent after its
 // stage began, about one run in eight here lost a cluster of 7-12 inliers with the outliers

@@ -227,6 +227,12 @@ class Agent : public MessageHandler {
   /// New weights (its own or an owner's) since the last look: rebuilds the local problem and its
   /// factor, as the next update would. True when it did. Not while Update runs.
   bool ApplyWeightChanges();
+  /// r2 of the owned candidate edges it keeps, at its state and its cache (RobustWeights::
+  /// KeptResidualsSq). Not while Update runs.
+  std::vector<double> RobustKeptResidualsSq();
+  /// Its GNC from the start at `threshold_sq` (RobustWeights::Restart); the next
+  /// ApplyWeightChanges rebuilds its problem. Not while Update runs.
+  void RestartRobust(double threshold_sq);
   /// Its GNC stages count `min_updates`..`max_updates` calls of the stage test from now on, and
   /// end at `relative_decrease` of their first gradnorm (RobustWeights::SetStageSchedule).
   void ScheduleRobustStages(int min_updates, int max_updates, double relative_decrease) {

@@ -111,6 +111,13 @@ class RobustWeights {
     options_.stage_relative_decrease = relative_decrease;
   }
 
+  /// r2 of the owned candidates it keeps (weight >= 0.5) at own poses X_a and neighbour values
+  /// Xhat: its share of a threshold calibration (engine/team_gnc_rounds.h).
+  std::vector<double> KeptResidualsSq(const Matrix& X_a, const Matrix& Xhat) const;
+  /// GNC from the start at threshold `threshold_sq`: every candidate weight 1 (owned and held:
+  /// the whole team restarts together), the plain stage, not settled unless it owns no candidate.
+  void Restart(double threshold_sq);
+
   /// The weights of the shared edges this robot owns, for its separator message.
   void FillMessage(std::vector<EdgeWeight>* out) const;
   /// Takes the weights `sender` published for the shared edges it owns with this robot (entries
@@ -146,6 +153,8 @@ class RobustWeights {
   /// Local block (own poses first, then neighbour poses) of global pose `pose`.
   Index LocalBlock(std::size_t pose) const;
   const RelativeMeasurement& Edge(std::size_t e) const;
+  /// r2 of every owned candidate (owned_candidates_ order) at X_a and Xhat.
+  std::vector<double> OwnedResidualsSq(const Matrix& X_a, const Matrix& Xhat) const;
 
   RobotView view_;
   RobustOptions options_;

@@ -130,6 +130,10 @@ struct SolveOptions {
   /// asynchronous GNC-TLS (agent/robust_weights.h), on every executor.
   RobustOptions robust;
   GncStages gnc_stages = GncStages::kAuto;  ///< --gnc-stages
+  /// --gnc-calibrate: with the stages in rounds and the default threshold, a second GNC at a
+  /// threshold calibrated to the kept residuals when the first run's are far below it
+  /// (engine/team_gnc_rounds.h GncRounds::Recalibrate).
+  bool gnc_calibrate = false;
   /// Robust, and the GNC stages run in the rounds (auto: wherever RefineInRounds on threads or sim).
   bool GncStagesInRounds() const;
   /// --verify: after the solve the team computes its own certificate (solver/team_certificate.h)

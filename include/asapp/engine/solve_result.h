@@ -77,6 +77,10 @@ struct RefineReport {
   /// objective).
   int gnc_passes = 0;
   int gnc_reweighs = 0;
+  /// --gnc-calibrate: the threshold computed from the kept residuals (0: none), and whether the
+  /// robots ran their GNC again at it (engine/team_gnc_rounds.h).
+  double gnc_calibrated_threshold_sq = 0.0;
+  bool gnc_calibrated = false;
 };
 
 /// What the robots' asynchronous GNC-TLS did (--robust gnc-tls; `method` "none" otherwise).
@@ -92,6 +96,9 @@ struct RobustReport {
   int stages = 0;                  ///< Most GNC stages of any robot (0: every robot stayed at the plain weights).
   /// What solved the stages' weighted problems: "rounds" or "loop" (SolveOptions::gnc_stages).
   std::string stages_in = "loop";
+  /// --gnc-calibrate: the result is the second run at calibrated_threshold_sq (0: not computed).
+  bool calibrated = false;
+  double calibrated_threshold_sq = 0.0;
   bool settled = false;            ///< Every robot's weights were final at the end.
   /// Shared edges whose non-owning end held a weight other than the owner's at the end (in-process
   /// runs check the owner rule; 0 when every published weight arrived).
