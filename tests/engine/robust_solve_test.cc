@@ -144,13 +144,7 @@ TEST(RobustSolve, StagesInRoundsFollowEachRobotsOwnSchedule) {
 // 10x their 99th percentile and rejects exactly the planted edges. Without the flag nothing is
 // calibrated.
 TEST(RobustSolve, CalibrationRestartsAtTheKeptResidualsThreshold) {
-  const PoseGraph survey = testing::CalibratedSurvey2D(300, 15, 7);
-  Measurements ms = survey.measurements();
-  for (RelativeMeasurement& m : ms) {
-    m.kappa *= 0.05;
-    m.tau *= 0.05;
-  }
-  const PlantedOutliers corrupted = PlantOutliers(PoseGraph(2, survey.ids(), std::move(ms)), 0.1, 1);
+  const PlantedOutliers corrupted = PlantOutliers(testing::WithInformationScaled(testing::CalibratedSurvey2D(300, 15, 7), 0.05), 0.1, 1);
   const std::set<std::size_t> planted(corrupted.planted.begin(), corrupted.planted.end());
   SolveOptions o = RobustOptionsFor(ExecutorKind::kThreads);
   const SolveResult plain = SolveInProcess(corrupted.graph, o, nullptr);

@@ -106,13 +106,7 @@ TEST(CertifyRobustCli, GivenThresholdIsUsed) {
 // is reported, it is below half the chi-square rule's, and the planted edges are still the rejected ones.
 TEST(CertifyRobustCli, CalibrateRunsAgainAtTheCalibratedThreshold) {
   const std::string dir = testing::TempDir();
-  const PoseGraph calibrated = testing::CalibratedSurvey2D(80, 10, 7);
-  Measurements ms = calibrated.measurements();
-  for (RelativeMeasurement& m : ms) {
-    m.kappa *= 0.1;
-    m.tau *= 0.1;
-  }
-  const PlantedOutliers planted = PlantOutliers(PoseGraph(2, calibrated.ids(), std::move(ms)), 0.2, 2);
+  const PlantedOutliers planted = PlantOutliers(testing::WithInformationScaled(testing::CalibratedSurvey2D(80, 10, 7), 0.1), 0.2, 2);
   WriteG2o(dir + "/cautious.g2o", planted.graph);
   const auto r = RunCli({"certify", dir + "/cautious.g2o", "--robust", "gnc-tls", "--gnc-calibrate", "--out",
                          dir + "/out", "--json"});

@@ -97,6 +97,17 @@ inline PoseGraph CalibratedSurvey2D(std::size_t n, std::size_t row_length, unsig
   return PoseGraph(2, g.ids(), std::move(ms));
 }
 
+/// `graph` with every measurement's kappa and tau times `factor` (< 1: information more cautious
+/// than the noise, as on graphs whose residuals sit far below their model).
+inline PoseGraph WithInformationScaled(const PoseGraph& graph, double factor) {
+  Measurements ms = graph.measurements();
+  for (RelativeMeasurement& m : ms) {
+    m.kappa *= factor;
+    m.tau *= factor;
+  }
+  return PoseGraph(graph.dim(), graph.ids(), std::move(ms));
+}
+
 /// A ring of n 2D poses on a circle of radius 5 with one noisy measurement per consecutive pair
 /// (kappa 10, tau 0.1: rotations dominate), and its "twisted" start: every rotation turned by
 /// 2 pi k / n, so the rotation errors wind once around the ring. At rank 2 that is a spurious local
