@@ -2,6 +2,7 @@
 #include "engine/team_gnc_rounds.h"
 
 #include <algorithm>
+#include <utility>
 
 #include "asapp/solver/gnc.h"
 #include "asapp/solver/team_objective.h"
@@ -27,11 +28,10 @@ bool GncRounds::Recalibrate(double now) {
     threshold = std::max(threshold, team_.agent(a).robust().threshold_sq());
   }
   const GncOptions rule;  // the centralized calibration's constants
-  if (kept.size() < std::max<std::size_t>(rule.calibration_min_edges, 1)) return false;
-  const auto k = std::min(kept.size() - 1, static_cast<std::size_t>(rule.calibration_quantile * static_cast<double>(kept.size())));
-  std::nth_element(kept.begin(), kept.begin() + static_cast<std::ptrdiff_t>(k), kept.end());
-  calibrated_threshold_sq_ = rule.calibration_factor * kept[k];
-  if (!(calibrated_threshold_sq_ >= rule.calibration_floor * threshold && calibrated_threshold_sq_ < 0.5 * threshold))
+  calibrated_threshold_sq_ = CalibratedThresholdSq(std::move(kept), rule.calibration_factor, rule.calibration_quantile,
+                                                   rule.calibration_min_edges);
+  if (!(calibrated_threshold_sq_ > 0.0 && calibrated_threshold_sq_ >= rule.calibration_floor * threshold &&
+        calibrated_threshold_sq_ < 0.5 * threshold))
     return false;
   calibrated_ = true;
   for (int a = 0; a < team_.size(); ++a) {
@@ -69,6 +69,7 @@ TeamResiduals GncRounds::PeersOf(int a, const TeamObjective& objective, bool con
 }
 
 bool GncRounds::Pass(const TeamObjective& objective, double now, bool converged) {
+  if (!open()) return false;  // every robot settled: no test, no exchange
   ++passes_;
   team_.ExchangeSeparatorsOnce(now);  // every cache at the current state
   bool changed = false;

@@ -1,6 +1,7 @@
 #include "asapp/solver/gnc.h"
 
 #include <algorithm>
+#include <utility>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -253,6 +254,10 @@ double CalibratedThresholdSq(const GncResult& result, double factor, double quan
   std::vector<double> kept;
   for (std::size_t e = 0; e < result.residuals_sq.size(); ++e)
     if (!result.trusted[e] && result.inliers[e]) kept.push_back(result.residuals_sq[e]);
+  return CalibratedThresholdSq(std::move(kept), factor, quantile, min_edges);
+}
+
+double CalibratedThresholdSq(std::vector<double> kept, double factor, double quantile, std::size_t min_edges) {
   if (kept.size() < std::max<std::size_t>(min_edges, 1)) return 0.0;
   const auto k = std::min(kept.size() - 1, static_cast<std::size_t>(quantile * static_cast<double>(kept.size())));
   std::nth_element(kept.begin(), kept.begin() + static_cast<std::ptrdiff_t>(k), kept.end());

@@ -178,6 +178,9 @@ Measurements WeightedMeasurements(std::size_t n, const Measurements& ms, const s
 /// cbar2_cal of `result` (file comment, "Calibration"): factor x the `quantile` quantile of
 /// residuals_sq over its kept robust edges; 0 when fewer than min_edges were kept.
 double CalibratedThresholdSq(const GncResult& result, double factor, double quantile, std::size_t min_edges);
+/// The same rule on the kept robust edges' r2 themselves (the team's pooled residuals,
+/// engine/team_gnc_rounds.h): factor x their `quantile` quantile; 0 when fewer than min_edges.
+double CalibratedThresholdSq(std::vector<double> kept_r2, double factor, double quantile, std::size_t min_edges);
 
 /// GNC-TLS over `graph` (file comment). Options must be valid (checked); certify.time_limit_s
 /// bounds the whole run; certify.callback sees every stage's RTR iterations.
