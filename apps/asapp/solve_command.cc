@@ -141,6 +141,10 @@ void PrintProgress(const SolveProgress& p, const SolveOptions& s, int robots) {
     line << "  converged robots " << p.robots_done << "/" << robots;
   if (p.gnc_stage >= 0)
     line << "  gnc stage " << p.gnc_stage << ", rejected " << p.gnc_rejected << ", settled " << p.gnc_settled << "/" << robots;
+  if (p.weighted_cost >= 0.0) {
+    std::snprintf(buf, sizeof(buf), "  weighted: cost %.6g, gradnorm %.3e", p.weighted_cost, p.weighted_gradnorm);
+    line << buf;
+  }
   Log(LogLevel::kSummary, line.str());
 }
 

@@ -146,6 +146,10 @@ std::optional<TerminationReason> RefineInRounds(Team& team, const SolveOptions& 
           SolveProgress p = MakeProgress(team, s);
           p.refine_iteration = report.iterations + it.iteration;
           p.refine_tcg = tcg_so_far;
+          if (gnc) {  // the problem the rounds solve now (the plain one until a robot reweighs)
+            p.weighted_cost = it.cost;
+            p.weighted_gradnorm = it.gradient_norm;
+          }
           progress(p);
           next_progress = now + options.progress_period;
         }

@@ -111,6 +111,36 @@ TEST(RobustSolve, StagesInRoundsRejectExactlyThePlantedOutliers) {
   }
 }
 
+// Progress in rounds shows the weighted problem beside the plain one: the same cost while every
+// weight is 1 (the first step), then below it once the planted edges are down-weighted; a run
+// without --robust shows none.
+TEST(RobustSolve, ProgressInRoundsShowsTheWeightedProblem) {
+  const PlantedOutliers corrupted = PlantOutliers(testing::CalibratedSurvey2D(80, 10, 7), 0.3, 1);
+  SolveOptions o = RobustOptionsFor(ExecutorKind::kThreads);
+  o.progress_period = 1e-9;
+  o.trace_period = 1e-9;
+  std::vector<SolveProgress> seen;
+  const SolveResult r = SolveInProcess(corrupted.graph, o, nullptr, [&seen](const SolveProgress& p) { seen.push_back(p); });
+  ASSERT_EQ(TerminationName(r.termination), "converged") << r.message;
+  ASSERT_GE(seen.size(), 2u);
+  const SolveProgress& first = seen.front();
+  ASSERT_GT(first.refine_iteration, 0);
+  ASSERT_GE(first.weighted_cost, 0.0);
+  EXPECT_EQ(first.gnc_rejected, 0);
+  EXPECT_NEAR(first.weighted_cost, first.lifted_cost, 1e-9 * first.lifted_cost) << "every weight is 1 at the first step";
+  EXPECT_NEAR(first.weighted_gradnorm, first.gradnorm, 1e-6 * first.gradnorm);
+  const SolveProgress& last = seen.back();
+  EXPECT_GT(last.gnc_rejected, 0);
+  EXPECT_LT(last.weighted_cost, 0.5 * last.lifted_cost) << "the planted edges' cost is out of the weighted problem";
+
+  SolveOptions plain = o;
+  plain.robust.enabled = false;
+  seen.clear();
+  SolveInProcess(corrupted.graph, plain, nullptr, [&seen](const SolveProgress& p) { seen.push_back(p); });
+  ASSERT_FALSE(seen.empty());
+  for (const SolveProgress& p : seen) EXPECT_LT(p.weighted_cost, 0.0);
+}
+
 // Each robot keeps its own schedule in the rounds: with wrong closures only inside robot 0's
 // poses, the other robots' residuals are inside the threshold at the end of their plain stage
 // and they settle there, at weight 1, while robot 0 runs its stages and rejects exactly those.

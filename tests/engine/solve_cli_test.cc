@@ -96,6 +96,8 @@ TEST(SolveCli, RobustRunWritesEveryEdgesWeight) {
   const testing::CommandResult r = testing::RunCli(
       {"solve", testing::DataPath("tiny_2d.g2o"), "--robots", "2", "--robust", "gnc-tls", "--time-limit", "20", "--out", out});
   ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("gnc stage 0"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("weighted: cost"), std::string::npos) << "progress in rounds shows the weighted problem: " << r.err;
   const std::vector<std::string> rows = testing::Lines(testing::ReadText(out + "/outliers.csv"));
   const std::vector<std::string> edges = testing::Lines(testing::ReadText(testing::DataPath("tiny_2d.g2o")));
   const auto count = std::count_if(edges.begin(), edges.end(), [](const std::string& l) { return l.rfind("EDGE", 0) == 0; });

@@ -178,6 +178,10 @@ struct SolveProgress {
   int gnc_stage = -1;        ///< Robust runs: the most advanced robot's GNC stage (else -1).
   int gnc_rejected = 0;      ///< ... and the edges the robots reject now.
   int gnc_settled = 0;       ///< ... and the robots whose weights are final.
+  /// GNC stages in rounds: the team's weighted objective (the current weights) and its gradnorm
+  /// at the step; lifted_cost and gradnorm above stay the plain problem's. Negative otherwise.
+  double weighted_cost = -1.0;
+  double weighted_gradnorm = -1.0;
 };
 
 }  // namespace asapp
