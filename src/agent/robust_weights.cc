@@ -154,13 +154,19 @@ bool RobustWeights::EndStage(const Matrix& X_a, const Matrix& Xhat, const TeamRe
   for (double x : r2) max_r2 = std::max(max_r2, x);
   if (stage_ == 0) {
     plain_max_r2_ = max_r2;
-    if (max_r2 <= threshold_sq_) {
-      settled_ = true;  // every residual in the quadratic part of TLS: weights stay 1
+    // Both the clean-team test and mu0 are the team's: wait (optimising) for the peers' maxima.
+    // A robot whose own residuals are inside the threshold must not settle alone: they are
+    // measured at a solution its peers' outliers still bend, and an outlier of its own can hide
+    // there (measured: CSAIL 30% planted, seed 2, 5 robots: robot 4 settled at its plain stage
+    // with a planted closure at r2 < cbar2, kept it for good, and robot 0 lost two inliers).
+    if (!team.all_reported) return false;
+    const double team_max = std::max(max_r2, team.max_r2);
+    if (team_max <= threshold_sq_) {
+      settled_ = true;  // every residual of the team in the quadratic part of TLS: weights stay 1
       stage_updates_ = 0;
       return true;
     }
-    if (!team.all_reported) return false;  // mu0 is the team's: wait (optimising) for the peers' maxima
-    mu_ = InitialMu(std::max(max_r2, team.max_r2), threshold_sq_);
+    mu_ = InitialMu(team_max, threshold_sq_);
   } else {
     std::vector<double> used;
     for (std::size_t e : owned_candidates_) used.push_back(weights_[e]);

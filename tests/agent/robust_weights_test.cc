@@ -160,5 +160,43 @@ TEST(RobustWeights, StagesFollowTheClosedFormWeights) {
   EXPECT_GT(rejected, 0u);
 }
 
+// The plain stage's exit is the team's: a robot whose own residuals are all inside the threshold
+// waits for its peers' maxima, settles with every weight 1 only when the team's largest r2 is
+// inside too, and otherwise goes on to stage 1 at the team's mu0 like the others.
+TEST(RobustWeights, APlainStageSettlesOnlyWithTheWholeTeamInsideTheThreshold) {
+  Survey s;
+  s.options.min_stage_updates = 1;
+  s.options.threshold_sq = 1e12;  // above every own residual at the identity point below
+  const RobotView v = s.View(0);
+  const Index b = 3;
+  Matrix X_a = Matrix::Zero(2, b * static_cast<Index>(v.own_poses.size()));
+  for (Index k = 0; k < static_cast<Index>(v.own_poses.size()); ++k) X_a.block(0, k * b, 2, 2).setIdentity();
+  Matrix Xhat = Matrix::Zero(2, b * static_cast<Index>(v.neighbour_poses.size()));
+  for (Index k = 0; k < static_cast<Index>(v.neighbour_poses.size()); ++k) Xhat.block(0, k * b, 2, 2).setIdentity();
+
+  RobustWeights alone(v, s.options);
+  TeamResiduals waiting;
+  waiting.all_reported = false;
+  for (int k = 0; k < 3; ++k) alone.AfterUpdate(0.0, X_a, Xhat, waiting);
+  EXPECT_FALSE(alone.settled()) << "its own residuals are small, but the peers have not reported";
+  EXPECT_EQ(alone.stage(), 0);
+  EXPECT_GT(alone.plain_max_r2(), 0.0);
+  EXPECT_LE(alone.plain_max_r2(), alone.threshold_sq());
+  TeamResiduals clean;
+  clean.max_r2 = 0.5 * s.options.threshold_sq;
+  alone.AfterUpdate(0.0, X_a, Xhat, clean);
+  EXPECT_TRUE(alone.settled());
+  EXPECT_EQ(alone.stage(), 0);
+  EXPECT_EQ(alone.rejected_owned(), 0u);
+
+  RobustWeights member(v, s.options);
+  TeamResiduals dirty;
+  dirty.max_r2 = 10.0 * s.options.threshold_sq;
+  member.AfterUpdate(0.0, X_a, Xhat, dirty);
+  EXPECT_FALSE(member.settled()) << "a peer's residual is outside: the team's stages run here too";
+  EXPECT_EQ(member.stage(), 1);
+  EXPECT_DOUBLE_EQ(member.mu(), InitialMu(dirty.max_r2, s.options.threshold_sq));
+}
+
 }  // namespace
 }  // namespace asapp

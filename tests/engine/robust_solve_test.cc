@@ -141,10 +141,12 @@ TEST(RobustSolve, ProgressInRoundsShowsTheWeightedProblem) {
   for (const SolveProgress& p : seen) EXPECT_LT(p.weighted_cost, 0.0);
 }
 
-// Each robot keeps its own schedule in the rounds: with wrong closures only inside robot 0's
-// poses, the other robots' residuals are inside the threshold at the end of their plain stage
-// and they settle there, at weight 1, while robot 0 runs its stages and rejects exactly those.
-TEST(RobustSolve, StagesInRoundsFollowEachRobotsOwnSchedule) {
+// Wrong closures only inside robot 0's poses: robots 1 and 2 find their own residuals inside
+// the threshold at the end of the plain stage, but the team's are not, so they run the team's
+// stages too (agent/robust_weights.h: a robot settling alone there kept a planted edge on CSAIL)
+// and end with every weight 1, while robot 0 rejects exactly the wrong ones. Each robot counts
+// its own stages.
+TEST(RobustSolve, StagesInRoundsRunOnEveryRobotOfATeamWithOutliers) {
   const PoseGraph clean = testing::CalibratedSurvey2D(80, 10, 7);
   Measurements ms = clean.measurements();
   std::set<std::size_t> wrong;
@@ -163,10 +165,10 @@ TEST(RobustSolve, StagesInRoundsFollowEachRobotsOwnSchedule) {
   ExpectReportConsistent(corrupted, r);
   EXPECT_EQ(Rejected(r), wrong);
   ASSERT_EQ(r.robots.size(), 3u);
-  EXPECT_GT(r.robots[0].gnc_stage, 1u);
-  EXPECT_EQ(r.robots[1].gnc_stage, 0u);
-  EXPECT_EQ(r.robots[2].gnc_stage, 0u);
-  for (const RobotReport& robot : r.robots) EXPECT_EQ(robot.gnc_settled, 1u);
+  for (std::size_t a = 0; a < r.robots.size(); ++a) {
+    EXPECT_GT(r.robots[a].gnc_stage, 1u) << "robot " << a;
+    EXPECT_EQ(r.robots[a].gnc_settled, 1u) << "robot " << a;
+  }
 }
 
 // --gnc-calibrate: on information 20x more conservative than the noise a planted edge fits within

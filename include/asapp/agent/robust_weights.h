@@ -20,10 +20,11 @@
 /// At the end of a stage the robot measures r2 of its owned candidates at its own poses and its
 /// cached neighbour values (the lifted edge cost kappa ||Y_j - Y_i R||^2 + tau ||p_j - p_i -
 /// Y_i t||^2, which is the SE(d) residual once the iterate has rank d) and then:
-///   stage 0 (plain weights): the robot publishes its largest r2 (status messages); every own r2
-///     <= cbar2: settled, all weights stay 1; else it goes on at the plain weights until every
-///     live peer has published its own, then mu = mu0 = InitialMu of the team's largest r2 (as
-///     the centralized GNC's, from the whole graph's residuals) and the first weights;
+///   stage 0 (plain weights): the robot publishes its largest r2 (status messages) and goes on at
+///     the plain weights until every live peer has published its own; then, if the team's largest
+///     r2 is <= cbar2, settled, all weights stay 1 (the centralized GNC's clean-graph exit), else
+///     mu = mu0 = InitialMu of the team's largest r2 (as the centralized GNC's, from the whole
+///     graph's residuals) and the first weights, also on a robot whose own r2 are all small;
 ///   stage k >= 1: the weights of this stage were binary (within weight_tolerance) and so were its
 ///     peers' (TeamResiduals::peers_binary): settled, each weight rounded to 0 or 1 (an outlier's
 ///     leftover 1e-4 would still pull the solution); else mu <- mu_factor mu and new weights
