@@ -196,6 +196,9 @@ int RunCertify(const CertifyCommandOptions& o, const GlobalOptions& global) {
     std::cout << "wrote " << o.out << "/solution.g2o" << (robust ? ", " + o.out + "/outliers.csv" : std::string())
               << " and " << o.out << "/summary.json" << std::endl;
   }
+  if (robust && robust_result.calibration_advised && !robust_result.calibrated)
+    std::cerr << "asapp: " << CalibrationHint(robust_result.calibrated_threshold_sq, robust_result.threshold_sq)
+              << std::endl;
   if (!s.certified) {
     std::cerr << "asapp: warning: the result is NOT certified (" << CertifyTerminationName(s.termination) << ")"
               << (robust ? " (the final weighted problem)" : "") << std::endl;

@@ -30,6 +30,7 @@ void AddRobustKeys(const PoseGraph& graph, const GncResult& result, double parse
   j["gnc_threshold_default_sq"] = JsonNumber(result.threshold_sq_default);
   j["gnc_calibrated_threshold_sq"] = JsonNumber(result.calibrated_threshold_sq);
   j["gnc_calibrated"] = result.calibrated;
+  j["gnc_calibration_advised"] = result.calibration_advised;
   j["gnc_termination"] = GncTerminationName(result.termination);
   j["gnc_mu_initial"] = JsonNumber(result.mu_initial);
   j["gnc_mu_final"] = JsonNumber(result.mu_final);

@@ -44,6 +44,10 @@ void PrintResult(const nlohmann::json& result, bool as_json);
 /// JSON value of a double that is null when not finite.
 nlohmann::json JsonNumber(double value);
 
+/// The line both robust commands print when the calibration rule fires but --gnc-calibrate is
+/// off: the kept residuals' calibrated threshold against the one used (docs/DESIGN.md).
+std::string CalibrationHint(double calibrated_threshold_sq, double threshold_sq);
+
 }  // namespace asapp::cli
 
 #endif  // ASAPP_APPS_CLI_COMMON_H_

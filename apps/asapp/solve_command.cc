@@ -206,6 +206,8 @@ int RunSolve(SolveCliOptions& o) {
            << (result.robust.settled ? "every robot's weights final" : "weights NOT final on every robot") << ", "
            << result.robust.refactorizations << " refactorizations (" << result.robust.refactorize_seconds
            << " s); cost and gradnorm are the weighted problem's";
+    if (result.robust.calibration_advised && !result.robust.calibrated)
+      tail << "\n" << CalibrationHint(result.robust.calibrated_threshold_sq, result.robust.threshold_sq);
     tail << "\nwrote " << o.out
          << "/{solution.g2o,robot_K.tum,trace.csv,summary.json" << (result.robust.method != "none" ? ",outliers.csv" : "") << "}";
     Log(LogLevel::kSummary, tail.str());

@@ -28,6 +28,7 @@ void AddSolveRobustKeys(const RobustReport& robust, nlohmann::json* summary) {
   j["gnc_stages"] = robust.stages;
   j["gnc_stages_in"] = robust.stages_in;
   j["gnc_calibrated"] = robust.calibrated;
+  j["gnc_calibration_advised"] = robust.calibration_advised;
   j["gnc_calibrated_threshold_sq"] = JsonNumber(robust.calibrated_threshold_sq);
   j["gnc_threshold_sq"] = JsonNumber(robust.threshold_sq);
   j["gnc_settled"] = robust.settled;

@@ -81,6 +81,7 @@ SolveResult SolveInProcess(const PoseGraph& graph, const SolveOptions& options, 
     result.robust.stages_in = options.GncStagesInRounds() ? "rounds" : "loop";
     result.robust.calibrated = result.refine.gnc_calibrated;
     result.robust.calibrated_threshold_sq = result.refine.gnc_calibrated_threshold_sq;
+    result.robust.calibration_advised = result.refine.gnc_calibration_advised;
   }
   if (!std::isfinite(result.lifted_cost) || !std::isfinite(result.gradnorm)) {
     result.termination = TerminationReason::kFailed;

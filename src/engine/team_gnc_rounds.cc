@@ -16,7 +16,7 @@ GncRounds::GncRounds(Team& team) : team_(team), start_(static_cast<std::size_t>(
   }
 }
 
-bool GncRounds::Recalibrate(double now) {
+bool GncRounds::Recalibrate(double now, bool restart) {
   if (tried_calibration_ || open()) return false;
   tried_calibration_ = true;
   team_.ExchangeSeparatorsOnce(now);  // every cache at the final state
@@ -30,9 +30,9 @@ bool GncRounds::Recalibrate(double now) {
   const GncOptions rule;  // the centralized calibration's constants
   calibrated_threshold_sq_ = CalibratedThresholdSq(std::move(kept), rule.calibration_factor, rule.calibration_quantile,
                                                    rule.calibration_min_edges);
-  if (!(calibrated_threshold_sq_ > 0.0 && calibrated_threshold_sq_ >= rule.calibration_floor * threshold &&
-        calibrated_threshold_sq_ < 0.5 * threshold))
-    return false;
+  calibration_advised_ = calibrated_threshold_sq_ > 0.0 && calibrated_threshold_sq_ >= rule.calibration_floor * threshold &&
+                         calibrated_threshold_sq_ < 0.5 * threshold;
+  if (!restart || !calibration_advised_) return false;
   calibrated_ = true;
   for (int a = 0; a < team_.size(); ++a) {
     team_.agent(a).SetState(start_[static_cast<std::size_t>(a)]);

@@ -57,7 +57,11 @@ class GncRounds {
   /// when that is below half the threshold used (and at least calibration_floor of it, with at
   /// least calibration_min_edges kept edges), every robot returns to its state at the start of the
   /// rounds and runs its GNC again from the plain stage at cbar2_cal. True when it did; once per run.
-  bool Recalibrate(double now);
+  /// With `restart` false only cbar2_cal and calibration_advised() are computed (the hint of a
+  /// run without --gnc-calibrate).
+  bool Recalibrate(double now, bool restart = true);
+  /// The rule fired at the last Recalibrate (whether or not it restarted).
+  bool calibration_advised() const { return calibration_advised_; }
   /// cbar2_cal computed by Recalibrate (0: not computed), and whether the run restarted at it.
   double calibrated_threshold_sq() const { return calibrated_threshold_sq_; }
   bool calibrated() const { return calibrated_; }
@@ -76,6 +80,7 @@ class GncRounds {
   bool tried_calibration_ = false;
   bool calibrated_ = false;
   double calibrated_threshold_sq_ = 0.0;
+  bool calibration_advised_ = false;
   int passes_ = 0;
   int reweighs_ = 0;
 };

@@ -190,8 +190,9 @@ std::optional<TerminationReason> RefineInRounds(Team& team, const SolveOptions& 
       if (gnc->open()) break;                          // nothing moved: the loop takes what is left
     }
     // Every robot settled at this point. --gnc-calibrate: once, from the start at the threshold
-    // the kept residuals call for.
+    // the kept residuals call for; without it (default threshold) that threshold is only a hint.
     if (options.gnc_calibrate && gnc->Recalibrate(clock())) continue;
+    if (!options.gnc_calibrate && options.robust.threshold_sq == 0.0) gnc->Recalibrate(clock(), /*restart=*/false);
     break;
   }
   team.ExchangeSeparatorsOnce(clock());
@@ -200,6 +201,7 @@ std::optional<TerminationReason> RefineInRounds(Team& team, const SolveOptions& 
     report.gnc_reweighs = gnc->reweighs();
     report.gnc_calibrated = gnc->calibrated();
     report.gnc_calibrated_threshold_sq = gnc->calibrated_threshold_sq();
+    report.gnc_calibration_advised = gnc->calibration_advised();
   }
   report.termination = RtrTerminationName(summary.termination);
   report.exchanges = exchanges_before;

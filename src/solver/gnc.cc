@@ -280,13 +280,15 @@ GncResult SolveRobustCertified(const PoseGraph& graph, const GncOptions& gnc, co
   };
   GncResult first = RunGnc(graph, gnc, certify, initial, trusted, cbar2, 1);
   first.threshold_sq_default = cbar2;
-  // Calibration (gnc.h file comment): only for the default rule, after a run that converged.
-  const bool may_calibrate = gnc.calibrate_threshold && gnc.threshold_sq == 0.0 && first.converged;
+  // Calibration (gnc.h file comment): only for the default rule, after a run that converged. The
+  // value is computed either way (without calibrate_threshold it is the callers' hint).
+  const bool may_calibrate = gnc.threshold_sq == 0.0 && first.converged;
   const double calibrated = may_calibrate ? CalibratedThresholdSq(first, gnc.calibration_factor,
                                                                   gnc.calibration_quantile, gnc.calibration_min_edges)
                                           : 0.0;
   first.calibrated_threshold_sq = calibrated;
-  if (!(calibrated >= gnc.calibration_floor * cbar2 && calibrated < 0.5 * cbar2)) return finish(std::move(first));
+  first.calibration_advised = calibrated >= gnc.calibration_floor * cbar2 && calibrated < 0.5 * cbar2;
+  if (!gnc.calibrate_threshold || !first.calibration_advised) return finish(std::move(first));
   CertifyOptions rest = certify;  // what is left of the time limit
   rest.time_limit_s = certify.time_limit_s - Since(start);
   if (!(rest.time_limit_s > 0.0)) {
@@ -304,6 +306,7 @@ GncResult SolveRobustCertified(const PoseGraph& graph, const GncOptions& gnc, co
   second.threshold_sq_default = cbar2;
   second.calibrated_threshold_sq = calibrated;
   second.calibrated = true;
+  second.calibration_advised = true;
   second.stages += first.stages;
   second.solve_seconds += first.solve_seconds;
   for (const auto& [name, seconds] : first.solve_stages) second.solve_stages[name] += seconds;

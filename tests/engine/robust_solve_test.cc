@@ -108,6 +108,9 @@ TEST(RobustSolve, StagesInRoundsRejectExactlyThePlantedOutliers) {
     EXPECT_GE(r.refine.gnc_passes, r.refine.gnc_reweighs);
     EXPECT_EQ(r.total_updates, 0u) << "the rounds finished the job";
     EXPECT_NEAR(r.lifted_cost, inliers.f_star, kInlierOptimumRel * inliers.f_star);
+    if (o.executor == ExecutorKind::kThreads) {
+      EXPECT_FALSE(r.robust.calibration_advised) << "information that matches the noise: no hint";
+    }
   }
 }
 
@@ -182,7 +185,9 @@ TEST(RobustSolve, CalibrationRestartsAtTheKeptResidualsThreshold) {
   const SolveResult plain = SolveInProcess(corrupted.graph, o, nullptr);
   ASSERT_EQ(TerminationName(plain.termination), "converged") << plain.message;
   EXPECT_FALSE(plain.robust.calibrated);
-  EXPECT_EQ(plain.robust.calibrated_threshold_sq, 0.0);
+  EXPECT_TRUE(plain.robust.calibration_advised) << "the rule fires as a hint without the flag";
+  EXPECT_GT(plain.robust.calibrated_threshold_sq, 0.0);
+  EXPECT_LT(plain.robust.calibrated_threshold_sq, 0.5 * plain.robust.threshold_sq);
   EXPECT_NE(Rejected(plain), planted) << "at the default threshold a planted edge fits (the reason for the flag)";
   o.gnc_calibrate = true;
   const SolveResult r = SolveInProcess(corrupted.graph, o, nullptr);

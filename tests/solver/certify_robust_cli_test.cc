@@ -47,6 +47,8 @@ TEST(CertifyRobustCli, WritesOutliersCsvFlaggingThePlantedEdges) {
   EXPECT_TRUE(summary["certified"].get<bool>());
   EXPECT_EQ(summary["edges"].get<std::size_t>(), planted.graph.num_measurements());
   EXPECT_FALSE(summary["gnc_calibrated"].get<bool>()) << "calibration is opt-in";
+  EXPECT_FALSE(summary["gnc_calibration_advised"].get<bool>()) << "the survey's information matches its noise";
+  EXPECT_EQ(r.err.find("hint"), std::string::npos) << r.err;
   EXPECT_EQ(summary["gnc_threshold_default_sq"].get<double>(), summary["gnc_threshold_sq"].get<double>());
   EXPECT_EQ(nlohmann::json::parse(ReadText(dir + "/out/summary.json")), summary);
 
@@ -117,6 +119,19 @@ TEST(CertifyRobustCli, CalibrateRunsAgainAtTheCalibratedThreshold) {
   EXPECT_LT(s["gnc_threshold_sq"].get<double>(), 0.5 * s["gnc_threshold_default_sq"].get<double>());
   EXPECT_EQ(s["edges_rejected"].get<std::size_t>(), planted.planted.size());
   EXPECT_EQ(s["gnc_history"].back()["pass"].get<int>(), 2);
+  EXPECT_TRUE(s["gnc_calibration_advised"].get<bool>());
+  EXPECT_EQ(r.err.find("hint"), std::string::npos) << "calibrated: nothing to advise";
+
+  // Without the flag the same rule fires as a hint: summary key and one line, the run unchanged.
+  const auto h = RunCli({"certify", dir + "/cautious.g2o", "--robust", "gnc-tls", "--out", dir + "/hint", "--json"});
+  ASSERT_EQ(h.exit_code, 0) << h.err;
+  const nlohmann::json t = nlohmann::json::parse(h.out);
+  EXPECT_FALSE(t["gnc_calibrated"].get<bool>());
+  EXPECT_TRUE(t["gnc_calibration_advised"].get<bool>());
+  EXPECT_EQ(t["gnc_calibrated_threshold_sq"].get<double>(), s["gnc_calibrated_threshold_sq"].get<double>());
+  EXPECT_EQ(t["gnc_threshold_sq"].get<double>(), t["gnc_threshold_default_sq"].get<double>());
+  EXPECT_NE(h.err.find("hint"), std::string::npos) << h.err;
+  EXPECT_NE(h.err.find("--gnc-calibrate"), std::string::npos) << h.err;
 }
 
 TEST(CertifyRobustCli, BadValuesExitWithTwo) {

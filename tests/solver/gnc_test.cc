@@ -149,6 +149,8 @@ TEST(Gnc, CalibratesAConservativeThresholdToTheAcceptedResiduals) {
   std::sort(kept.begin(), kept.end());
   const double by_hand = 10.0 * kept[std::min(kept.size() - 1, static_cast<std::size_t>(0.99 * kept.size()))];
   EXPECT_DOUBLE_EQ(CalibratedThresholdSq(first, 10.0, 0.99, 20), by_hand);
+  EXPECT_DOUBLE_EQ(first.calibrated_threshold_sq, by_hand) << "computed without the option too (the hint)";
+  EXPECT_TRUE(first.calibration_advised);
   EXPECT_EQ(CalibratedThresholdSq(first, 10.0, 0.99, kept.size() + 1), 0.0) << "too few kept edges";
 
   GncOptions calibrate;
@@ -174,6 +176,7 @@ TEST(Gnc, CalibratesAConservativeThresholdToTheAcceptedResiduals) {
   const PlantedOutliers calibrated = PlantOutliers(testing::CalibratedSurvey2D(80, 10, 7), 0.2, 2);
   const GncResult c = SolveRobustCertified(calibrated.graph, calibrate, CertifyOptions{});
   EXPECT_FALSE(c.calibrated);
+  EXPECT_FALSE(c.calibration_advised);
   EXPECT_EQ(c.threshold_sq, c.threshold_sq_default);
   EXPECT_GE(c.calibrated_threshold_sq, 0.5 * c.threshold_sq_default);
   EXPECT_EQ(Rejected(c), calibrated.planted);

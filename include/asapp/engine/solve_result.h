@@ -81,6 +81,7 @@ struct RefineReport {
   /// robots ran their GNC again at it (engine/team_gnc_rounds.h).
   double gnc_calibrated_threshold_sq = 0.0;
   bool gnc_calibrated = false;
+  bool gnc_calibration_advised = false;  ///< The calibration rule fired (engine/team_gnc_rounds.h).
 };
 
 /// What the robots' asynchronous GNC-TLS did (--robust gnc-tls; `method` "none" otherwise).
@@ -99,6 +100,8 @@ struct RobustReport {
   /// --gnc-calibrate: the result is the second run at calibrated_threshold_sq (0: not computed).
   bool calibrated = false;
   double calibrated_threshold_sq = 0.0;
+  /// The calibration rule fired (with --gnc-calibrate it ran; without it, a hint: stages in rounds).
+  bool calibration_advised = false;
   bool settled = false;            ///< Every robot's weights were final at the end.
   /// Shared edges whose non-owning end held a weight other than the owner's at the end (in-process
   /// runs check the owner rule; 0 when every published weight arrived).

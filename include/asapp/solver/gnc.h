@@ -156,7 +156,13 @@ struct GncResult {
   int stages = 0;                    ///< Certified solves done, the plain one included.
   double threshold_sq = 0.0;         ///< cbar2 of the returned run.
   double threshold_sq_default = 0.0; ///< cbar2 of pass 1 (the option, or the chi-square rule).
-  double calibrated_threshold_sq = 0.0;  ///< cbar2_cal computed after pass 1 (0: not computed).
+  /// cbar2_cal computed after pass 1 (0: not computed: an explicit threshold_sq, a pass 1 that
+  /// did not converge, or too few kept edges); computed with or without calibrate_threshold.
+  double calibrated_threshold_sq = 0.0;
+  /// The calibration rule fires: cbar2_cal within [calibration_floor, 0.5) x the default (with
+  /// calibrate_threshold pass 2 ran; without it this is a hint that the information looks
+  /// more conservative than the noise).
+  bool calibration_advised = false;
   bool calibrated = false;           ///< The result is pass 2's, at calibrated_threshold_sq.
   double mu_initial = 0.0;           ///< mu0 (0 when stage 0 already had every residual below cbar2).
   double mu_final = 0.0;             ///< mu of the final weights (0 likewise).
