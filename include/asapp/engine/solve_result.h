@@ -77,11 +77,12 @@ struct RefineReport {
   /// objective).
   int gnc_passes = 0;
   int gnc_reweighs = 0;
-  /// --gnc-calibrate: the threshold computed from the kept residuals (0: none), and whether the
-  /// robots ran their GNC again at it (engine/team_gnc_rounds.h).
+  /// The calibration rule's threshold from the kept residuals (0: not computed; computed with
+  /// --gnc-calibrate or at the default threshold), whether the rule fired, and whether the robots
+  /// ran their GNC again at it (--gnc-calibrate; engine/team_gnc_rounds.h).
   double gnc_calibrated_threshold_sq = 0.0;
+  bool gnc_calibration_advised = false;
   bool gnc_calibrated = false;
-  bool gnc_calibration_advised = false;  ///< The calibration rule fired (engine/team_gnc_rounds.h).
 };
 
 /// What the robots' asynchronous GNC-TLS did (--robust gnc-tls; `method` "none" otherwise).
@@ -97,10 +98,11 @@ struct RobustReport {
   int stages = 0;                  ///< Most GNC stages of any robot (0: every robot stayed at the plain weights).
   /// What solved the stages' weighted problems: "rounds" or "loop" (SolveOptions::gnc_stages).
   std::string stages_in = "loop";
-  /// --gnc-calibrate: the result is the second run at calibrated_threshold_sq (0: not computed).
+  /// --gnc-calibrate: the result is the second run at calibrated_threshold_sq (0: not computed;
+  /// with the stages in rounds it is computed at the default threshold without the flag too), and
+  /// whether the calibration rule fired (without the flag: the hint).
   bool calibrated = false;
   double calibrated_threshold_sq = 0.0;
-  /// The calibration rule fired (with --gnc-calibrate it ran; without it, a hint: stages in rounds).
   bool calibration_advised = false;
   bool settled = false;            ///< Every robot's weights were final at the end.
   /// Shared edges whose non-owning end held a weight other than the owner's at the end (in-process
