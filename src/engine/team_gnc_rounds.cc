@@ -30,8 +30,7 @@ bool GncRounds::Recalibrate(double now, bool restart) {
   const GncOptions rule;  // the centralized calibration's constants
   calibrated_threshold_sq_ = CalibratedThresholdSq(std::move(kept), rule.calibration_factor, rule.calibration_quantile,
                                                    rule.calibration_min_edges);
-  calibration_advised_ = calibrated_threshold_sq_ > 0.0 && calibrated_threshold_sq_ >= rule.calibration_floor * threshold &&
-                         calibrated_threshold_sq_ < 0.5 * threshold;
+  calibration_advised_ = CalibrationAdvised(calibrated_threshold_sq_, threshold, rule);
   if (!restart || !calibration_advised_) return false;
   calibrated_ = true;
   for (int a = 0; a < team_.size(); ++a) {

@@ -189,10 +189,9 @@ std::optional<TerminationReason> RefineInRounds(Team& team, const SolveOptions& 
       if (gnc->Settle(objective, clock())) continue;  // new weights: a new objective
       if (gnc->open()) break;                          // nothing moved: the loop takes what is left
     }
-    // Every robot settled at this point. --gnc-calibrate: once, from the start at the threshold
-    // the kept residuals call for; without it (default threshold) that threshold is only a hint.
-    if (options.gnc_calibrate && gnc->Recalibrate(clock())) continue;
-    if (!options.gnc_calibrate && options.robust.threshold_sq == 0.0) gnc->Recalibrate(clock(), /*restart=*/false);
+    // Every robot settled at this point. At the default threshold, once: the threshold the kept
+    // residuals call for; --gnc-calibrate restarts there, without it the value is only a hint.
+    if (options.robust.threshold_sq == 0.0 && gnc->Recalibrate(clock(), /*restart=*/options.gnc_calibrate)) continue;
     break;
   }
   team.ExchangeSeparatorsOnce(clock());

@@ -264,6 +264,11 @@ double CalibratedThresholdSq(std::vector<double> kept, double factor, double qua
   return factor * kept[k];
 }
 
+bool CalibrationAdvised(double calibrated_threshold_sq, double threshold_sq, const GncOptions& options) {
+  return calibrated_threshold_sq > 0.0 && calibrated_threshold_sq >= options.calibration_floor * threshold_sq &&
+         calibrated_threshold_sq < 0.5 * threshold_sq;
+}
+
 GncResult SolveRobustCertified(const PoseGraph& graph, const GncOptions& gnc, const CertifyOptions& certify,
                                const Poses* initial) {
   std::string error;
@@ -287,7 +292,7 @@ GncResult SolveRobustCertified(const PoseGraph& graph, const GncOptions& gnc, co
                                                                   gnc.calibration_quantile, gnc.calibration_min_edges)
                                           : 0.0;
   first.calibrated_threshold_sq = calibrated;
-  first.calibration_advised = calibrated >= gnc.calibration_floor * cbar2 && calibrated < 0.5 * cbar2;
+  first.calibration_advised = CalibrationAdvised(calibrated, cbar2, gnc);
   if (!gnc.calibrate_threshold || !first.calibration_advised) return finish(std::move(first));
   CertifyOptions rest = certify;  // what is left of the time limit
   rest.time_limit_s = certify.time_limit_s - Since(start);

@@ -187,6 +187,9 @@ double CalibratedThresholdSq(const GncResult& result, double factor, double quan
 /// The same rule on the kept robust edges' r2 themselves (the team's pooled residuals,
 /// engine/team_gnc_rounds.h): factor x their `quantile` quantile; 0 when fewer than min_edges.
 double CalibratedThresholdSq(std::vector<double> kept_r2, double factor, double quantile, std::size_t min_edges);
+/// Whether the calibration rule fires (file comment): cbar2_cal computed (> 0), at least
+/// calibration_floor and below half of `threshold_sq`, the threshold the run used.
+bool CalibrationAdvised(double calibrated_threshold_sq, double threshold_sq, const GncOptions& options);
 
 /// GNC-TLS over `graph` (file comment). Options must be valid (checked); certify.time_limit_s
 /// bounds the whole run; certify.callback sees every stage's RTR iterations.
