@@ -27,10 +27,27 @@ bool Agent::RobustAfterRound(double gradnorm, const TeamResiduals& team) {
   return RobustStageTest(gradnorm, team, clock_);
 }
 
+bool Agent::RobustAfterRound(double gradnorm, const TeamResiduals& team, const Matrix& Xhat) {
+  if (!robust_.enabled() || robust_.settled()) return false;
+  const Index cols = static_cast<Index>(problem_.dim() + 1) * problem_.num_neighbour_poses();
+  ASAPP_CHECK(Xhat.rows() == X_a_.rows() && Xhat.cols() == cols)
+      << "robot " << view_.robot << ": neighbour values " << Xhat.rows() << " x " << Xhat.cols() << ", expected "
+      << X_a_.rows() << " x " << cols;
+  Xhat_ = Xhat;
+  return RobustStageTest(gradnorm, team, clock_);
+}
+
+bool Agent::TakeOwnerWeights(int sender, const std::vector<EdgeWeight>& entries) {
+  if (!robust_.enabled()) return true;
+  return robust_.OnWeights(sender, entries);
+}
+
 std::vector<double> Agent::RobustKeptResidualsSq() {
   cache_.Read(&Xhat_, &entries_);
   return robust_.KeptResidualsSq(X_a_, Xhat_);
 }
+
+std::vector<double> Agent::RobustKeptResidualsSq(const Matrix& Xhat) const { return robust_.KeptResidualsSq(X_a_, Xhat); }
 
 void Agent::RestartRobust(double threshold_sq) {
   robust_.Restart(threshold_sq);

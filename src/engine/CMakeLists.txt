@@ -16,6 +16,7 @@ target_sources(asapp PRIVATE
   threads_executor.cc
   process_team.cc
   process_chordal.cc
+  process_gnc_rounds.cc
   process_refine.cc
   process_verify.cc
   robot_report_codec.cc

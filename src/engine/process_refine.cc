@@ -10,6 +10,7 @@
 #include "asapp/solver/riemannian_trust_region.h"
 #include "asapp/solver/robot_objective.h"
 #include "asapp/engine/robot_driver.h"
+#include "engine/process_gnc_rounds.h"
 #include "engine/team_refine.h"
 #include "engine/verification_steps.h"
 
@@ -23,8 +24,27 @@ struct RoundsOutcome {
   std::optional<TerminationReason> end;
 };
 
-RoundsOutcome RunRounds(TeamCollectives& team, Agent& agent, const SolveOptions& options, const AgentLoopResult& loop,
-                        const std::function<double()>& seconds_left, RefineReport* out) {
+// A robust run's sample in rounds: the plain problem's team cost and gradnorm at X_a (as the
+// in-process rounds' trace: one exchange and two sums), the weighted ones the rounds solve, and
+// the robots' GNC stage, rejections and settled count (one sum). Every robot calls it at once.
+void SampleRobust(RobotObjective& plain, const Agent& agent, int robots, const RtrIterationSummary& it,
+                  const Matrix& X_a, SolveProgress* sample) {
+  Matrix g;
+  sample->lifted_cost = plain.Linearize(X_a, &g);
+  sample->gradnorm = plain.Norm(g);
+  sample->weighted_cost = it.cost;  // the plain problem until some robot reweighs
+  sample->weighted_gradnorm = it.gradient_norm;
+  const RobustWeights& w = agent.robust();
+  Matrix gnc = Matrix::Zero(robots, 3);
+  gnc.row(agent.robot()) << w.stage(), static_cast<double>(w.rejected_owned()), w.settled() ? 1.0 : 0.0;
+  plain.TeamSum(&gnc);
+  sample->gnc_stage = static_cast<int>(gnc.col(0).maxCoeff());
+  sample->gnc_rejected = static_cast<int>(gnc.col(1).sum());
+  sample->gnc_settled = static_cast<int>(gnc.col(2).sum());
+}
+
+RoundsOutcome RunRounds(TeamCollectives& team, Agent& agent, const PoseGraph& own_graph, const SolveOptions& options,
+                        const AgentLoopResult& loop, const std::function<double()>& seconds_left, RefineReport* out) {
   RoundsOutcome outcome;
   RefineReport& report = *out;
   report.method = "rtr";
@@ -37,54 +57,118 @@ RoundsOutcome RunRounds(TeamCollectives& team, Agent& agent, const SolveOptions&
     return outcome;
   }
   try {
-    // Every robot initialised and factorized, or nobody refines (one team maximum).
-    RobotObjective objective(agent.problem(), agent.view(), options.robots, *link);
-    std::string why;
-    const bool ok = loop.team_ready && objective.Setup(agent.options().step.precond_delta_relative, &why);
-    if (link->Max(ok ? 0.0 : 1.0) > 0.0) {
-      report.termination = loop.team_ready ? "factorization failed" : "not initialised";
-      if (!why.empty()) Log(LogLevel::kSummary, "refine: robot " + std::to_string(robot) + ": " + why);
-      return outcome;
+    // Robust runs with their GNC stages in rounds (engine/process_gnc_rounds.h): every robot's
+    // stage test after every accepted step, and a new objective whenever weights changed.
+    std::optional<ProcessGncRounds> gnc;
+    std::optional<LocalProblem> plain_problem;  // the unweighted problem, for the team's samples
+    std::optional<RobotObjective> plain;
+    if (options.GncStagesInRounds() && agent.robust().enabled()) {
+      gnc.emplace(agent, own_graph, options.robots, *link);
+      plain_problem.emplace(agent.view());
+      plain.emplace(*plain_problem, agent.view(), options.robots, *link);
     }
-    outcome.met = true;
-    objective.UseCoarseLevel(options.refine_coarse_levels);
-    Matrix X_a;
-    agent.CopyState(&X_a);
-    RtrOptions rtr = RefineRtrOptions(options);  // no wall-clock limit: only agreed stops
     double stopped = 0.0;  // the team's verdict: 1 time limit, 2 interrupted (the larger wins)
-    const auto verdict = [&] { return objective.TeamMax(team.Interrupted() ? 2.0 : seconds_left() <= 0.0 ? 1.0 : 0.0); };
-    // Inside a long inner solve too: every rank asks at the same tCG iterations (lockstep), so
-    // the team maximum pairs up; the step so far is then tried and the callback agrees again.
-    rtr.tcg_stop = [&] { return verdict() > 0.0; };
     int tcg_so_far = 0;
-    rtr.callback = [&](const RtrIterationSummary& it) {
-      stopped = verdict();
-      tcg_so_far += it.inner_iterations;
-      SolveProgress sample;  // team numbers: the same on every robot
-      sample.lifted_cost = it.cost;
-      sample.gradnorm = it.gradient_norm;
-      sample.refine_iteration = it.iteration;
-      sample.refine_tcg = tcg_so_far;
-      team.RoundSample(sample);
-      return stopped <= 0.0;
-    };
-    const RtrSummary summary = MinimizeTrustRegion(objective, rtr, &X_a);
+    bool failed = false;
+    RtrSummary summary;
+    for (bool first = true;; first = false) {
+      // Every robot initialised and factorized, or nobody refines (one team maximum).
+      const RobotView view = agent.problem_view();  // robust runs: the edges at their weights
+      RobotObjective objective(agent.problem(), view, options.robots, *link);
+      std::string why;
+      const bool ok = loop.team_ready && objective.Setup(agent.options().step.precond_delta_relative, &why);
+      if (link->Max(ok ? 0.0 : 1.0) > 0.0) {
+        report.termination = !loop.team_ready ? "not initialised" : "factorization failed";
+        if (!why.empty()) Log(LogLevel::kSummary, "refine: robot " + std::to_string(robot) + ": " + why);
+        if (first) return outcome;
+        failed = true;  // after a reweigh (weights are floored: a bug): the loop takes over
+        break;
+      }
+      outcome.met = true;
+      objective.UseCoarseLevel(options.refine_coarse_levels);
+      Matrix X_a;
+      agent.CopyState(&X_a);
+      const bool stages = gnc && gnc->Open();
+      bool reweighed = false;
+      if (stages) {
+        Matrix g;
+        objective.Linearize(X_a, &g);
+        reweighed = gnc->Pass(objective);  // each robot's first look at its new stage
+      }
+      RtrOptions rtr = RefineRtrOptions(options);  // no wall-clock limit: only agreed stops
+      const auto verdict = [&] { return objective.TeamMax(team.Interrupted() ? 2.0 : seconds_left() <= 0.0 ? 1.0 : 0.0); };
+      // Inside a long inner solve too: every rank asks at the same tCG iterations (lockstep), so
+      // the team maximum pairs up; the step so far is then tried and the callback agrees again.
+      rtr.tcg_stop = [&] { return verdict() > 0.0; };
+      rtr.callback = [&](const RtrIterationSummary& it) {
+        stopped = verdict();
+        tcg_so_far += it.inner_iterations;
+        SolveProgress sample;  // team numbers: the same on every robot
+        sample.lifted_cost = it.cost;
+        sample.gradnorm = it.gradient_norm;
+        sample.refine_iteration = report.iterations + it.iteration;
+        sample.refine_tcg = tcg_so_far;
+        if (gnc) SampleRobust(*plain, agent, options.robots, it, X_a, &sample);
+        team.RoundSample(sample);
+        if (stopped <= 0.0 && stages && it.accepted) {
+          agent.SetState(X_a);  // the stage test measures the agent's own poses
+          reweighed = gnc->Pass(objective);
+        }
+        return stopped <= 0.0 && !reweighed;
+      };
+      if (!reweighed) {
+        summary = MinimizeTrustRegion(objective, rtr, &X_a);
+        agent.SetState(X_a);
+        report.iterations += summary.iterations;
+        report.tcg_iterations += summary.inner_iterations;
+      }
+      report.exchanges += objective.exchanges();
+      report.lifted_cost = summary.final_cost;
+      report.gradnorm = summary.final_gradient_norm;
+      report.robot_gradnorm = objective.last_gradient_norm();
+      if (stopped > 0.0) break;
+      if (reweighed) continue;
+      // Converged, or as far as the arithmetic goes: the robots' stages that are due end here
+      // (GncRounds' rule in engine/team_refine.cc).
+      const RtrTerminationReason t = summary.termination;
+      const bool converged = t == RtrTerminationReason::kGradientTolerance || t == RtrTerminationReason::kStagnation ||
+                             t == RtrTerminationReason::kTrustRegionTooSmall;
+      if (!converged || !gnc) break;
+      if (gnc->Open()) {
+        Matrix g;
+        objective.Linearize(X_a, &g);
+        if (gnc->Settle(objective)) continue;  // new weights: a new objective
+        if (gnc->Open()) break;                // nothing moved: the loop takes what is left
+      }
+      if (options.robust.threshold_sq == 0.0) {
+        Matrix g;
+        objective.Linearize(X_a, &g);  // the neighbours' values at the final iterate
+        if (gnc->Recalibrate(objective, /*restart=*/options.gnc_calibrate)) continue;
+      }
+      break;
+    }
     // The refined block, an empty neighbour cache (the next loop's first update waits for every
     // neighbour's refined separators, not the values cached before the rounds) and a fresh
     // termination test: Relift at the same rank.
+    Matrix X_a;
+    agent.CopyState(&X_a);
     agent.Relift(X_a);
-    report.termination = stopped >= 2.0   ? "interrupted"
-                         : stopped > 0.0 ? "time_limit"
-                                         : RtrTerminationName(summary.termination);
+    const bool stages_done = !gnc || !gnc->Open();
+    if (report.termination.empty())
+      report.termination = stopped >= 2.0   ? "interrupted"
+                           : stopped > 0.0 ? "time_limit"
+                                           : RtrTerminationName(summary.termination);
     if (stopped >= 2.0) outcome.end = TerminationReason::kInterrupted;
     else if (stopped > 0.0) outcome.end = TerminationReason::kTimeLimit;
-    else if (summary.termination == RtrTerminationReason::kGradientTolerance) outcome.end = TerminationReason::kConverged;
-    report.iterations = summary.iterations;
-    report.tcg_iterations = summary.inner_iterations;
-    report.exchanges = objective.exchanges();
-    report.lifted_cost = summary.final_cost;
-    report.gradnorm = summary.final_gradient_norm;
-    report.robot_gradnorm = objective.last_gradient_norm();
+    else if (!failed && summary.termination == RtrTerminationReason::kGradientTolerance && stages_done)
+      outcome.end = TerminationReason::kConverged;
+    if (gnc) {
+      report.gnc_passes = gnc->passes();
+      report.gnc_reweighs = gnc->reweighs();
+      report.gnc_calibrated = gnc->calibrated();
+      report.gnc_calibrated_threshold_sq = gnc->calibrated_threshold_sq();
+      report.gnc_calibration_advised = gnc->calibration_advised();
+    }
   } catch (const std::runtime_error& e) {
     report.termination = std::string("link failed: ") + e.what();
     Log(LogLevel::kSummary, "refine: the team could not complete the rounds: " + std::string(e.what()));
@@ -98,12 +182,12 @@ RoundsOutcome RunRounds(TeamCollectives& team, Agent& agent, const SolveOptions&
 
 }  // namespace
 
-bool RefineThenLoop(TeamCollectives& team, Agent& agent, const SolveOptions& options,
+bool RefineThenLoop(TeamCollectives& team, Agent& agent, const PoseGraph& own_graph, const SolveOptions& options,
                     const std::function<double()>& elapsed, const AgentLoopHooks& hooks, Transport& wire,
                     AgentLoopResult* loop, RefineReport* report, std::string* error) {
   const auto left = [&] { return options.time_limit - elapsed(); };
   *report = RefineReport{};
-  const RoundsOutcome rounds = RunRounds(team, agent, options, *loop, left, report);
+  const RoundsOutcome rounds = RunRounds(team, agent, own_graph, options, *loop, left, report);
   const AgentLoopResult initialised = *loop;
   if (!rounds.met) {
     // Somebody's first loop ran out of time before the team met: the run ends with it.

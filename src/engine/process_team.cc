@@ -3,6 +3,7 @@
 #include "process_chordal.h"
 #include "process_refine.h"
 #include "process_verify.h"
+#include "team_refine.h"
 
 #include <algorithm>
 #include <cmath>
@@ -219,7 +220,7 @@ ProcessRobotRun RunProcessRobot(TeamCollectives& team, const RobotView& view, co
   AgentLoopResult loop = RunAgentLoop(agent, *wire, first, hooks);
   loop.start_time -= seconds_chordal;  // initialisation began with the rounds
   team.EndLoop(loop);
-  if (refine && !RefineThenLoop(team, agent, options, [&] { return SecondsSince(loop_start); }, hooks, *wire, &loop,
+  if (refine && !RefineThenLoop(team, agent, own_graph, options, [&] { return SecondsSince(loop_start); }, hooks, *wire, &loop,
                                  &result.refine, &error)) {
     GaveUp(team, error, &result);
     return run;
@@ -261,6 +262,7 @@ ProcessRobotRun RunProcessRobot(TeamCollectives& team, const RobotView& view, co
   std::optional<TeamFinal> final_team = team.Gather(mine);
   if (final_team && evaluation != nullptr) {
     AssembleTeamResult(*evaluation, *final_team, options.robust, &result);
+    ReportRobustStages(options, &result);
     run.team_result = true;
   }
   return run;

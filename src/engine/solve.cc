@@ -5,6 +5,7 @@
 #include "asapp/common/errors.h"
 #include "engine/agent_setup.h"
 #include "engine/executors_internal.h"
+#include "engine/team_refine.h"
 #include "engine/team_verify.h"
 
 namespace asapp {
@@ -77,12 +78,7 @@ SolveResult SolveInProcess(const PoseGraph& graph, const SolveOptions& options, 
   run(team, options, &result);
   if (options.verify) VerifyAndClimb(team, options, run, interrupt, &result);
   team.Finish(team.Snapshot(), &result);
-  if (result.robust.method != "none") {
-    result.robust.stages_in = options.GncStagesInRounds() ? "rounds" : "loop";
-    result.robust.calibrated = result.refine.gnc_calibrated;
-    result.robust.calibrated_threshold_sq = result.refine.gnc_calibrated_threshold_sq;
-    result.robust.calibration_advised = result.refine.gnc_calibration_advised;
-  }
+  ReportRobustStages(options, &result);
   if (!std::isfinite(result.lifted_cost) || !std::isfinite(result.gradnorm)) {
     result.termination = TerminationReason::kFailed;
     result.message = "the iterate diverged (non-finite cost): try a smaller --step";

@@ -87,7 +87,8 @@ std::optional<GncStages> ParseGncStages(const std::string& name) {
 
 bool SolveOptions::GncStagesInRounds() const {
   if (!robust.enabled || gnc_stages == GncStages::kLoop) return false;
-  return RefineInRounds() && (executor == ExecutorKind::kThreads || executor == ExecutorKind::kSim);
+  return RefineInRounds() && (executor == ExecutorKind::kThreads || executor == ExecutorKind::kSim ||
+                              executor == ExecutorKind::kMpi);
 }
 
 bool SolveOptions::RefineInRounds() const {
@@ -153,10 +154,10 @@ bool SolveOptions::IsValid(std::string* error) const {
     if (!robust.IsValid(&why)) return Fail(error, "--robust gnc-tls: " + why);
   }
   if (gnc_stages == GncStages::kRounds && !GncStagesInRounds())
-    return Fail(error, std::string("--gnc-stages rounds needs --robust gnc-tls and the team's rounds in one process: ") +
-                           "threads (with --refine auto or rtr and no simulated network) or sim with --refine rtr");
+    return Fail(error, std::string("--gnc-stages rounds needs --robust gnc-tls and the team's rounds: ") +
+                           "threads or mpi (with --refine auto or rtr and no simulated network) or sim with --refine rtr");
   if (gnc_calibrate && !GncStagesInRounds())
-    return Fail(error, "--gnc-calibrate needs --robust gnc-tls with the stages in rounds (threads, or sim with --refine rtr)");
+    return Fail(error, "--gnc-calibrate needs --robust gnc-tls with the stages in rounds (threads, mpi, or sim with --refine rtr)");
   if (gnc_calibrate && robust.threshold_sq > 0.0)
     return Fail(error, "--gnc-calibrate calibrates the default threshold: drop --gnc-threshold");
   if (refine_coarse_levels < 0 || refine_coarse_levels > 64)

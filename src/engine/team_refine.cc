@@ -38,6 +38,14 @@ bool RoundsEndTheRun(const std::optional<TerminationReason>& outcome, const Solv
   return outcome && !(options.robust.enabled && !options.GncStagesInRounds() && *outcome == TerminationReason::kConverged);
 }
 
+void ReportRobustStages(const SolveOptions& options, SolveResult* result) {
+  if (result->robust.method == "none") return;
+  result->robust.stages_in = options.GncStagesInRounds() ? "rounds" : "loop";
+  result->robust.calibrated = result->refine.gnc_calibrated;
+  result->robust.calibrated_threshold_sq = result->refine.gnc_calibrated_threshold_sq;
+  result->robust.calibration_advised = result->refine.gnc_calibration_advised;
+}
+
 std::unique_ptr<TeamObjective> MakeTeamObjective(Team& team, std::vector<RobotView>* views, std::string* message) {
   std::vector<const LocalProblem*> problems;
   views->clear();

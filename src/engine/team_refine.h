@@ -51,6 +51,9 @@ RtrOptions RefineRtrOptions(const SolveOptions& options);
 /// Whether the rounds' outcome ends the run: a stop (time limit, interrupt), or convergence with
 /// no GNC stage due (robust runs go on to theirs in the loop). nullopt: the loop goes on.
 bool RoundsEndTheRun(const std::optional<TerminationReason>& outcome, const SolveOptions& options);
+/// A robust run's report of where its stages ran and what the rounds' calibration found
+/// (RobustReport::stages_in and the calibration fields, from result->refine): every executor.
+void ReportRobustStages(const SolveOptions& options, SolveResult* result);
 
 /// The sim executor's virtual duration of one exchange round: one update period (1 / rate: each
 /// robot computes its share, as in an update) plus --latency (the separators' flight).

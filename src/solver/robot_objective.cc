@@ -18,7 +18,7 @@ struct RobotObjective::Impl : internal::RobotShare {
   double scale = 1.0;       // this robot's max diag Q_aa
   double team_scale = 0.0;  // the team's (the first coarse build asks for it)
   int coarse_levels = 0;
-  Matrix X_a, lambda, M, out, V_hat;
+  Matrix X_a, lambda, M, out, V_hat, X_hat;
   internal::CoarseSpace coarse;  // its coarse vectors (own columns)
   Index coarse_offset = 0;
   Matrix coarse_inverse;  // (U Q U^T + floor I)^{-1}, every robot's copy; empty: none
@@ -62,6 +62,7 @@ double RobotObjective::Linearize(const Matrix& X_a, Matrix* gradient) {
   Impl& m = *impl_;
   ASAPP_CHECK(X_a.cols() == m.cols) << "X_a has " << X_a.cols() << " columns, expected " << m.cols;
   const Matrix Z = m.WithNeighbours(X_a);
+  m.X_hat = Z.rightCols(Z.cols() - m.cols);
   const double own_cost = internal::EdgeCost(Z, m.owned, m.d, nullptr);
   internal::RobotLambda(Z, m.incident, m.cols, m.d, &m.M, &m.lambda);
   internal::SubtractLambda(X_a, m.lambda, m.d, &m.M);
@@ -100,7 +101,11 @@ double RobotObjective::Norm(const Matrix& A) { return std::sqrt(std::max(Inner(A
 
 double RobotObjective::TeamMax(double value) { return impl_->Max(value); }
 
+void RobotObjective::TeamSum(Matrix* m) { impl_->Sum(m); }
+
 double RobotObjective::last_gradient_norm() const { return 2.0 * impl_->M.norm(); }
+
+const Matrix& RobotObjective::last_neighbour_values() const { return impl_->X_hat; }
 
 std::uint64_t RobotObjective::exchanges() const { return impl_->exchanges; }
 std::uint64_t RobotObjective::reductions() const { return impl_->reductions; }

@@ -230,13 +230,17 @@ TEST(RobustSolve, ThreadsLoopStagesRejectThePlantedOutliers) {
   EXPECT_LE(rejected.size(), corrupted.planted.size() + 2);
 }
 
-TEST(RobustSolve, StagesInRoundsNeedTheRoundsInOneProcess) {
+TEST(RobustSolve, StagesInRoundsNeedTheTeamsRounds) {
   std::string why;
   SolveOptions mpi = RobustOptionsFor(ExecutorKind::kMpi);
-  EXPECT_FALSE(mpi.GncStagesInRounds()) << "auto: the loop across processes";
+  EXPECT_TRUE(mpi.GncStagesInRounds()) << "auto: mpi refines in rounds over its link";
+  mpi.refine = TeamRefine::kNone;
+  EXPECT_FALSE(mpi.GncStagesInRounds());
   mpi.gnc_stages = GncStages::kRounds;
   EXPECT_FALSE(mpi.IsValid(&why));
   EXPECT_NE(why.find("--gnc-stages rounds"), std::string::npos) << why;
+  SolveOptions lcm = RobustOptionsFor(ExecutorKind::kLcm);
+  EXPECT_FALSE(lcm.GncStagesInRounds()) << "lcm has no rounds: the loop's stages";
   SolveOptions sim = RobustOptionsFor(ExecutorKind::kSim);  // sim does not refine unless asked
   EXPECT_FALSE(sim.GncStagesInRounds());
   SolveOptions plain = RobustOptionsFor(ExecutorKind::kThreads);

@@ -110,20 +110,23 @@ TEST(MpiRefine, TheChordalStartRunsInRoundsToTheInProcessKrylovStart) {
   }
 }
 
-TEST(MpiRefine, ARobustRunRefinesThePlainProblemThenRejectsThePlantedOutliers) {
+// With --gnc-stages loop: the rounds refine the plain problem, then the asynchronous loop runs
+// the stages (the owners' weights in the separator windows, the GNC fields in the status windows).
+TEST(MpiRefine, ARobustRunRefinesThePlainProblemThenTheLoopRejectsThePlantedOutliers) {
   ASAPP_MPI_OR_SKIP();
   const std::string dir = testing::TempDir();
   std::set<std::size_t> planted;
   const std::string graph = testing::WritePlantedSurvey(dir, &planted);
   const testing::CommandResult r = testing::RunMpi(
-      3, {"solve", graph, "--transport", "mpi", "--robots", "3", "--refine", "rtr", "--robust", "gnc-tls", "--grad-tol",
-          "1e-4", "--time-limit", "60", "--out", dir + "/out", "--quiet"},
+      3, {"solve", graph, "--transport", "mpi", "--robots", "3", "--refine", "rtr", "--robust", "gnc-tls", "--gnc-stages",
+          "loop", "--grad-tol", "1e-4", "--time-limit", "60", "--out", dir + "/out", "--quiet"},
       kDeadlineS);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json s = Summary(dir + "/out");
   EXPECT_EQ(s["termination"], "converged") << s.dump(1);
   EXPECT_EQ(s["refine"]["method"], "rtr");
   EXPECT_GT(s["refine"]["tcg_iterations"].get<double>(), 0);
+  EXPECT_EQ(s["gnc_stages_in"], "loop");
   EXPECT_GT(s["gnc_stages"].get<double>(), 0);
   EXPECT_EQ(s["gnc_shared_weight_mismatches"], 0);
   std::size_t rows = 0;

@@ -333,9 +333,11 @@ TEST(MpiSolve, CheckpointPeriodIsForMpiOnly) {
   EXPECT_NE(r.err.find("--checkpoint-period"), std::string::npos) << r.err;
 }
 
-// --robust gnc-tls on 3 ranks: the owners' weights travel in the separator windows, the GNC
-// fields in the status windows, and rank 0 gathers every owner's weights for outliers.csv.
-TEST(MpiSolve, RobustRunRejectsThePlantedOutliers) {
+// --robust gnc-tls on 3 ranks with the default stages: in the team's rounds, over the
+// certificate link (engine/process_gnc_rounds.h; the loop's stages, --gnc-stages loop, are
+// tests/mpi/mpi_refine_test.cc's). Rank 0 gathers every owner's weights for outliers.csv; both
+// ends of a shared edge must hold the owner's.
+TEST(MpiSolve, RobustRunRejectsExactlyThePlantedOutliersWithItsStagesInRounds) {
   ASAPP_MPI_OR_SKIP();
   const std::string dir = testing::TempDir();
   std::set<std::size_t> planted;
@@ -348,6 +350,7 @@ TEST(MpiSolve, RobustRunRejectsThePlantedOutliers) {
   const nlohmann::json s = Summary(dir + "/out");
   EXPECT_EQ(s["termination"], "converged") << s.dump(1);
   EXPECT_EQ(s["robust"], "gnc-tls");
+  EXPECT_EQ(s["gnc_stages_in"], "rounds");
   EXPECT_EQ(s["gnc_settled"], true);
   EXPECT_EQ(s["gnc_shared_weight_mismatches"], 0) << "both ends of a shared edge must hold the owner's weight";
   EXPECT_GT(s["gnc_stages"].get<int>(), 0);
@@ -355,8 +358,7 @@ TEST(MpiSolve, RobustRunRejectsThePlantedOutliers) {
   std::size_t rows = 0;
   const std::set<std::size_t> rejected = testing::RejectedInCsv(dir + "/out/outliers.csv", &rows);
   EXPECT_EQ(rows, ReadG2o(graph).num_measurements());
-  for (std::size_t e : planted) EXPECT_EQ(rejected.count(e), 1u) << "planted edge " << e << " kept";
-  EXPECT_LE(rejected.size(), planted.size() + 2) << "inliers rejected with the outliers";
+  EXPECT_EQ(rejected, planted) << "exactly the planted edges, as the threads' rounds";
   EXPECT_EQ(s["edges_rejected"].get<std::size_t>(), rejected.size());
 }
 

@@ -224,12 +224,21 @@ class Agent : public MessageHandler {
   /// at its state, its cache and `gradnorm` (its block of the team's gradient); `team` is what it
   /// knows of its peers. True when its owned weights changed. Not while Update runs.
   bool RobustAfterRound(double gradnorm, const TeamResiduals& team);
+  /// The same at neighbour values `Xhat` (LocalProblem order) instead of its cache: a process
+  /// executor's rounds (engine/process_gnc_rounds.h) hold them from their last exchange.
+  bool RobustAfterRound(double gradnorm, const TeamResiduals& team, const Matrix& Xhat);
+  /// The weights `sender` owns on the shared edges with this robot (RobustWeights::OnWeights),
+  /// outside a message: a process executor's rounds gather them over their link. False, and
+  /// nothing applied, for an entry the owner rule refuses. Not while Update runs.
+  bool TakeOwnerWeights(int sender, const std::vector<EdgeWeight>& entries);
   /// New weights (its own or an owner's) since the last look: rebuilds the local problem and its
   /// factor, as the next update would. True when it did. Not while Update runs.
   bool ApplyWeightChanges();
   /// r2 of the owned candidate edges it keeps, at its state and its cache (RobustWeights::
   /// KeptResidualsSq). Not while Update runs.
   std::vector<double> RobustKeptResidualsSq();
+  /// The same at neighbour values `Xhat` (LocalProblem order).
+  std::vector<double> RobustKeptResidualsSq(const Matrix& Xhat) const;
   /// Its GNC from the start at `threshold_sq` (RobustWeights::Restart); the next
   /// ApplyWeightChanges rebuilds its problem. Not while Update runs.
   void RestartRobust(double threshold_sq);

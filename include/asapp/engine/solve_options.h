@@ -134,7 +134,8 @@ struct SolveOptions {
   /// threshold calibrated to the kept residuals when the first run's are far below it
   /// (engine/team_gnc_rounds.h GncRounds::Recalibrate).
   bool gnc_calibrate = false;
-  /// Robust, and the GNC stages run in the rounds (auto: wherever RefineInRounds on threads or sim).
+  /// Robust, and the GNC stages run in the rounds (auto: wherever RefineInRounds on threads, mpi
+  /// or sim; lcm has no rounds yet).
   bool GncStagesInRounds() const;
   /// --verify: after the solve the team computes its own certificate (solver/team_certificate.h)
   /// and, at a saddle, climbs the staircase up to --max-rank (engine/team_verify.h). sim and

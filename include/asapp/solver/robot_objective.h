@@ -55,8 +55,13 @@ class RobotObjective : public RiemannianObjective {
 
   /// ||this robot's block of the gradient|| at the last Linearize (its local gradnorm there).
   double last_gradient_norm() const;
+  /// The neighbours' separator values the last Linearize received (r x (d+1) m, LocalProblem
+  /// order; empty before the first): what the robot's GNC stage test reads in rounds.
+  const Matrix& last_neighbour_values() const;
   /// The team maximum of `value` (one reduction): for agreed stops.
   double TeamMax(double value);
+  /// *m (the same shape on every robot) becomes the team sum (one reduction).
+  void TeamSum(Matrix* m);
   /// Exchanges and team sums (and maxima) made so far.
   std::uint64_t exchanges() const;
   std::uint64_t reductions() const;
