@@ -125,29 +125,6 @@ SolveOptions Resolve(SolveCliOptions& o) {
   return s;
 }
 
-void PrintProgress(const SolveProgress& p, const SolveOptions& s, int robots) {
-  std::ostringstream line;
-  char buf[256];
-  std::snprintf(buf, sizeof(buf), "[asapp] t=%7.2f s  updates=%9llu  lifted_cost=%.6g  gradnorm=%.3e", p.time_s,
-                static_cast<unsigned long long>(p.updates), p.lifted_cost, p.gradnorm);
-  line << buf;
-  if (s.f_star) {
-    std::snprintf(buf, sizeof(buf), "  lifted_gap=%.3e", p.lifted_cost - *s.f_star);
-    line << buf;
-  }
-  if (p.refine_iteration > 0)
-    line << "  refining in rounds: step " << p.refine_iteration << ", " << p.refine_tcg << " tCG";
-  else
-    line << "  converged robots " << p.robots_done << "/" << robots;
-  if (p.gnc_stage >= 0)
-    line << "  gnc stage " << p.gnc_stage << ", rejected " << p.gnc_rejected << ", settled " << p.gnc_settled << "/" << robots;
-  if (p.weighted_cost >= 0.0) {
-    std::snprintf(buf, sizeof(buf), "  weighted: cost %.6g, gradnorm %.3e", p.weighted_cost, p.weighted_gradnorm);
-    line << buf;
-  }
-  Log(LogLevel::kSummary, line.str());
-}
-
 int RunSolve(SolveCliOptions& o) {
   const SolveOptions s = Resolve(o);
   if (s.executor == ExecutorKind::kMpi) return RunSolveMpi({o.graph, o.initial, o.reference, o.out, o.certify, o.json, s, o.mpi});
@@ -182,7 +159,7 @@ int RunSolve(SolveCliOptions& o) {
   // Until the outputs are written, a stop signal only asks the solve to stop (a second one too).
   const StopSignalScope stop_signals;
   const SolveResult result = SolveInProcess(graph, s_final, o.initial.empty() ? nullptr : &initial,
-                                            [&](const SolveProgress& p) { PrintProgress(p, s_final, partition.num_robots); },
+                                            [&](const SolveProgress& p) { PrintSolveProgress(p, s_final, partition.num_robots); },
                                             StopSignalScope::Flag());
   nlohmann::json summary = SolveSummaryJson(graph, s_final, result, have_reference ? &reference : nullptr);
   if (result.termination == TerminationReason::kFailed && result.poses.empty()) {
@@ -200,16 +177,7 @@ int RunSolve(SolveCliOptions& o) {
            << result.refine.tcg_iterations << " tCG, " << result.refine.exchanges << " exchanges, "
            << result.refine.seconds << " s, " << result.refine.termination
            << (result.refine.coarse_levels > 0 ? ", coarse levels " + std::to_string(result.refine.coarse_levels) : "");
-    if (result.robust.method != "none")
-      tail << "\nrobust: " << result.robust.method << ", " << result.robust.edges_rejected << " of "
-           << result.robust.weights.size() << " edges rejected, " << result.robust.stages << " stages, "
-           << (result.robust.settled ? "every robot's weights final" : "weights NOT final on every robot") << ", "
-           << result.robust.refactorizations << " refactorizations (" << result.robust.refactorize_seconds
-           << " s); cost and gradnorm are the weighted problem's";
-    if (result.robust.calibration_advised && !result.robust.calibrated)
-      tail << "\n" << CalibrationHint(result.robust.calibrated_threshold_sq, result.robust.threshold_sq);
-    tail << "\nwrote " << o.out
-         << "/{solution.g2o,robot_K.tum,trace.csv,summary.json" << (result.robust.method != "none" ? ",outliers.csv" : "") << "}";
+    tail << RobustClosingLines(result) << "\nwrote " << o.out << "/" << SolveFilesWritten(result);
     Log(LogLevel::kSummary, tail.str());
   }
   PrintSolveSummary(summary, o.json);

@@ -168,7 +168,9 @@ int RunSolveLcm(const LcmSolveInputs& in, const SolveOptions& s, const LcmCliFla
     summary = SolveSummaryJson(graph, options, r, reference.empty() ? nullptr : &reference);
     summary["lcm"] = own["lcm"];
     WriteSolveOutputs(in.out, graph, partition, options, r, &summary);
-    wrote += ", " + in.out + "/{solution.g2o,robot_K.tum,trace.csv,summary.json}";
+    wrote += ", " + in.out + "/" + SolveFilesWritten(r);
+    const std::string robust = RobustClosingLines(r);  // each line after a newline
+    if (!robust.empty()) Log(LogLevel::kSummary, robust.substr(1));
   } else if (o.robot == 0 && f.trace_snapshots && !r.trace.empty()) {
     WriteFileAtomically(in.out + "/trace.csv", TraceCsv(r, options.f_star));
     wrote += ", " + in.out + "/trace.csv";

@@ -79,8 +79,8 @@ int Report(const MpiSolveRequest& q, const PoseGraph& graph, const SolveOptions&
   WriteSolveOutputs(q.out, graph, partition, s, result, &summary);
   std::ostringstream tail;
   tail << "step: " << DescribeChosenStep(result)
-       << "\nfactorize " << result.seconds_factorize << " s, init " << result.seconds_init << " s\nwrote " << q.out
-       << "/{solution.g2o,robot_K.tum,trace.csv,summary.json}";
+       << "\nfactorize " << result.seconds_factorize << " s, init " << result.seconds_init << " s"
+       << RobustClosingLines(result) << "\nwrote " << q.out << "/" << SolveFilesWritten(result);
   Log(LogLevel::kSummary, tail.str());
   PrintSolveSummary(summary, q.json);
   if (result.termination == TerminationReason::kFailed) std::cerr << "asapp: solve failed: " << result.message << std::endl;
@@ -151,18 +151,7 @@ int RunOnRank(const MpiSolveRequest& q, int rank) {
   SolveResult result;
   try {
     result = SolveMpi(MPI_COMM_WORLD, input, s, mpi_options,
-                      [&](const SolveProgress& p) {
-                        char buf[200];
-                        std::snprintf(buf, sizeof(buf), "[asapp mpi] t=%7.2f s  updates=%9llu  lifted_cost=%.6g  gradnorm=%.3e",
-                                      p.time_s, static_cast<unsigned long long>(p.updates), p.lifted_cost, p.gradnorm);
-                        std::string line = buf;
-                        if (p.refine_iteration > 0)
-                          line += "  refining in rounds: step " + std::to_string(p.refine_iteration) + ", " +
-                                  std::to_string(p.refine_tcg) + " tCG";
-                        else
-                          line += "  converged robots " + std::to_string(p.robots_done) + "/" + std::to_string(s.robots);
-                        Log(LogLevel::kSummary, line);
-                      },
+                      [&](const SolveProgress& p) { PrintSolveProgress(p, s, s.robots, "asapp mpi"); },
                       StopSignalScope::Flag());
   } catch (const MpiUsageError& e) {
     if (rank == 0) std::cerr << "asapp: error: " << e.what() << std::endl;

@@ -222,4 +222,44 @@ void PrintSolveSummary(const nlohmann::json& summary, bool json) {
   PrintResult(brief, false);
 }
 
+void PrintSolveProgress(const SolveProgress& p, const SolveOptions& s, int robots, const char* tag) {
+  std::ostringstream line;
+  char buf[256];
+  std::snprintf(buf, sizeof(buf), "[%s] t=%7.2f s  updates=%9llu  lifted_cost=%.6g  gradnorm=%.3e", tag, p.time_s,
+                static_cast<unsigned long long>(p.updates), p.lifted_cost, p.gradnorm);
+  line << buf;
+  if (s.f_star) {
+    std::snprintf(buf, sizeof(buf), "  lifted_gap=%.3e", p.lifted_cost - *s.f_star);
+    line << buf;
+  }
+  if (p.refine_iteration > 0)
+    line << "  refining in rounds: step " << p.refine_iteration << ", " << p.refine_tcg << " tCG";
+  else
+    line << "  converged robots " << p.robots_done << "/" << robots;
+  if (p.gnc_stage >= 0)
+    line << "  gnc stage " << p.gnc_stage << ", rejected " << p.gnc_rejected << ", settled " << p.gnc_settled << "/" << robots;
+  if (p.weighted_cost >= 0.0) {
+    std::snprintf(buf, sizeof(buf), "  weighted: cost %.6g, gradnorm %.3e", p.weighted_cost, p.weighted_gradnorm);
+    line << buf;
+  }
+  Log(LogLevel::kSummary, line.str());
+}
+
+std::string RobustClosingLines(const SolveResult& result) {
+  const RobustReport& r = result.robust;
+  if (r.method == "none") return "";
+  std::ostringstream out;
+  out << "\nrobust: " << r.method << ", " << r.edges_rejected << " of " << r.weights.size() << " edges rejected, "
+      << r.stages << " stages, " << (r.settled ? "every robot's weights final" : "weights NOT final on every robot")
+      << ", " << r.refactorizations << " refactorizations (" << r.refactorize_seconds
+      << " s); cost and gradnorm are the weighted problem's";
+  if (r.calibration_advised && !r.calibrated) out << "\n" << CalibrationHint(r.calibrated_threshold_sq, r.threshold_sq);
+  return out.str();
+}
+
+std::string SolveFilesWritten(const SolveResult& result) {
+  return std::string("{solution.g2o,robot_K.tum,trace.csv,summary.json") +
+         (result.robust.method != "none" ? ",outliers.csv" : "") + "}";
+}
+
 }  // namespace asapp::cli
