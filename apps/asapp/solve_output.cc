@@ -253,6 +253,10 @@ std::string RobustClosingLines(const SolveResult& result) {
       << r.stages << " stages, " << (r.settled ? "every robot's weights final" : "weights NOT final on every robot")
       << ", " << r.refactorizations << " refactorizations (" << r.refactorize_seconds
       << " s); cost and gradnorm are the weighted problem's";
+  if (r.kept_components > 1)
+    out << "\nrobust: warning: the kept edges leave the graph in " << r.kept_components
+        << " pieces: the rejected edges were their only links, so the map does not fix how the pieces sit "
+           "relative to each other (check those closures, or add trusted ones between the pieces)";
   if (r.calibration_advised && !r.calibrated) out << "\n" << CalibrationHint(r.calibrated_threshold_sq, r.threshold_sq);
   return out.str();
 }

@@ -25,6 +25,7 @@ void AddSolveRobustKeys(const RobustReport& robust, nlohmann::json* summary) {
   if (robust.method == "none") return;
   j["cost_means"] = "cost, lifted_cost and gradnorm are those of the weighted problem at the final weights";
   j["edges_rejected"] = robust.edges_rejected;
+  j["gnc_kept_components"] = robust.kept_components;
   j["gnc_stages"] = robust.stages;
   j["gnc_stages_in"] = robust.stages_in;
   j["gnc_calibrated"] = robust.calibrated;

@@ -81,7 +81,7 @@ void FinishResult(const PoseGraph& graph, const Partition& partition, const Lift
                   SolveResult* result);
 
 /// The end of a robust run once each edge's owner weight is known (`weights`, graph order):
-/// result->robust's per-edge vectors and edges_rejected (owners from the partition: the lower
+/// result->robust's per-edge vectors, edges_rejected and kept_components (owners from the partition: the lower
 /// robot of the two ends), then FinishResult on the weighted graph (kappa, tau times the weight,
 /// floored at `weight_floor`) and the residuals at the rounded poses. The caller fills the rest
 /// of result->robust (stages, settled, threshold, refactorizations, mismatches).

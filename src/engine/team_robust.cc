@@ -36,6 +36,10 @@ void FinishRobustResult(const PoseGraph& graph, const Partition& partition, cons
     weighted[e].kappa *= floored;
     weighted[e].tau *= floored;
   }
+  Measurements kept;
+  for (std::size_t e = 0; e < ms.size(); ++e)
+    if (r.inliers[e]) kept.push_back(ms[e]);
+  r.kept_components = PoseGraph(graph.dim(), graph.ids(), kept).NumConnectedComponents();
   const PoseGraph weighted_graph(graph.dim(), graph.ids(), weighted);
   FinishResult(weighted_graph, partition, LiftedProblem(weighted_graph), X, result);
   r.residuals_sq = EdgeResidualsSq(ms, result->poses);

@@ -10,6 +10,9 @@
 #include <set>
 
 #include "asapp/engine/executors.h"
+#include "asapp/geometry/lifted.h"
+#include "asapp/graph/partition.h"
+#include "engine/agent_setup.h"
 #include "asapp/geometry/rotation.h"
 #include "asapp/graph/outliers.h"
 #include "asapp/solver/certifying_solver.h"
@@ -228,6 +231,32 @@ TEST(RobustSolve, ThreadsLoopStagesRejectThePlantedOutliers) {
   const std::set<std::size_t> rejected = Rejected(r);
   for (std::size_t e : corrupted.planted) EXPECT_EQ(rejected.count(e), 1u) << "planted edge " << e << " kept";
   EXPECT_LE(rejected.size(), corrupted.planted.size() + 2);
+}
+
+// The report counts the pieces the inliers leave: rejecting every edge between two robots' poses
+// leaves their two trajectories unlinked (each robot's own odometry keeps it in one piece).
+TEST(RobustSolve, TheReportCountsThePiecesTheKeptEdgesLeave) {
+  Poses truth;
+  const PoseGraph graph = testing::NoisySurvey2D(40, 10, 3, &truth);
+  const Partition partition = PartitionGraph(graph, 2);
+  const Matrix X = LiftPoses(truth, Matrix::Identity(2, 2));
+  std::vector<double> weights(graph.num_measurements(), 1.0);
+  SolveResult all;
+  FinishRobustResult(graph, partition, weights, 1e-9, X, &all);
+  EXPECT_EQ(all.robust.kept_components, 1u);
+  std::size_t crossing = 0;
+  for (std::size_t e = 0; e < weights.size(); ++e) {
+    const RelativeMeasurement& m = graph.measurements()[e];
+    if (partition.robot_of_pose[m.i] != partition.robot_of_pose[m.j]) {
+      weights[e] = 0.0;
+      ++crossing;
+    }
+  }
+  ASSERT_GT(crossing, 0u);
+  SolveResult cut;
+  FinishRobustResult(graph, partition, weights, 1e-9, X, &cut);
+  EXPECT_EQ(cut.robust.edges_rejected, crossing);
+  EXPECT_EQ(cut.robust.kept_components, 2u);
 }
 
 TEST(RobustSolve, StagesInRoundsNeedTheTeamsRounds) {

@@ -362,5 +362,29 @@ TEST(MpiSolve, RobustRunRejectsExactlyThePlantedOutliersWithItsStagesInRounds) {
   EXPECT_EQ(s["edges_rejected"].get<std::size_t>(), rejected.size());
 }
 
+// The same with per-robot files (symbol keys): the owners' weights cross the link by vertex ids,
+// and each rank finds the edges in its own file.
+TEST(MpiSolve, RobustRunInRoundsWithPerRobotGraphFilesRejectsThePlantedOutliers) {
+  ASAPP_MPI_OR_SKIP();
+  const std::string dir = testing::TempDir();
+  std::set<std::size_t> planted;
+  const std::string path = testing::WritePlantedSurvey(dir, &planted, 3);
+  const PoseGraph graph = ReadG2o(path);
+  const Partition partition = PartitionByRobotLetters(graph, 3);
+  for (int k = 0; k < 3; ++k) WriteG2o(dir + "/robot_" + std::to_string(k) + ".g2o", ExtractRobotGraph(graph, partition, k));
+  const testing::CommandResult r = testing::RunMpi(
+      3, {"solve", path, "--transport", "mpi", "--robots", "3", "--robust", "gnc-tls", "--grad-tol", "1e-4",
+          "--time-limit", "60", "--robot-graph", dir + "/robot_{robot}.g2o", "--out", dir + "/out", "--quiet"},
+      kDeadlineS);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json s = Summary(dir + "/out");
+  EXPECT_EQ(s["termination"], "converged") << s.dump(1);
+  EXPECT_EQ(s["gnc_stages_in"], "rounds");
+  EXPECT_EQ(s["gnc_shared_weight_mismatches"], 0) << "both ends of a shared edge must hold the owner's weight";
+  std::size_t rows = 0;
+  const std::set<std::size_t> rejected = testing::RejectedInCsv(dir + "/out/outliers.csv", &rows);
+  EXPECT_EQ(rejected, planted);
+}
+
 }  // namespace
 }  // namespace asapp

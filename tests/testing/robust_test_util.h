@@ -4,21 +4,38 @@
 #ifndef ASAPP_TESTS_TESTING_ROBUST_TEST_UTIL_H_
 #define ASAPP_TESTS_TESTING_ROBUST_TEST_UTIL_H_
 
+#include <cstdint>
 #include <set>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "asapp/graph/g2o_io.h"
 #include "asapp/graph/outliers.h"
+#include "asapp/graph/partition.h"
+#include "asapp/graph/symbol_key.h"
 #include "solver/solver_test_graphs.h"
 #include "testing/test_util.h"
 
 namespace asapp::testing {
 
+/// The same graph with GTSAM symbol keys: pose k becomes letter 'a' + its robot of the contiguous
+/// partition into `robots`, at its index inside that robot (what per-robot files need).
+inline PoseGraph WithSymbolKeys(const PoseGraph& graph, int robots) {
+  const Partition partition = PartitionGraph(graph, robots);
+  std::vector<std::uint64_t> ids(graph.num_poses());
+  for (std::size_t k = 0; k < ids.size(); ++k)
+    ids[k] = MakeSymbolKey(static_cast<char>('a' + partition.robot_of_pose[k]), partition.local_index[k]);
+  return PoseGraph(graph.dim(), std::move(ids), graph.measurements());
+}
+
 /// An 80-pose survey with 30% of its loop closures replaced by random ones, written to
-/// dir/planted.g2o; the planted edges' indices into *planted.
-inline std::string WritePlantedSurvey(const std::string& dir, std::set<std::size_t>* planted) {
-  const PlantedOutliers corrupted = PlantOutliers(CalibratedSurvey2D(80, 10, 7), 0.3, 1);
+/// dir/planted.g2o; the planted edges' indices into *planted. With `symbol_robots` > 0 its poses
+/// carry symbol keys of that many robots (WithSymbolKeys; the same edges are planted).
+inline std::string WritePlantedSurvey(const std::string& dir, std::set<std::size_t>* planted, int symbol_robots = 0) {
+  PlantedOutliers corrupted = PlantOutliers(CalibratedSurvey2D(80, 10, 7), 0.3, 1);
+  if (symbol_robots > 0) corrupted.graph = WithSymbolKeys(corrupted.graph, symbol_robots);
   planted->clear();
   planted->insert(corrupted.planted.begin(), corrupted.planted.end());
   const std::string path = dir + "/planted.g2o";

@@ -95,6 +95,10 @@ struct RobustReport {
   std::vector<double> residuals_sq;  ///< r2 at the final poses (solver/tls_weights.h EdgeResidualSq).
   std::vector<bool> inliers;       ///< weight >= 0.5.
   std::size_t edges_rejected = 0;  ///< Edges that are not inliers.
+  /// Connected pieces of the graph of the inliers (1 when the rejections left it connected; more:
+  /// the rejected edges were the only links between pieces, whose relative placement then rests
+  /// on the floored weights alone).
+  std::size_t kept_components = 1;
   int stages = 0;                  ///< Most GNC stages of any robot (0: every robot stayed at the plain weights).
   /// What solved the stages' weighted problems: "rounds" or "loop" (SolveOptions::gnc_stages).
   std::string stages_in = "loop";
