@@ -386,5 +386,32 @@ TEST(MpiSolve, RobustRunInRoundsWithPerRobotGraphFilesRejectsThePlantedOutliers)
   EXPECT_EQ(rejected, planted);
 }
 
+// --gnc-calibrate on 3 ranks: on information 20x more conservative than the noise (as
+// tests/engine/robust_solve_test.cc's calibration test) the ranks pool their kept residuals over
+// the link, agree on the calibrated threshold and run their GNC again, to exactly the planted.
+TEST(MpiSolve, CalibrationInRoundsRestartsEveryRankAtTheKeptResidualsThreshold) {
+  ASAPP_MPI_OR_SKIP();
+  const PlantedOutliers corrupted =
+      PlantOutliers(testing::WithInformationScaled(testing::CalibratedSurvey2D(300, 15, 7), 0.05), 0.1, 1);
+  const std::set<std::size_t> planted(corrupted.planted.begin(), corrupted.planted.end());
+  const std::string dir = testing::TempDir();
+  const std::string path = dir + "/planted.g2o";
+  WriteG2o(path, corrupted.graph);
+  const testing::CommandResult r = testing::RunMpi(
+      3, {"solve", path, "--transport", "mpi", "--robots", "3", "--robust", "gnc-tls", "--gnc-calibrate", "--grad-tol",
+          "1e-4", "--time-limit", "60", "--out", dir + "/out", "--quiet"},
+      kDeadlineS);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json s = Summary(dir + "/out");
+  EXPECT_EQ(s["termination"], "converged") << s.dump(1);
+  EXPECT_EQ(s["gnc_calibrated"], true);
+  EXPECT_GT(s["gnc_calibrated_threshold_sq"].get<double>(), 0.0);
+  EXPECT_EQ(s["gnc_threshold_sq"].get<double>(), s["gnc_calibrated_threshold_sq"].get<double>())
+      << "every rank's final threshold is the calibrated one";
+  EXPECT_EQ(s["gnc_shared_weight_mismatches"], 0);
+  std::size_t rows = 0;
+  EXPECT_EQ(testing::RejectedInCsv(dir + "/out/outliers.csv", &rows), planted);
+}
+
 }  // namespace
 }  // namespace asapp
