@@ -239,9 +239,9 @@ void RegisterSolveCommand(CLI::App& app, const GlobalOptions& /*global*/, Comman
   cmd->add_option("--gnc-stages", o->gnc_stages,
                   "gnc-tls: what solves the weighted problem between a robot's stage ends (each robot still "
                   "decides its own weights, from its own poses and its neighbours' separators): rounds (the "
-                  "team's trust-region rounds; threads, sim with --refine rtr), loop (the asynchronous loop's "
-                  "updates; every transport, slow on long trajectories), auto (rounds where the team refines in "
-                  "rounds on threads or sim, else loop)")
+                  "team's trust-region rounds; threads, mpi, sim with --refine rtr), loop (the asynchronous "
+                  "loop's updates; every transport, slow on long trajectories), auto (rounds where the team "
+                  "refines in rounds: threads, mpi, sim with --refine rtr; else loop, e.g. lcm)")
       ->capture_default_str();
   cmd->add_flag("--gnc-calibrate", o->gnc_calibrate,
                 "gnc-tls with the stages in rounds: after every robot settled, pool the residuals of the kept "

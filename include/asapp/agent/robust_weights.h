@@ -56,7 +56,10 @@ struct RobustOptions {
   std::size_t team_candidates = 0;  ///< Candidate edges of the whole team (0: this robot's own count).
   double mu_factor = 1.4;           ///< mu grows by this factor per stage (> 1).
   double weight_tolerance = 1e-4;   ///< "Binary": every weight within this of 0 or 1.
-  double weight_floor = 1e-9;       ///< Smallest weight put into the local problem.
+  /// Smallest weight put into the local problem: an effective zero (a rejected edge adds nothing
+  /// representable to Q) that keeps kappa, tau > 0. docs/DESIGN.md "Asynchronous GNC" (1e-9
+  /// left a pull of the outliers and, where they were the only links, a soft mode).
+  double weight_floor = 1e-300;
   bool robust_odometry = false;     ///< Also reweight odometry edges.
   bool symbol_keys = false;         ///< The graph uses symbol keys (then no shared edge is odometry).
   int min_stage_updates = 10;       ///< Updates per stage at least.
