@@ -6,8 +6,6 @@
 #include <cstdint>
 #include <utility>
 
-#include "asapp/solver/gnc.h"
-#include "engine/team_gnc_rounds.h"
 
 namespace asapp {
 namespace {
@@ -87,7 +85,7 @@ bool ProcessGncRounds::Pass(const RobotObjective& objective, bool converged) {
   status(me, kGradnorm) = converged ? 0.0 : objective.last_gradient_norm();
   link_.Sum(&status);
   if (!(status.col(kOpen).maxCoeff() > 0.0)) return false;  // every robot settled (the same on all)
-  ++passes_;
+  ++stats_.passes;
   // What this robot knows of its peers, as GncRounds::PeersOf builds it from the agents.
   TeamResiduals peers;
   for (int b = 0; b < num_robots_; ++b) {
@@ -105,7 +103,7 @@ bool ProcessGncRounds::Pass(const RobotObjective& objective, bool converged) {
     for (int b : agent_.view().neighbours) peers.neighbour_gradnorm = std::max(peers.neighbour_gradnorm, status(b, kGradnorm));
   const bool changed = agent_.RobustAfterRound(status(me, kGradnorm), peers, objective.last_neighbour_values());
   if (!(link_.Max(changed ? 1.0 : 0.0) > 0.0)) return false;
-  ++reweighs_;
+  ++stats_.reweighs;
   ShareOwnerWeights();
   agent_.ApplyWeightChanges();
   return true;
@@ -121,8 +119,8 @@ bool ProcessGncRounds::Settle(const RobotObjective& objective) {
 }
 
 bool ProcessGncRounds::Recalibrate(const RobotObjective& objective, bool restart) {
-  if (tried_calibration_ || Open()) return false;
-  tried_calibration_ = true;
+  if (stats_.tried_calibration || Open()) return false;
+  stats_.tried_calibration = true;
   const std::vector<double> r2 = agent_.RobustKeptResidualsSq(objective.last_neighbour_values());
   Matrix mine(static_cast<Index>(r2.size()), 1);
   for (std::size_t k = 0; k < r2.size(); ++k) mine(static_cast<Index>(k), 0) = r2[k];
@@ -130,14 +128,9 @@ bool ProcessGncRounds::Recalibrate(const RobotObjective& objective, bool restart
   for (const Matrix& rows : Gather(mine, 1))
     for (Index k = 0; k < rows.rows(); ++k) kept.push_back(rows(k, 0));
   const double threshold = link_.Max(agent_.robust().threshold_sq());
-  const GncOptions rule;  // the centralized calibration's constants
-  calibrated_threshold_sq_ = CalibratedThresholdSq(std::move(kept), rule.calibration_factor, rule.calibration_quantile,
-                                                   rule.calibration_min_edges);
-  calibration_advised_ = CalibrationAdvised(calibrated_threshold_sq_, threshold, rule);
-  if (!restart || !calibration_advised_) return false;
-  calibrated_ = true;
+  if (!stats_.Calibrate(std::move(kept), threshold, restart)) return false;
   agent_.SetState(start_);
-  agent_.RestartRobust(calibrated_threshold_sq_);
+  agent_.RestartRobust(stats_.calibrated_threshold_sq);
   agent_.ApplyWeightChanges();
   return true;
 }

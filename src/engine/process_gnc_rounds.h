@@ -25,6 +25,7 @@
 #include "asapp/graph/pose_graph.h"
 #include "asapp/solver/robot_certificate.h"
 #include "asapp/solver/robot_objective.h"
+#include "engine/team_gnc_rounds.h"
 
 namespace asapp {
 
@@ -48,11 +49,8 @@ class ProcessGncRounds {
   /// with `restart`, every robot returns to its state at the rounds' start at cbar2_cal.
   bool Recalibrate(const RobotObjective& objective, bool restart);
 
-  bool calibration_advised() const { return calibration_advised_; }
-  double calibrated_threshold_sq() const { return calibrated_threshold_sq_; }
-  bool calibrated() const { return calibrated_; }
-  int passes() const { return passes_; }
-  int reweighs() const { return reweighs_; }
+  /// Passes, reweighs and the calibration's outcome (the same on every robot).
+  const GncRoundsStats& stats() const { return stats_; }
 
  private:
   bool Pass(const RobotObjective& objective, bool converged);
@@ -66,12 +64,7 @@ class ProcessGncRounds {
   int num_robots_;
   CertificateLink& link_;
   Matrix start_;
-  bool tried_calibration_ = false;
-  bool calibrated_ = false;
-  double calibrated_threshold_sq_ = 0.0;
-  bool calibration_advised_ = false;
-  int passes_ = 0;
-  int reweighs_ = 0;
+  GncRoundsStats stats_;
 };
 
 }  // namespace asapp

@@ -129,11 +129,8 @@ RoundsOutcome RunRounds(TeamCollectives& team, Agent& agent, const PoseGraph& ow
       if (stopped > 0.0) break;
       if (reweighed) continue;
       // Converged, or as far as the arithmetic goes: the robots' stages that are due end here
-      // (GncRounds' rule in engine/team_refine.cc).
-      const RtrTerminationReason t = summary.termination;
-      const bool converged = t == RtrTerminationReason::kGradientTolerance || t == RtrTerminationReason::kStagnation ||
-                             t == RtrTerminationReason::kTrustRegionTooSmall;
-      if (!converged || !gnc) break;
+      // (as in engine/team_refine.cc).
+      if (!RoundsEndedAtRest(summary.termination) || !gnc) break;
       if (gnc->Open()) {
         Matrix g;
         objective.Linearize(X_a, &g);
@@ -163,11 +160,7 @@ RoundsOutcome RunRounds(TeamCollectives& team, Agent& agent, const PoseGraph& ow
     else if (!failed && summary.termination == RtrTerminationReason::kGradientTolerance && stages_done)
       outcome.end = TerminationReason::kConverged;
     if (gnc) {
-      report.gnc_passes = gnc->passes();
-      report.gnc_reweighs = gnc->reweighs();
-      report.gnc_calibrated = gnc->calibrated();
-      report.gnc_calibrated_threshold_sq = gnc->calibrated_threshold_sq();
-      report.gnc_calibration_advised = gnc->calibration_advised();
+      gnc->stats().Fill(&report);
     }
   } catch (const std::runtime_error& e) {
     report.termination = std::string("link failed: ") + e.what();

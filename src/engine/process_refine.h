@@ -28,8 +28,9 @@ namespace asapp {
 /// left of the time limit (`elapsed`: seconds since the first loop began), unless the rounds end
 /// the run (RoundsEndTheRun). Every robot takes the same branch (each is decided by team sums).
 /// `own_graph` is the graph the agent's view was cut from (its ids name the poses when the GNC
-/// stages run in the rounds, engine/process_gnc_rounds.h). *loop becomes the run's loop result (its times spanning both loops); *report the rounds' (the
-/// same on every robot but robot_gradnorm). False with *error when the transport could not reopen.
+/// stages run in the rounds, engine/process_gnc_rounds.h). *loop becomes the run's loop result
+/// (its times spanning both loops); *report the rounds' (the same on every robot but
+/// robot_gradnorm). False with *error when the transport could not reopen.
 bool RefineThenLoop(TeamCollectives& team, Agent& agent, const PoseGraph& own_graph, const SolveOptions& options,
                     const std::function<double()>& elapsed, const AgentLoopHooks& hooks, Transport& wire,
                     AgentLoopResult* loop, RefineReport* report, std::string* error);

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <utility>
 
+#include "asapp/engine/solve_result.h"
 #include "asapp/solver/gnc.h"
 #include "asapp/solver/team_objective.h"
 
@@ -16,9 +17,31 @@ GncRounds::GncRounds(Team& team) : team_(team), start_(static_cast<std::size_t>(
   }
 }
 
+bool GncRoundsStats::Calibrate(std::vector<double> kept, double threshold_sq, bool restart) {
+  const GncOptions rule;  // the centralized calibration's constants
+  calibrated_threshold_sq = CalibratedThresholdSq(std::move(kept), rule.calibration_factor, rule.calibration_quantile,
+                                                  rule.calibration_min_edges);
+  calibration_advised = CalibrationAdvised(calibrated_threshold_sq, threshold_sq, rule);
+  calibrated = restart && calibration_advised;
+  return calibrated;
+}
+
+void GncRoundsStats::Fill(RefineReport* report) const {
+  report->gnc_passes = passes;
+  report->gnc_reweighs = reweighs;
+  report->gnc_calibrated = calibrated;
+  report->gnc_calibrated_threshold_sq = calibrated_threshold_sq;
+  report->gnc_calibration_advised = calibration_advised;
+}
+
+bool RoundsEndedAtRest(RtrTerminationReason t) {
+  return t == RtrTerminationReason::kGradientTolerance || t == RtrTerminationReason::kStagnation ||
+         t == RtrTerminationReason::kTrustRegionTooSmall;
+}
+
 bool GncRounds::Recalibrate(double now, bool restart) {
-  if (tried_calibration_ || open()) return false;
-  tried_calibration_ = true;
+  if (stats_.tried_calibration || open()) return false;
+  stats_.tried_calibration = true;
   team_.ExchangeSeparatorsOnce(now);  // every cache at the final state
   std::vector<double> kept;
   double threshold = 0.0;
@@ -27,15 +50,10 @@ bool GncRounds::Recalibrate(double now, bool restart) {
     kept.insert(kept.end(), r2.begin(), r2.end());
     threshold = std::max(threshold, team_.agent(a).robust().threshold_sq());
   }
-  const GncOptions rule;  // the centralized calibration's constants
-  calibrated_threshold_sq_ = CalibratedThresholdSq(std::move(kept), rule.calibration_factor, rule.calibration_quantile,
-                                                   rule.calibration_min_edges);
-  calibration_advised_ = CalibrationAdvised(calibrated_threshold_sq_, threshold, rule);
-  if (!restart || !calibration_advised_) return false;
-  calibrated_ = true;
+  if (!stats_.Calibrate(std::move(kept), threshold, restart)) return false;
   for (int a = 0; a < team_.size(); ++a) {
     team_.agent(a).SetState(start_[static_cast<std::size_t>(a)]);
-    team_.agent(a).RestartRobust(calibrated_threshold_sq_);
+    team_.agent(a).RestartRobust(stats_.calibrated_threshold_sq);
     team_.agent(a).ApplyWeightChanges();
   }
   team_.ExchangeSeparatorsOnce(now);
@@ -69,7 +87,7 @@ TeamResiduals GncRounds::PeersOf(int a, const TeamObjective& objective, bool con
 
 bool GncRounds::Pass(const TeamObjective& objective, double now, bool converged) {
   if (!open()) return false;  // every robot settled: no test, no exchange
-  ++passes_;
+  ++stats_.passes;
   team_.ExchangeSeparatorsOnce(now);  // every cache at the current state
   bool changed = false;
   for (int a = 0; a < team_.size(); ++a)
@@ -77,7 +95,7 @@ bool GncRounds::Pass(const TeamObjective& objective, double now, bool converged)
                                               PeersOf(a, objective, converged)) ||
               changed;
   if (!changed) return false;
-  ++reweighs_;
+  ++stats_.reweighs;
   team_.ExchangeSeparatorsOnce(now);  // the owners' new weights to the other ends
   for (int a = 0; a < team_.size(); ++a) team_.agent(a).ApplyWeightChanges();
   return true;

@@ -16,11 +16,34 @@
 #include <vector>
 
 #include "asapp/agent/robust_weights.h"
+#include "asapp/solver/riemannian_trust_region.h"
 #include "engine/team.h"
 
 namespace asapp {
 
 class TeamObjective;
+struct RefineReport;
+
+/// What a team's GNC stages in rounds did (GncRounds here, ProcessGncRounds one robot per
+/// process): the report's counters and the calibration's outcome.
+struct GncRoundsStats {
+  int passes = 0;    ///< Stage-test passes.
+  int reweighs = 0;  ///< ... that changed weights.
+  bool tried_calibration = false;
+  bool calibrated = false;           ///< The robots ran their GNC again at calibrated_threshold_sq.
+  bool calibration_advised = false;  ///< The calibration rule fired (with or without the restart).
+  double calibrated_threshold_sq = 0.0;  ///< 0: not computed.
+  /// The calibration rule of solver/gnc.h (GncOptions' defaults) on the r2 of the closures the
+  /// whole team kept (`kept`, pooled) at the threshold the robots used: records the value and
+  /// whether the rule fired; true when the robots must restart there (`restart` and it fired).
+  bool Calibrate(std::vector<double> kept, double threshold_sq, bool restart);
+  /// The report's gnc_* fields.
+  void Fill(RefineReport* report) const;
+};
+
+/// The rounds ended where the robots' due stage tests may run: at the gradient tolerance, or as
+/// far as the arithmetic goes (a step gains nothing, the radius collapsed).
+bool RoundsEndedAtRest(RtrTerminationReason termination);
 
 /// Accepted steps per stage in rounds: at least (the first look records the stage's first
 /// gradnorm), at most (then the stage ends whatever the gradients).
@@ -60,14 +83,8 @@ class GncRounds {
   /// With `restart` false only cbar2_cal and calibration_advised() are computed (the hint of a
   /// run without --gnc-calibrate).
   bool Recalibrate(double now, bool restart = true);
-  /// The rule fired at the last Recalibrate (whether or not it restarted).
-  bool calibration_advised() const { return calibration_advised_; }
-  /// cbar2_cal computed by Recalibrate (0: not computed), and whether the run restarted at it.
-  double calibrated_threshold_sq() const { return calibrated_threshold_sq_; }
-  bool calibrated() const { return calibrated_; }
-  /// Stage tests run and the passes that changed weights (the report).
-  int passes() const { return passes_; }
-  int reweighs() const { return reweighs_; }
+  /// Passes, reweighs and the calibration's outcome (the report).
+  const GncRoundsStats& stats() const { return stats_; }
 
  private:
   /// What robot a knows of its peers: their plain-stage maxima and stages (as their status
@@ -77,12 +94,7 @@ class GncRounds {
 
   Team& team_;
   std::vector<Matrix> start_;  // every robot's state when the rounds began
-  bool tried_calibration_ = false;
-  bool calibrated_ = false;
-  double calibrated_threshold_sq_ = 0.0;
-  bool calibration_advised_ = false;
-  int passes_ = 0;
-  int reweighs_ = 0;
+  GncRoundsStats stats_;
 };
 
 }  // namespace asapp

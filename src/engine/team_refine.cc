@@ -187,10 +187,7 @@ std::optional<TerminationReason> RefineInRounds(Team& team, const SolveOptions& 
     }
     // Converged, or as far as the arithmetic goes (a step gains nothing, the radius collapsed):
     // the robots' stages that are due end here.
-    const RtrTerminationReason t = summary.termination;
-    const bool converged = t == RtrTerminationReason::kGradientTolerance || t == RtrTerminationReason::kStagnation ||
-                           t == RtrTerminationReason::kTrustRegionTooSmall;
-    if (!converged || !gnc) break;
+    if (!RoundsEndedAtRest(summary.termination) || !gnc) break;
     if (gnc->open()) {
       Matrix g;
       objective.Linearize(X, &g);
@@ -204,11 +201,7 @@ std::optional<TerminationReason> RefineInRounds(Team& team, const SolveOptions& 
   }
   team.ExchangeSeparatorsOnce(clock());
   if (gnc) {
-    report.gnc_passes = gnc->passes();
-    report.gnc_reweighs = gnc->reweighs();
-    report.gnc_calibrated = gnc->calibrated();
-    report.gnc_calibrated_threshold_sq = gnc->calibrated_threshold_sq();
-    report.gnc_calibration_advised = gnc->calibration_advised();
+    gnc->stats().Fill(&report);
   }
   report.termination = RtrTerminationName(summary.termination);
   report.exchanges = exchanges_before;
