@@ -2,7 +2,10 @@
 // rejection method as a child asapp process on the corrupted graph, and score its rejections and
 // its trajectory against the certified solution of the graph without the planted edges.
 // Each child has its own time limit (killed at limit + grace) and its own peak RSS (wait4).
+#include <unistd.h>
+
 #include <algorithm>
+#include <cstdlib>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -81,14 +84,28 @@ std::vector<std::string> SplitComma(const std::string& line) {
   return out;
 }
 
+// `name` itself when it holds a '/', else the first executable of that name on PATH ("" if none).
+std::string FindExecutable(const std::string& name) {
+  if (name.find('/') != std::string::npos) return access(name.c_str(), X_OK) == 0 ? name : "";
+  const char* path = std::getenv("PATH");
+  std::istringstream dirs(path != nullptr ? path : "");
+  for (std::string dir; std::getline(dirs, dir, ':');) {
+    const std::string candidate = (dir.empty() ? "." : dir) + "/" + name;
+    if (access(candidate.c_str(), X_OK) == 0) return candidate;
+  }
+  return "";
+}
+
 void CheckOptions(const OutlierBenchOptions& o) {
   for (double f : o.fractions)
     if (!(f >= 0.0 && f <= 1.0)) throw InvalidInput("--fractions: expected values in [0, 1], found '" + Fmt(f, "%g") + "'");
   if (o.fractions.empty()) throw InvalidInput("--fractions: expected at least one fraction");
-  if (o.methods.empty()) throw InvalidInput("--methods: expected at least one of none, certify-gnc, async-gnc");
+  if (o.methods.empty())
+    throw InvalidInput("--methods: expected at least one of none, certify-gnc, async-gnc, async-gnc-mpi");
   for (const std::string& m : o.methods)
-    if (m != "none" && m != "certify-gnc" && m != "async-gnc")
-      throw InvalidInput("--methods: expected none, certify-gnc or async-gnc, found '" + QuoteInput(m) + "'");
+    if (m != "none" && m != "certify-gnc" && m != "async-gnc" && m != "async-gnc-mpi")
+      throw InvalidInput("--methods: expected none, certify-gnc, async-gnc or async-gnc-mpi, found '" + QuoteInput(m) +
+                         "'");
   if (o.graphs.empty()) throw InvalidInput("--graphs: expected at least one graph name");
 }
 
@@ -222,9 +239,13 @@ std::vector<std::string> ChildArgs(const OutlierBenchOptions& o, const Trial& t,
     return {exe, "certify", t.g2o, "--robust", "gnc-tls", "--time-limit", limit, "--out", dir, "--quiet"};
   std::vector<std::string> args = {exe,  "solve",       t.g2o, "--robots", std::to_string(t.g->robots), "--time-limit",
                                    limit, "--out", dir,   "--quiet",  "--seed", std::to_string(t.seed)};
-  if (method == "async-gnc") {
+  if (method == "async-gnc" || method == "async-gnc-mpi") {
     args.push_back("--robust");
     args.push_back("gnc-tls");
+  }
+  if (method == "async-gnc-mpi") {
+    args.insert(args.end(), {"--transport", "mpi"});
+    args.insert(args.begin(), {o.mpiexec, "-n", std::to_string(t.g->robots)});
   }
   return args;  // none: the default solve (its --robust default is none)
 }
@@ -359,6 +380,21 @@ void RunGraph(const OutlierBenchOptions& o, const GraphCase& g, const std::strin
 int RunOutlierBench(OutlierBenchOptions& o) {
   if (o.out.empty()) o.out = "asapp-bench/outliers";
   CheckOptions(o);
+  if (std::find(o.methods.begin(), o.methods.end(), "async-gnc-mpi") != o.methods.end()) {
+    const std::string launcher = FindExecutable(o.mpiexec);
+    if (launcher.empty())
+      throw InvalidInput("--mpiexec: '" + QuoteInput(o.mpiexec) + "' is not an executable (nor on PATH); async-gnc-mpi "
+                         "needs an MPI launcher (Debian: apt-get install openmpi-bin)");
+    o.mpiexec = launcher;
+    // Open MPI on one workstation: more ranks than cores, the shared-memory RMA component, and
+    // (as root, e.g. in a container) run-as-root; a launcher of another MPI ignores them, and a
+    // value the user set wins.
+    setenv("OMPI_MCA_rmaps_base_oversubscribe", "1", 0);
+    if (geteuid() == 0) {
+      setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 0);
+      setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1", 0);
+    }
+  }
   const std::string dir = ResolveDatasetsDir(o.datasets);
   const std::vector<GraphCase> graphs = FindGraphs(o, dir);
   const std::string exe = SelfExecutable(), work = o.out + "/work";
@@ -385,6 +421,8 @@ void RegisterBenchOutliersCommand(CLI::App& bench, CommandBody& body) {
       "  certify-gnc  asapp certify G --robust gnc-tls       (centralized GNC-TLS, certified stages)\n"
       "  async-gnc    asapp solve G --robots R --robust gnc-tls  (distributed; 'unsupported' where the\n"
       "               solve command does not accept --robust yet)\n"
+      "  async-gnc-mpi  the same with one robot per MPI rank: MPIEXEC -n R asapp solve G --robots R\n"
+      "               --robust gnc-tls --transport mpi (not in the default set)\n"
       "An edge counts as rejected when its final weight is < 0.5. precision = planted among rejected /\n"
       "rejected, recall = planted among rejected / planted (empty when the denominator is 0). RMSEs\n"
       "(after a rigid alignment, as `asapp eval`) and the inlier gap are against the certified solution\n"
@@ -410,7 +448,7 @@ void RegisterBenchOutliersCommand(CLI::App& bench, CommandBody& body) {
   cmd->add_option("--seeds", o->seeds, "Seeds 1..N per fraction (planting and solve --seed)")
       ->check(CLI::Range(1, 99))
       ->capture_default_str();
-  cmd->add_option("--methods", o->methods, "Methods: none, certify-gnc, async-gnc")->delimiter(',')->capture_default_str();
+  cmd->add_option("--methods", o->methods, "Methods: none, certify-gnc, async-gnc, async-gnc-mpi")->delimiter(',')->capture_default_str();
   cmd->add_option("--robots", o->robots, "Team size of the solve methods (graphs with symbol keys: one per letter)")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
@@ -423,6 +461,7 @@ void RegisterBenchOutliersCommand(CLI::App& bench, CommandBody& body) {
   cmd->add_option("--reference-time-limit", o->reference_time_limit, "Seconds for each reference solve (in-process)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  cmd->add_option("--mpiexec", o->mpiexec, "MPI launcher of async-gnc-mpi")->capture_default_str();
   cmd->add_flag("--keep-runs", o->keep_runs, "Keep the corrupted graphs and each run's outputs under DIR/work");
   cmd->add_flag("--no-plots", o->no_plots, "Write CSVs and Markdown only");
   cmd->callback([o, &body] { body = [o] { return RunOutlierBench(*o); }; });

@@ -23,6 +23,10 @@ struct OutlierBenchOptions {
   double time_limit = 60.0;           ///< --time-limit of every run
   double grace = 30.0;                ///< a run still alive at time_limit + grace is killed
   double reference_time_limit = 600;  ///< limit of each in-process reference solve
+  /// async-gnc-mpi: the MPI launcher, run as `MPIEXEC -n R asapp solve ... --transport mpi`
+  /// (Open MPI's oversubscription and, as root, run-as-root are allowed through its environment
+  /// variables unless already set).
+  std::string mpiexec = "mpiexec";
   bool keep_runs = false;             ///< keep planted graphs and run directories under DIR/work
   bool no_plots = false;
 };

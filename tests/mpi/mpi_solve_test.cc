@@ -8,6 +8,7 @@
 #include <signal.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -411,6 +412,28 @@ TEST(MpiSolve, CalibrationInRoundsRestartsEveryRankAtTheKeptResidualsThreshold) 
   EXPECT_EQ(s["gnc_shared_weight_mismatches"], 0);
   std::size_t rows = 0;
   EXPECT_EQ(testing::RejectedInCsv(dir + "/out/outliers.csv", &rows), planted);
+}
+
+// `asapp bench outliers --methods async-gnc-mpi`: the bench launches each run as `MPIEXEC -n R
+// asapp solve ... --transport mpi` and scores it like the threads' runs.
+TEST(MpiSolve, OutlierBenchRunsTheRobotsAsMpiRanks) {
+  ASAPP_MPI_OR_SKIP();
+  const char* launcher = std::getenv("ASAPP_MPIEXEC");
+  ASSERT_NE(launcher, nullptr) << "run through ctest (ASAPP_MPIEXEC)";
+  const std::string dir = testing::TempDir(), graphs = dir + "/graphs", out = dir + "/out";
+  std::filesystem::create_directories(graphs);
+  WriteG2o(graphs + "/survey.g2o", testing::CalibratedSurvey2D(80, 10, 7));
+  const testing::CommandResult r =
+      testing::RunCli({"bench", "outliers", "--datasets", graphs, "--graphs", "survey", "--fractions", "0.3", "--seeds",
+                       "1", "--robots", "3", "--methods", "async-gnc-mpi", "--mpiexec", launcher, "--time-limit", "60",
+                       "--out", out, "--no-plots"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto rows = testing::ReadCsv(out + "/outliers.csv");
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_EQ(rows[0].at("method"), "async-gnc-mpi");
+  EXPECT_EQ(rows[0].at("status"), "ok") << rows[0].at("error");
+  EXPECT_EQ(rows[0].at("recall"), "1") << "every planted edge rejected";
+  EXPECT_EQ(rows[0].at("precision"), "1");
 }
 
 }  // namespace
