@@ -34,14 +34,15 @@ nlohmann::json RobotTelemetryJson(const RobotReport& t);
 
 /// Prints a solve's summary: all of it as JSON with `json`, else the headline keys (unless --quiet).
 void PrintSolveSummary(const nlohmann::json& summary, bool json);
-/// One progress line of a solve (`tag`: "asapp", or "asapp mpi" from rank 0): time, updates,
-/// cost and gradnorm, the gap when f* is known, the rounds or the converged robots, and in robust
-/// runs the GNC counters and the weighted problem the rounds solve.
-/// A robust run's closing lines, each after a newline ("" otherwise): its counts and, when the
-/// calibration rule fired without --gnc-calibrate, the hint (CalibrationHint).
+/// A robust run's closing lines, each after a newline ("" otherwise): its counts, a warning when
+/// the inliers leave the graph in pieces and, when the calibration rule fired without
+/// --gnc-calibrate, the hint (CalibrationHint).
 std::string RobustClosingLines(const SolveResult& result);
 /// The team outputs WriteSolveOutputs wrote, as "{solution.g2o,...}" (outliers.csv in robust runs).
 std::string SolveFilesWritten(const SolveResult& result);
+/// One progress line of a solve (`tag`: "asapp", or "asapp mpi" from rank 0): time, updates,
+/// cost and gradnorm, the gap when f* is known, the rounds or the converged robots, and in robust
+/// runs the GNC counters and the weighted problem the rounds solve.
 void PrintSolveProgress(const SolveProgress& p, const SolveOptions& s, int robots, const char* tag = "asapp");
 
 std::string TraceCsv(const SolveResult& result, std::optional<double> f_star);

@@ -44,7 +44,7 @@ bool Agent::TakeOwnerWeights(int sender, const std::vector<EdgeWeight>& entries)
 
 std::vector<double> Agent::RobustKeptResidualsSq() {
   cache_.Read(&Xhat_, &entries_);
-  return robust_.KeptResidualsSq(X_a_, Xhat_);
+  return RobustKeptResidualsSq(Xhat_);
 }
 
 std::vector<double> Agent::RobustKeptResidualsSq(const Matrix& Xhat) const { return robust_.KeptResidualsSq(X_a_, Xhat); }

@@ -24,16 +24,13 @@ struct RoundsOutcome {
   std::optional<TerminationReason> end;
 };
 
-// A robust run's sample in rounds: the plain problem's team cost and gradnorm at X_a (as the
-// in-process rounds' trace: one exchange and two sums), the weighted ones the rounds solve, and
-// the robots' GNC stage, rejections and settled count (one sum). Every robot calls it at once.
-void SampleRobust(RobotObjective& plain, const Agent& agent, int robots, const RtrIterationSummary& it,
-                  const Matrix& X_a, SolveProgress* sample) {
+// A robust run's sample in rounds at X_a: the plain problem's team cost and gradnorm (as the
+// in-process rounds' trace: one exchange and two sums) and the robots' GNC stage, rejections and
+// settled count (one sum). Every robot calls it at once.
+void SampleRobust(RobotObjective& plain, const Agent& agent, int robots, const Matrix& X_a, SolveProgress* sample) {
   Matrix g;
   sample->lifted_cost = plain.Linearize(X_a, &g);
   sample->gradnorm = plain.Norm(g);
-  sample->weighted_cost = it.cost;  // the plain problem until some robot reweighs
-  sample->weighted_gradnorm = it.gradient_norm;
   const RobustWeights& w = agent.robust();
   Matrix gnc = Matrix::Zero(robots, 3);
   gnc.row(agent.robot()) << w.stage(), static_cast<double>(w.rejected_owned()), w.settled() ? 1.0 : 0.0;
@@ -69,6 +66,8 @@ RoundsOutcome RunRounds(TeamCollectives& team, Agent& agent, const PoseGraph& ow
     }
     double stopped = 0.0;  // the team's verdict: 1 time limit, 2 interrupted (the larger wins)
     int tcg_so_far = 0;
+    SolveProgress plain_sample;  // robust runs: the plain problem at the last accepted iterate
+    bool have_plain_sample = false;
     bool failed = false;
     RtrSummary summary;
     for (bool first = true;; first = false) {
@@ -89,6 +88,7 @@ RoundsOutcome RunRounds(TeamCollectives& team, Agent& agent, const PoseGraph& ow
       Matrix X_a;
       agent.CopyState(&X_a);
       const bool stages = gnc && gnc->Open();
+      have_plain_sample = false;  // new weights: the GNC counters of the first sample are new
       bool reweighed = false;
       if (stages) {
         Matrix g;
@@ -108,7 +108,19 @@ RoundsOutcome RunRounds(TeamCollectives& team, Agent& agent, const PoseGraph& ow
         sample.gradnorm = it.gradient_norm;
         sample.refine_iteration = report.iterations + it.iteration;
         sample.refine_tcg = tcg_so_far;
-        if (gnc) SampleRobust(*plain, agent, options.robots, it, X_a, &sample);
+        if (gnc) {
+          // X_a moves only on accepted steps (a team decision): the plain numbers are measured
+          // there, once, and reused after a rejected step.
+          if (it.accepted || !have_plain_sample) SampleRobust(*plain, agent, options.robots, X_a, &plain_sample);
+          have_plain_sample = true;
+          sample.lifted_cost = plain_sample.lifted_cost;
+          sample.gradnorm = plain_sample.gradnorm;
+          sample.gnc_stage = plain_sample.gnc_stage;
+          sample.gnc_rejected = plain_sample.gnc_rejected;
+          sample.gnc_settled = plain_sample.gnc_settled;
+          sample.weighted_cost = it.cost;  // the plain problem until some robot reweighs
+          sample.weighted_gradnorm = it.gradient_norm;
+        }
         team.RoundSample(sample);
         if (stopped <= 0.0 && stages && it.accepted) {
           agent.SetState(X_a);  // the stage test measures the agent's own poses
