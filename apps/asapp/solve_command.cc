@@ -232,16 +232,17 @@ void RegisterSolveCommand(CLI::App& app, const GlobalOptions& /*global*/, Comman
                   "sends its neighbours separator values and adds to team sums; private poses stay put) until the "
                   "global gradnorm reaches --grad-tol, then the asynchronous loop takes over if needed: rtr (threads; mpi, "
                   "every rank in lockstep once the team is initialised; sim when asked, each round costing one update "
-                  "period plus --latency of virtual time), none (straight to the asynchronous ASAPP loop), auto (rtr "
+                  "period plus --latency of virtual time; lcm when asked, over lossy datagrams with re-sends and "
+                  "bounded waits, the loop taking over if a robot goes silent), none (straight to the asynchronous ASAPP loop), auto (rtr "
                   "on threads and mpi unless --latency, --drop-rate, --straggle, --comm-period > 0 or --rate > 0 is "
                   "given; none in sim and lcm)")
       ->capture_default_str();
   cmd->add_option("--gnc-stages", o->gnc_stages,
                   "gnc-tls: what solves the weighted problem between a robot's stage ends (each robot still "
                   "decides its own weights, from its own poses and its neighbours' separators): rounds (the "
-                  "team's trust-region rounds; threads, mpi, sim with --refine rtr), loop (the asynchronous "
+                  "team's trust-region rounds; threads, mpi, sim or lcm with --refine rtr), loop (the asynchronous "
                   "loop's updates; every transport, slow on long trajectories), auto (rounds where the team "
-                  "refines in rounds: threads, mpi, sim with --refine rtr; else loop, e.g. lcm)")
+                  "refines in rounds: threads, mpi, sim or lcm with --refine rtr; else loop, e.g. lcm by default)")
       ->capture_default_str();
   cmd->add_flag("--gnc-calibrate", o->gnc_calibrate,
                 "gnc-tls with the stages in rounds: after every robot settled, pool the residuals of the kept "

@@ -58,11 +58,12 @@ LcmCertificateLink::LcmCertificateLink(const LcmCertificateLinkOptions& options,
 LcmCertificateLink::~LcmCertificateLink() {
   // Answer for a while: a peer may still wait for what we sent last.
   const double end = Clock() + o_.linger;
-  double next = 0.0;
+  double next = 0.0, period = o_.resend_period;
   while (Clock() < end) {
     if (Clock() >= next) {
       Resend();
-      next = Clock() + o_.resend_period;
+      next = Clock() + period;
+      period = std::min(2.0 * period, o_.max_resend_period);
     }
     lcm_->handleTimeout(5);
   }
@@ -109,10 +110,49 @@ void LcmCertificateLink::OnRaw(const lcm::ReceiveBuffer* rbuf, const std::string
   in.complete = std::all_of(in.have.begin(), in.have.end(), [](bool b) { return b; });
 }
 
-void LcmCertificateLink::Publish(int kind, const Matrix& values, const std::vector<std::uint64_t>& pose_ids) {
+std::vector<std::pair<std::int64_t, std::int64_t>> LcmCertificateLink::Segments(const Matrix& values) const {
+  // Runs of entries that hold a nonzero, gaps shorter than kMinZeroGap kept inside a run (a
+  // datagram's header costs about as much), each run cut to at most max_values entries.
+  constexpr std::int64_t kMinZeroGap = 64;
+  constexpr std::size_t kMostSegments = 1000;  // beyond that, plain chunks are as cheap
   const std::int64_t total = values.size();
   const auto per_chunk = static_cast<std::int64_t>(std::max<std::size_t>(1, o_.max_values));
-  const int chunks = static_cast<int>(std::max<std::int64_t>(1, (total + per_chunk - 1) / per_chunk));
+  const double* v = values.data();
+  std::vector<std::pair<std::int64_t, std::int64_t>> runs;
+  for (std::int64_t k = 0; k < total;) {
+    if (v[k] == 0.0) {
+      ++k;
+      continue;
+    }
+    std::int64_t end = k + 1, zeros = 0;
+    for (std::int64_t m = k + 1; m < total && zeros < kMinZeroGap; ++m) {
+      if (v[m] == 0.0) {
+        ++zeros;
+      } else {
+        zeros = 0;
+        end = m + 1;
+      }
+    }
+    runs.emplace_back(k, end);
+    k = end;
+  }
+  std::vector<std::pair<std::int64_t, std::int64_t>> out;
+  for (const auto& [begin, end] : runs)
+    for (std::int64_t b = begin; b < end; b += per_chunk) out.emplace_back(b, std::min(end, b + per_chunk));
+  if (out.size() > kMostSegments) {
+    out.clear();
+    for (std::int64_t b = 0; b < total; b += per_chunk) out.emplace_back(b, std::min(total, b + per_chunk));
+  }
+  if (out.empty()) out.emplace_back(0, 0);  // all zeros: one empty datagram says so
+  return out;
+}
+
+void LcmCertificateLink::Publish(int kind, const Matrix& values, const std::vector<std::uint64_t>& pose_ids) {
+  // Only the entries that hold nonzeros travel (a share of a team sum is mostly zeros outside
+  // its own rows and its neighbours'); the receiver starts from zeros and copies each datagram
+  // at its offset.
+  const std::vector<std::pair<std::int64_t, std::int64_t>> segments = Segments(values);
+  const int chunks = static_cast<int>(segments.size());
   for (int c = 0; c < chunks; ++c) {
     asapp_lcm::verify_t w;
     w.robot = o_.robot;
@@ -126,7 +166,7 @@ void LcmCertificateLink::Publish(int kind, const Matrix& values, const std::vect
     w.cols = static_cast<std::int32_t>(values.cols());
     if (c == 0) w.pose_ids.assign(pose_ids.begin(), pose_ids.end());
     w.num_poses = static_cast<std::int32_t>(w.pose_ids.size());
-    const std::int64_t begin = c * per_chunk, end = std::min(total, begin + per_chunk);
+    const auto [begin, end] = segments[static_cast<std::size_t>(c)];
     w.offset = static_cast<std::int32_t>(begin);
     w.values.assign(values.data() + begin, values.data() + end);
     w.num_values = static_cast<std::int32_t>(w.values.size());
@@ -143,7 +183,8 @@ void LcmCertificateLink::Publish(int kind, const Matrix& values, const std::vect
 template <typename Done>
 void LcmCertificateLink::WaitFor(const Done& done, const std::string& what) {
   const double deadline = Clock() + o_.timeout;
-  double next_resend = Clock() + o_.resend_period;
+  double period = o_.resend_period;
+  double next_resend = Clock() + period;
   while (!done()) {
     const double now = Clock();
     if (now >= deadline)
@@ -151,7 +192,8 @@ void LcmCertificateLink::WaitFor(const Done& done, const std::string& what) {
                                std::to_string(op_) + ")");
     if (now >= next_resend) {
       Resend();
-      next_resend = now + o_.resend_period;
+      period = std::min(2.0 * period, o_.max_resend_period);
+      next_resend = now + period;
     }
     lcm_->handleTimeout(5);
   }

@@ -7,7 +7,9 @@
 ///   Sum/Max   each robot publishes its share; robot 0 waits for all of them, adds them in robot
 ///             order (every robot then holds robot 0's numbers, bit for bit) and publishes the result
 /// UDP loses datagrams: while it waits, a robot re-sends what it published for its last
-/// kResentOps ops every `resend_period` (a robot can be two ops ahead of a robot that is not its
+/// kResentOps ops, first after `resend_period` and then at doubling intervals up to
+/// `max_resend_period` (a peer that is only busy computing is not flooded; a robot can be two
+/// ops ahead of a robot that is not its
 /// neighbour: an exchange that does not involve it, then a sum that waits for it), and after the
 /// last op it lingers, answering, for `linger` seconds. Every wait is
 /// bounded by `timeout`: then the call throws std::runtime_error and the verification ends
@@ -23,6 +25,7 @@
 #include <random>
 #include <string>
 #include <tuple>
+#include <utility>
 #include <vector>
 
 #include "asapp/graph/partition.h"
@@ -42,7 +45,8 @@ struct LcmCertificateLinkOptions {
   std::vector<std::uint8_t> team_key;  ///< Empty: no tags.
   int robot = 0, num_robots = 1;
   double timeout = 10.0;               ///< Seconds one operation may wait.
-  double resend_period = 0.02;         ///< Seconds between re-sends while waiting.
+  double resend_period = 0.005;        ///< Seconds before the first re-send while waiting.
+  double max_resend_period = 0.1;      ///< Longest interval between re-sends (they back off).
   double linger = 0.5;                 ///< Seconds of answering after the last operation.
   std::size_t max_values = 6000;       ///< Doubles per datagram (chunks below ~50 kB).
   double drop_rate = 0.0;              ///< Injected loss of received datagrams (--drop-rate).
@@ -62,6 +66,11 @@ class LcmCertificateLink : public CertificateLink {
   double Max(double value) override;
   std::uint64_t messages_sent() const override { return messages_; }
   std::uint64_t bytes_sent() const override { return bytes_; }
+  /// 128: the coarse Gram matrix (one team sum per Linearize, robot 0's result multicast to
+  /// every robot) then fits in three datagrams. At the default 512 its ~2 MB bursts overflowed
+  /// loopback receive buffers and every lost datagram cost a re-send wait (docs/REFINEMENT.md
+  /// "Over LCM").
+  Index max_coarse_dimension() const override { return 128; }
   /// Datagrams dropped by the checks (for the robot's summary and tests).
   std::uint64_t rejected() const { return rejected_; }
 
@@ -78,6 +87,8 @@ class LcmCertificateLink : public CertificateLink {
   void OnRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   /// Publishes this robot's contribution to the current op (kept for re-sending).
   void Publish(int kind, const Matrix& values, const std::vector<std::uint64_t>& pose_ids);
+  /// The [begin, end) ranges of values.data() that Publish sends, one datagram each.
+  std::vector<std::pair<std::int64_t, std::int64_t>> Segments(const Matrix& values) const;
   /// Handles traffic and re-sends until `done` (throws after the timeout, naming `what`).
   template <typename Done>
   void WaitFor(const Done& done, const std::string& what);

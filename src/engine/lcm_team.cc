@@ -134,6 +134,28 @@ void LcmTeam::PrintProgress(double now, const Agent& agent) {
   next_progress_ = now + options_.progress_period;
 }
 
+void LcmTeam::RoundSample(const SolveProgress& sample) {
+  const double now = lcm_->Now();
+  if (robot_ == 0 && now >= next_round_sample_) {
+    TraceSample t;
+    t.time_s = TeamTime(now);
+    t.updates = 0;  // rounds are not asynchronous updates
+    t.lifted_cost = sample.lifted_cost;
+    t.gradnorm = sample.gradnorm;
+    round_samples_.push_back(t);
+    next_round_sample_ = now + options_.trace_period;
+  }
+  if (!(options_.progress_period > 0.0) || now < next_round_progress_) return;
+  next_round_progress_ = now + options_.progress_period;
+  std::ostringstream line;
+  line << Prefix(robot_) << "t=" << now - t_loop_ << " s rounds: iteration " << sample.refine_iteration << ", "
+       << sample.refine_tcg << " tCG, team cost=" << sample.lifted_cost << " gradnorm=" << sample.gradnorm;
+  if (sample.gnc_stage >= 0)
+    line << ", gnc stage " << sample.gnc_stage << ", " << sample.gnc_rejected << " rejected, " << sample.gnc_settled
+         << "/" << options_.robots << " settled, weighted cost=" << sample.weighted_cost;
+  Log(LogLevel::kSummary, line.str());
+}
+
 void LcmTeam::EndLoop(const AgentLoopResult& /*loop*/) { lcm_->FlushSeparators(); }
 
 LcmPoseSet LcmTeam::FinalSet(const RobotFinal& mine) const {

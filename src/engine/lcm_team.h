@@ -50,7 +50,10 @@ class LcmTeam : public TeamCollectives {
   bool Interrupted() const override { return interrupt_ != nullptr && interrupt_->load(); }
   /// --verify: its own LCM instance on `<team>/verify` (lcm_certificate_link.h).
   std::unique_ptr<CertificateLink> OpenCertificateLink(const Agent& agent) override;
-
+  /// The rounds (--refine): a progress line of their team numbers (the same on every robot: each
+  /// prints its own), at most once per progress period; robot 0 also keeps them, at most once
+  /// per trace period, for the gathered trace (no poses travel for them).
+  void RoundSample(const SolveProgress& sample) override;
 
   /// After Gather: robot 0's anchor [Y_a p_a] (empty if never heard), and whether it is final.
   const Matrix& anchor() const { return anchor_; }
@@ -81,11 +84,13 @@ class LcmTeam : public TeamCollectives {
   std::optional<FaultInjectingTransport> delayed_;
   std::optional<IdTranslatingTransport> wire_;
   LcmHello hello_;
-  double next_hello_ = 0.0, next_team_ = 0.0, next_progress_ = 0.0;
+  double next_hello_ = 0.0, next_team_ = 0.0, next_progress_ = 0.0, next_round_progress_ = 0.0;
   LcmTeamRecord record_;       // robot 0's, published
   bool trace_snapshots_ = false;
   std::unique_ptr<LcmSnapshotTrace> trace_;
   std::vector<LcmPoseSet> early_finals_;  // robot 0: finals that arrived while it still traced
+  std::vector<TraceSample> round_samples_;  // robot 0: the rounds' team numbers, system-clock times
+  double next_round_sample_ = 0.0;
   double clock_offset_ = 0.0, t_loop_ = 0.0;
   std::vector<std::uint64_t> own_ids_;  // vertex ids of this robot's poses
   Matrix anchor_;

@@ -157,6 +157,9 @@ std::optional<TeamFinal> LcmTeam::GatherAsRobotZero(const RobotFinal& mine) {
   TeamFinal team;
   for (auto& f : finals) team.robots.push_back(std::move(*f));
   if (trace_) team.trace = trace_->samples();
+  team.trace.insert(team.trace.end(), round_samples_.begin(), round_samples_.end());
+  std::stable_sort(team.trace.begin(), team.trace.end(),
+                   [](const TraceSample& a, const TraceSample& b) { return a.time_s < b.time_s; });
   return team;
 }
 

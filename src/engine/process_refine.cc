@@ -17,10 +17,12 @@
 namespace asapp {
 namespace {
 
-// The rounds' outcome: whether the team met (every robot initialised and factorized) and how the
-// rounds ended (as RefineInRounds': a stop or convergence, nullopt when the loop should go on).
+// The rounds' outcome: whether the team met (every robot initialised and factorized), whether
+// the link failed (a peer went silent past the link's timeout: lcm), and how the rounds ended
+// (as RefineInRounds': a stop or convergence, nullopt when the loop should go on).
 struct RoundsOutcome {
   bool met = false;
+  bool link_failed = false;
   std::optional<TerminationReason> end;
 };
 
@@ -175,6 +177,7 @@ RoundsOutcome RunRounds(TeamCollectives& team, Agent& agent, const PoseGraph& ow
       gnc->stats().Fill(&report);
     }
   } catch (const std::runtime_error& e) {
+    outcome.link_failed = true;
     report.termination = std::string("link failed: ") + e.what();
     Log(LogLevel::kSummary, "refine: the team could not complete the rounds: " + std::string(e.what()));
   }
@@ -194,13 +197,18 @@ bool RefineThenLoop(TeamCollectives& team, Agent& agent, const PoseGraph& own_gr
   *report = RefineReport{};
   const RoundsOutcome rounds = RunRounds(team, agent, own_graph, options, *loop, left, report);
   const AgentLoopResult initialised = *loop;
-  if (!rounds.met) {
-    // Somebody's first loop ran out of time before the team met: the run ends with it.
+  if (!rounds.met && !rounds.link_failed) {
+    // Somebody's first loop ran out of time before the team met: the run ends with it. (A link
+    // that failed, e.g. a robot that restarted and met nobody in the rounds, goes on in the loop.)
     loop->team_ready = false;
     if (initialised.team_ready) loop->termination = TerminationReason::kTimeLimit;
     return true;
   }
-  if (RoundsEndTheRun(rounds.end, options)) {
+  // On lcm a converged team still runs a closing loop: the end of an lcm run (done statuses,
+  // the trace snapshots robot 0 judges gathered final sets by, docs/SECURITY.md) lives there;
+  // it starts converged, so it ends after its linger.
+  const bool closing_loop = options.executor == ExecutorKind::kLcm && rounds.end == TerminationReason::kConverged;
+  if (RoundsEndTheRun(rounds.end, options) && !closing_loop) {
     // Converged, or stopped by the team's agreed verdict: no loop after the rounds.
     loop->termination = *rounds.end;
     loop->end_time = wire.Now();

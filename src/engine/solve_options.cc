@@ -87,15 +87,15 @@ std::optional<GncStages> ParseGncStages(const std::string& name) {
 
 bool SolveOptions::GncStagesInRounds() const {
   if (!robust.enabled || gnc_stages == GncStages::kLoop) return false;
-  return RefineInRounds() && (executor == ExecutorKind::kThreads || executor == ExecutorKind::kSim ||
-                              executor == ExecutorKind::kMpi);
+  return RefineInRounds();
 }
 
 bool SolveOptions::RefineInRounds() const {
   if (refine == TeamRefine::kNone) return false;
-  if (refine == TeamRefine::kRtr) return executor != ExecutorKind::kLcm;
-  // auto: threads and mpi (sim refines only when asked: its loop is the paper's; lcm cannot yet).
-  if (executor != ExecutorKind::kThreads && executor != ExecutorKind::kMpi) return false;
+  if (refine == TeamRefine::kRtr) return true;
+  // auto: threads, mpi and lcm (over its lossy link with re-sends and bounded waits,
+  // docs/REFINEMENT.md "Over LCM"); sim refines only when asked (its loop is the paper's).
+  if (executor == ExecutorKind::kSim) return false;
   // auto: only where the rounds change nothing the user asked to study: no simulated network
   // (latency, loss, a straggler) and no clock or publication period of the asynchronous loop.
   return latency == 0.0 && drop_rate == 0.0 && straggle_robot < 0 && comm_period == 0.0 && Rate() == 0.0;
@@ -155,15 +155,13 @@ bool SolveOptions::IsValid(std::string* error) const {
   }
   if (gnc_stages == GncStages::kRounds && !GncStagesInRounds())
     return Fail(error, std::string("--gnc-stages rounds needs --robust gnc-tls and the team's rounds: ") +
-                           "threads or mpi (with --refine auto or rtr and no simulated network) or sim with --refine rtr");
+                           "threads or mpi (with --refine auto or rtr and no simulated network), or sim or lcm with --refine rtr");
   if (gnc_calibrate && !GncStagesInRounds())
-    return Fail(error, "--gnc-calibrate needs --robust gnc-tls with the stages in rounds (threads, mpi, or sim with --refine rtr)");
+    return Fail(error, "--gnc-calibrate needs --robust gnc-tls with the stages in rounds (threads, mpi, or sim or lcm with --refine rtr)");
   if (gnc_calibrate && robust.threshold_sq > 0.0)
     return Fail(error, "--gnc-calibrate calibrates the default threshold: drop --gnc-threshold");
   if (refine_coarse_levels < 0 || refine_coarse_levels > 64)
     return Fail(error, "--refine-coarse must be in 0..64, got " + std::to_string(refine_coarse_levels));
-  if (refine == TeamRefine::kRtr && executor == ExecutorKind::kLcm)
-    return Fail(error, "--refine rtr runs in rounds with team sums: threads, sim and mpi only for now (leave it at auto)");
   if (max_rank != 0 && max_rank < rank)
     return Fail(error, "--max-rank must be >= --rank (" + std::to_string(rank) + "), got " + std::to_string(max_rank));
   if (!(verify_eta_relative > 0.0) || !std::isfinite(verify_eta_relative)) return Fail(error, "--eta-rel must be > 0");

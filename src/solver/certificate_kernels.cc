@@ -87,10 +87,9 @@ Matrix RefineCoarseInverse(const Matrix& UQU, double floor) {
   return FlooredInverse(E, floor);
 }
 
-int RefineCoarseLevels(int levels, int robots, Index rank) {
-  constexpr Index kMaxDimension = 512;
+int RefineCoarseLevels(int levels, int robots, Index rank, Index max_dimension) {
   const Index per_level = std::max<Index>(1, static_cast<Index>(robots) * (rank + 1));
-  return static_cast<int>(std::max<Index>(1, std::min<Index>(levels, kMaxDimension / per_level)));
+  return static_cast<int>(std::max<Index>(1, std::min<Index>(levels, max_dimension / per_level)));
 }
 
 Matrix FlooredInverse(const Matrix& S0, double floor) {

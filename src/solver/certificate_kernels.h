@@ -57,11 +57,14 @@ bool FactorShiftedBlock(const SparseMatrix& Q_aa, double delta_relative, SparseC
 /// Measured on kitti_00 and manhattan (5 robots): 1e-5 and 1e-6 alike, 1e-9 and below 2x more
 /// tCG iterations, 1e-3 and above no gain over block Jacobi.
 constexpr double kRefineCoarseFloor = 1e-6;
+/// The coarse dimension a team keeps by default (RefineCoarseLevels).
+constexpr Index kRefineCoarseMaxDimension = 512;
 /// The levels a team of `robots` at rank `rank` uses of the `levels` asked for: S_0 is dense and
 /// every robot factors it (O(dim^3) per Linearize; 3,072 vectors at 128 robots and 4 levels took
 /// seconds), so the coarse dimension stays near 512 (16 robots at rank 5 keep 4 levels, 64 get
-/// one; at least one).
-int RefineCoarseLevels(int levels, int robots, Index rank);
+/// one; at least one), or near `max_dimension` when the link asks for less
+/// (CertificateLink::max_coarse_dimension).
+int RefineCoarseLevels(int levels, int robots, Index rank, Index max_dimension = kRefineCoarseMaxDimension);
 
 /// The refinement's (U Q U^T + floor I)^{-1} (symmetrized first; Cholesky, or FlooredInverse when
 /// rounding made it indefinite).

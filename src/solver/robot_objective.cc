@@ -27,7 +27,8 @@ struct RobotObjective::Impl : internal::RobotShare {
 
 void RobotObjective::Impl::BuildCoarse() {
   coarse_inverse.resize(0, 0);
-  coarse.Build(X_a, d, internal::RefineCoarseLevels(coarse_levels, num_robots, X_a.rows()));
+  const Index cap = link.max_coarse_dimension() > 0 ? link.max_coarse_dimension() : internal::kRefineCoarseMaxDimension;
+  coarse.Build(X_a, d, internal::RefineCoarseLevels(coarse_levels, num_robots, X_a.rows(), cap));
   const Matrix UQU = CoarseGram(coarse, nullptr, &coarse_offset);
   if (UQU.size() == 0) return;
   if (!(team_scale > 0.0)) team_scale = Max(scale);  // max_i Q_ii over the team, once

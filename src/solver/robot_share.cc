@@ -1,7 +1,9 @@
 // What a robot in its own process shares with its team over a link (see robot_share.h).
 #include "robot_share.h"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "asapp/problem/sparse_product.h"
 #include "certificate_kernels.h"
@@ -51,20 +53,35 @@ Matrix RobotShare::CoarseGram(const CoarseSpace& coarse, const Matrix* lambda, I
   Matrix counts = Matrix::Zero(1, num_robots);
   counts(0, view.robot) = static_cast<double>(coarse.size());
   Sum(&counts);
-  Index total = 0;
+  Index total = 0, most = 0;
+  std::vector<Index> first(static_cast<std::size_t>(num_robots)), count(first.size());
   for (int b = 0; b < num_robots; ++b) {
-    if (b == view.robot) *offset = total;
-    total += static_cast<Index>(std::lround(counts(0, b)));
+    const auto u = static_cast<std::size_t>(b);
+    first[u] = total;
+    count[u] = static_cast<Index>(std::lround(counts(0, b)));
+    total += count[u];
+    most = std::max(most, count[u]);
   }
+  *offset = first[static_cast<std::size_t>(view.robot)];
   if (total == 0) return Matrix();
   // This robot's rows of U are its coarse vectors, zero elsewhere; its columns of U A need its
-  // neighbours' rows at its neighbour poses (one exchange): U_hat Q_sa, plus its own rows
+  // neighbours' rows at its neighbour poses (one exchange of every robot's own rows, padded to
+  // the team's largest count, placed at the owner's offset): U_hat Q_sa, plus its own rows
   // U_a A_aa. Its share of U A U^T is the row block U_a (U A)^T, taken in the coarse vectors'
-  // raw coordinates (CoarseSpace::Coefficients) rather than over all of U.
+  // raw coordinates (CoarseSpace::Coefficients) rather than over all of U. Both the exchanged
+  // rows and the summed share are contiguous in memory, so a link that skips zeros sends only
+  // them (engine/lcm_certificate_link.h).
   const Matrix own = coarse.dense();
-  Matrix U = Matrix::Zero(total, cols), U_hat, UA, own_rows, G_rows;
-  U.middleRows(*offset, own.rows()) = own;
-  Exchange(U, &U_hat);
+  Matrix mine = Matrix::Zero(most, cols), mine_hat, UA, own_rows, G_rows;
+  mine.topRows(own.rows()) = own;
+  Exchange(mine, &mine_hat);
+  const Index b1 = d + 1;
+  Matrix U_hat = Matrix::Zero(total, mine_hat.cols());
+  for (std::size_t s = 0; s < view.neighbour_pose_owner.size(); ++s) {
+    const auto owner = static_cast<std::size_t>(view.neighbour_pose_owner[s]);
+    const Index c = static_cast<Index>(s) * b1;
+    U_hat.block(first[owner], c, count[owner], b1) = mine_hat.block(0, c, count[owner], b1);
+  }
   UA = U_hat.cols() > 0 ? Matrix(U_hat * Q_sa) : Matrix::Zero(total, cols);
   if (lambda != nullptr) {
     CertificateRows(own, Matrix(), problem.Q_aa(), Q_sa, *lambda, d, &own_rows);
@@ -73,10 +90,11 @@ Matrix RobotShare::CoarseGram(const CoarseSpace& coarse, const Matrix* lambda, I
   }
   UA.middleRows(*offset, own.rows()) += own_rows;
   coarse.Coefficients(UA, &G_rows);  // (U A) U_a^T: total x K_a
-  Matrix G = Matrix::Zero(total, total);
-  G.middleRows(*offset, own.rows()) = G_rows.transpose();
-  Sum(&G);
-  return G;
+  // The team sums G^T, whose share from this robot is a block of whole columns.
+  Matrix Gt = Matrix::Zero(total, total);
+  Gt.middleCols(*offset, own.rows()) = G_rows;
+  Sum(&Gt);
+  return Gt.transpose();
 }
 
 void RobotShare::AddCoarseCorrection(const Matrix& V, const CoarseSpace& coarse, Index offset, const Matrix& inverse,

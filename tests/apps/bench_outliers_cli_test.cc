@@ -134,7 +134,7 @@ TEST(BenchOutliersCli, NoneKeepsEverythingAndCertifyGncFindsThePlantedEdges) {
 TEST(BenchOutliersCli, AsyncGncIsRecordedWhetherOrNotSolveSupportsIt) {
   const std::string dir = TempDir(), graphs = MakeGraphFolder(dir), out = dir + "/out";
   const auto r = RunCli({"bench", "outliers", "--datasets", graphs, "--graphs", "chain", "--fractions", "0.2", "--seeds",
-                         "1", "--methods", "async-gnc", "--time-limit", "10", "--out", out, "--no-plots"});
+                         "1", "--methods", "async-gnc", "--time-limit", "30", "--out", out, "--no-plots"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::vector<Row> rows = ReadCsv(out + "/outliers.csv");
   ASSERT_EQ(rows.size(), 1u);

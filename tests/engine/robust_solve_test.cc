@@ -269,7 +269,12 @@ TEST(RobustSolve, StagesInRoundsNeedTheTeamsRounds) {
   EXPECT_FALSE(mpi.IsValid(&why));
   EXPECT_NE(why.find("--gnc-stages rounds"), std::string::npos) << why;
   SolveOptions lcm = RobustOptionsFor(ExecutorKind::kLcm);
-  EXPECT_FALSE(lcm.GncStagesInRounds()) << "lcm has no rounds: the loop's stages";
+  EXPECT_TRUE(lcm.GncStagesInRounds()) << "auto: lcm refines in rounds over its lossy link";
+  EXPECT_TRUE(lcm.IsValid(&why)) << why;
+  lcm.drop_rate = 0.1;  // a simulated lossy network: the loop's stages, unless rtr is asked for
+  EXPECT_FALSE(lcm.GncStagesInRounds());
+  lcm.refine = TeamRefine::kRtr;
+  EXPECT_TRUE(lcm.GncStagesInRounds());
   SolveOptions sim = RobustOptionsFor(ExecutorKind::kSim);  // sim does not refine unless asked
   EXPECT_FALSE(sim.GncStagesInRounds());
   SolveOptions plain = RobustOptionsFor(ExecutorKind::kThreads);

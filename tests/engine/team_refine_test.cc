@@ -106,10 +106,14 @@ TEST(TeamRefine, AutoRefinesOnlyRunsThatDoNotStudyTheAsynchronousLoop) {
     c.robots = 1;
     EXPECT_TRUE(c.RefineInRounds()) << "a team of one refines too (its block is the whole graph)";
   }
-  for (ExecutorKind e : {ExecutorKind::kSim, ExecutorKind::kLcm}) {
+  {
     SolveOptions c = o;
-    c.executor = e;
-    EXPECT_FALSE(c.RefineInRounds()) << "auto never refines in sim (the paper's loop) nor on lcm";
+    c.executor = ExecutorKind::kSim;
+    EXPECT_FALSE(c.RefineInRounds()) << "auto never refines in sim (the paper's loop)";
+    c.executor = ExecutorKind::kLcm;
+    EXPECT_TRUE(c.RefineInRounds()) << "auto refines on lcm over its lossy link";
+    c.drop_rate = 0.1;
+    EXPECT_FALSE(c.RefineInRounds()) << "not when the user studies a lossy network";
   }
   {
     SolveOptions c = o;
@@ -123,8 +127,8 @@ TEST(TeamRefine, AutoRefinesOnlyRunsThatDoNotStudyTheAsynchronousLoop) {
     c.executor = ExecutorKind::kLcm;
     c.refine = TeamRefine::kRtr;
     std::string error;
-    EXPECT_FALSE(c.IsValid(&error));
-    EXPECT_NE(error.find("--refine rtr"), std::string::npos) << error;
+    EXPECT_TRUE(c.IsValid(&error)) << error;
+    EXPECT_TRUE(c.RefineInRounds()) << "lcm refines when asked (tests/transport/lcm_refine_test.cc)";
   }
   {
     SolveOptions c = o;

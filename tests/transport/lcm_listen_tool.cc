@@ -39,6 +39,8 @@ struct Listener {
       ok = Decode<asapp_lcm::team_t>(rb, WireType::kTeam);
     } else if (rest == "gather") {
       ok = Decode<asapp_lcm::gather_t>(rb, WireType::kGather);
+    } else if (rest == "verify") {  // the rounds' and the verification's link
+      ok = Decode<asapp_lcm::verify_t>(rb, WireType::kVerify);
     }
     ++(ok ? decoded : failed);
   }

@@ -87,7 +87,9 @@ TEST(LcmMultiProcess, OneHostTeamConvergesToTheCertifiedOptimum) {
     robots.push_back(std::make_unique<Child>(
         ns.name(),
         SolveArgs(k, "udpm://239.255.76.67:7667?ttl=0", team, out,
-                  k == 0 ? std::vector<std::string>{"--trace-snapshots"} : std::vector<std::string>{}),
+                  // The asynchronous loop from the start (no rounds): its snapshots trace the descent.
+                  k == 0 ? std::vector<std::string>{"--trace-snapshots", "--refine", "none"}
+                         : std::vector<std::string>{"--refine", "none"}),
         dir + "/log" + std::to_string(k)));
   for (auto& r : robots) EXPECT_EQ(r->Wait(kRunDeadline), 0) << Logs(dir);
   ExpectOptimal(out, Logs(dir));

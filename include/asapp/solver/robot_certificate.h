@@ -37,6 +37,9 @@ class CertificateLink {
   /// Messages and payload bytes this robot sent so far (separator blocks and its shares of sums).
   virtual std::uint64_t messages_sent() const = 0;
   virtual std::uint64_t bytes_sent() const = 0;
+  /// The largest team coarse dimension worth building over this link (RobotObjective's coarse
+  /// level; its Gram matrix, dimension squared, is one team sum per Linearize). 0: the default.
+  virtual Index max_coarse_dimension() const { return 0; }
 };
 
 /// See file comment. Not thread-safe; one per robot.
