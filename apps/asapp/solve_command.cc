@@ -232,17 +232,18 @@ void RegisterSolveCommand(CLI::App& app, const GlobalOptions& /*global*/, Comman
                   "sends its neighbours separator values and adds to team sums; private poses stay put) until the "
                   "global gradnorm reaches --grad-tol, then the asynchronous loop takes over if needed: rtr (threads; mpi, "
                   "every rank in lockstep once the team is initialised; sim when asked, each round costing one update "
-                  "period plus --latency of virtual time; lcm when asked, over lossy datagrams with re-sends and "
-                  "bounded waits, the loop taking over if a robot goes silent), none (straight to the asynchronous ASAPP loop), auto (rtr "
-                  "on threads and mpi unless --latency, --drop-rate, --straggle, --comm-period > 0 or --rate > 0 is "
-                  "given; none in sim and lcm)")
+                  "period plus --latency of virtual time; lcm over lossy datagrams with re-sends and bounded waits, "
+                  "the loop taking over if a robot goes silent), none (straight to the asynchronous ASAPP loop), "
+                  "auto (rtr on threads, mpi and lcm unless --latency, --drop-rate, --straggle, --comm-period > 0 or "
+                  "--rate > 0 is given; none in sim)")
       ->capture_default_str();
   cmd->add_option("--gnc-stages", o->gnc_stages,
                   "gnc-tls: what solves the weighted problem between a robot's stage ends (each robot still "
                   "decides its own weights, from its own poses and its neighbours' separators): rounds (the "
-                  "team's trust-region rounds; threads, mpi, sim or lcm with --refine rtr), loop (the asynchronous "
+                  "team's trust-region rounds; threads, mpi and lcm, sim with --refine rtr), loop (the asynchronous "
                   "loop's updates; every transport, slow on long trajectories), auto (rounds where the team "
-                  "refines in rounds: threads, mpi, sim or lcm with --refine rtr; else loop, e.g. lcm by default)")
+                  "refines in rounds: threads, mpi and lcm unless a simulated network or --refine none, sim with "
+                  "--refine rtr; else loop)")
       ->capture_default_str();
   cmd->add_flag("--gnc-calibrate", o->gnc_calibrate,
                 "gnc-tls with the stages in rounds: after every robot settled, pool the residuals of the kept "
@@ -254,7 +255,7 @@ void RegisterSolveCommand(CLI::App& app, const GlobalOptions& /*global*/, Comman
                   "the rigid motion (1 level) or piecewise-linear bends (L hat functions along its poses) of whole "
                   "robots from one small team system, the modes block Jacobi alone is slow on (long trajectories, "
                   "many robots, strongly coupled robots); capped so that the team's coarse dimension stays near "
-                  "512; 0: block Jacobi alone; 0..64")
+                  "512 (128 over lcm); 0: block Jacobi alone; 0..64")
       ->capture_default_str();
   cmd->add_option("--initial", o->initial, "Warm start from an estimate (g2o VERTEX lines)")->check(CLI::ExistingFile);
   cmd->add_option("--step", o->step,

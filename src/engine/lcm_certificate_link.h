@@ -1,5 +1,6 @@
 /// \file
-/// LcmCertificateLink: the team's verification (solver/robot_certificate.h) over LCM, on its own
+/// LcmCertificateLink: the team's rounds (--refine, engine/process_refine.h) and verification
+/// (solver/robot_certificate.h) over LCM, on its own
 /// LCM instance and channel `<team>/verify` (type verify_t), with the team key's tags when the
 /// team has one. Every robot runs the same operations in the same order, numbered `op`:
 ///   Exchange  each robot publishes its separator columns (by vertex id) once; a robot waits for
@@ -13,7 +14,8 @@
 /// neighbour: an exchange that does not involve it, then a sum that waits for it), and after the
 /// last op it lingers, answering, for `linger` seconds. Every wait is
 /// bounded by `timeout`: then the call throws std::runtime_error and the verification ends
-/// unconverged with the reason. Received datagrams pass the tag, the wire layout check, then
+/// unconverged with the reason (the rounds hand over to the asynchronous loop). A matrix travels
+/// as its runs of nonzero entries only (Segments; the receiver starts from zeros). Received datagrams pass the tag, the wire layout check, then
 /// validation (sender, kind, sizes, finite values, op within one of ours, one boot per sender).
 /// Internal to the engine (not installed).
 #ifndef ASAPP_ENGINE_LCM_CERTIFICATE_LINK_H_
@@ -67,9 +69,9 @@ class LcmCertificateLink : public CertificateLink {
   std::uint64_t messages_sent() const override { return messages_; }
   std::uint64_t bytes_sent() const override { return bytes_; }
   /// 128: the coarse Gram matrix (one team sum per Linearize, robot 0's result multicast to
-  /// every robot) then fits in three datagrams. At the default 512 its ~2 MB bursts overflowed
-  /// loopback receive buffers and every lost datagram cost a re-send wait (docs/REFINEMENT.md
-  /// "Over LCM").
+  /// every robot) then fits in three datagrams. At the default 512 (2 MB per sum) the robust
+  /// rounds, which linearize after every accepted step, spent most of their time in it
+  /// (docs/REFINEMENT.md "Over LCM").
   Index max_coarse_dimension() const override { return 128; }
   /// Datagrams dropped by the checks (for the robot's summary and tests).
   std::uint64_t rejected() const { return rejected_; }

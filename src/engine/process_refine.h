@@ -1,5 +1,5 @@
 /// \file
-/// --refine rtr in a process executor (one robot per MPI rank): once the whole team is initialised
+/// --refine rtr in a process executor (one robot per MPI rank or LCM process): once the whole team is initialised
 /// (each robot's first loop ends at AgentLoopOptions::stop_when_team_ready), every robot runs the
 /// Riemannian trust-region method on its own block in lockstep with the others over the
 /// executor's CertificateLink (solver/robot_objective.h: separator exchanges and identical team
