@@ -101,11 +101,11 @@ void CheckOptions(const OutlierBenchOptions& o) {
     if (!(f >= 0.0 && f <= 1.0)) throw InvalidInput("--fractions: expected values in [0, 1], found '" + Fmt(f, "%g") + "'");
   if (o.fractions.empty()) throw InvalidInput("--fractions: expected at least one fraction");
   if (o.methods.empty())
-    throw InvalidInput("--methods: expected at least one of none, certify-gnc, async-gnc, async-gnc-mpi");
+    throw InvalidInput("--methods: expected at least one of none, certify-gnc, async-gnc, async-gnc-mpi, gtsam-gnc");
   for (const std::string& m : o.methods)
-    if (m != "none" && m != "certify-gnc" && m != "async-gnc" && m != "async-gnc-mpi")
-      throw InvalidInput("--methods: expected none, certify-gnc, async-gnc or async-gnc-mpi, found '" + QuoteInput(m) +
-                         "'");
+    if (m != "none" && m != "certify-gnc" && m != "async-gnc" && m != "async-gnc-mpi" && m != "gtsam-gnc")
+      throw InvalidInput("--methods: expected none, certify-gnc, async-gnc, async-gnc-mpi or gtsam-gnc, found '" +
+                         QuoteInput(m) + "'");
   if (o.graphs.empty()) throw InvalidInput("--graphs: expected at least one graph name");
 }
 
@@ -237,6 +237,7 @@ std::vector<std::string> ChildArgs(const OutlierBenchOptions& o, const Trial& t,
   const std::string limit = Fmt(o.time_limit, "%.17g");
   if (method == "certify-gnc")
     return {exe, "certify", t.g2o, "--robust", "gnc-tls", "--time-limit", limit, "--out", dir, "--quiet"};
+  if (method == "gtsam-gnc") return {o.python, o.gtsam_peer, t.g2o, "--out", dir};  // killed at the limit + grace
   std::vector<std::string> args = {exe,  "solve",       t.g2o, "--robots", std::to_string(t.g->robots), "--time-limit",
                                    limit, "--out", dir,   "--quiet",  "--seed", std::to_string(t.seed)};
   if (method == "async-gnc" || method == "async-gnc-mpi") {
@@ -256,7 +257,7 @@ OutlierRunRow BlankRow(const Trial& t, const std::string& method) {
   row.poses = t.g->graph.num_poses();
   row.edges = t.g->graph.num_measurements();
   row.closures = t.g->closures;
-  row.robots = method == "certify-gnc" ? 1 : t.g->robots;
+  row.robots = method == "certify-gnc" || method == "gtsam-gnc" ? 1 : t.g->robots;
   row.fraction = t.fraction;
   row.seed = t.seed;
   row.method = method;
@@ -290,7 +291,8 @@ OutlierRunRow RunMethod(const OutlierBenchOptions& o, const Trial& t, const std:
   if (child.killed) {
     row.status = "timeout";
     row.error = "killed after " + Fmt(o.time_limit + o.grace, "%g") + " s";
-  } else if (row.exit_code == kExitBadInput && tail.find("--robust") != std::string::npos) {
+  } else if (row.exit_code == kExitBadInput &&
+             (tail.find("--robust") != std::string::npos || tail.find("gtsam Python package") != std::string::npos)) {
     row.status = "unsupported";
     row.error = tail;
   } else if (!fs::exists(dir + "/summary.json") || !fs::exists(dir + "/solution.g2o")) {
@@ -380,6 +382,17 @@ void RunGraph(const OutlierBenchOptions& o, const GraphCase& g, const std::strin
 int RunOutlierBench(OutlierBenchOptions& o) {
   if (o.out.empty()) o.out = "asapp-bench/outliers";
   CheckOptions(o);
+  if (std::find(o.methods.begin(), o.methods.end(), "gtsam-gnc") != o.methods.end()) {
+    const std::string python = FindExecutable(o.python);
+    if (python.empty())
+      throw InvalidInput("--python: '" + QuoteInput(o.python) + "' is not an executable (nor on PATH); gtsam-gnc runs "
+                         "the peer script with it");
+    o.python = python;
+    if (!fs::is_regular_file(o.gtsam_peer))
+      throw InvalidInput("--gtsam-peer: no such file '" + QuoteInput(o.gtsam_peer) +
+                         "' (the repository's scripts/gtsam-gnc-peer.py; run from the repository or give its path)");
+    o.gtsam_peer = fs::absolute(o.gtsam_peer).string();
+  }
   if (std::find(o.methods.begin(), o.methods.end(), "async-gnc-mpi") != o.methods.end()) {
     const std::string launcher = FindExecutable(o.mpiexec);
     if (launcher.empty())
@@ -423,6 +436,8 @@ void RegisterBenchOutliersCommand(CLI::App& bench, CommandBody& body) {
       "               solve command does not accept --robust yet)\n"
       "  async-gnc-mpi  the same with one robot per MPI rank: MPIEXEC -n R asapp solve G --robots R\n"
       "               --robust gnc-tls --transport mpi (not in the default set)\n"
+      "  gtsam-gnc    PYTHON scripts/gtsam-gnc-peer.py G (GTSAM's GncOptimizer, TLS, centralized; an\n"
+      "               optional peer: 'unsupported' without the gtsam Python package; not in the default set)\n"
       "An edge counts as rejected when its final weight is < 0.5. precision = planted among rejected /\n"
       "rejected, recall = planted among rejected / planted (empty when the denominator is 0). RMSEs\n"
       "(after a rigid alignment, as `asapp eval`) and the inlier gap are against the certified solution\n"
@@ -448,7 +463,7 @@ void RegisterBenchOutliersCommand(CLI::App& bench, CommandBody& body) {
   cmd->add_option("--seeds", o->seeds, "Seeds 1..N per fraction (planting and solve --seed)")
       ->check(CLI::Range(1, 99))
       ->capture_default_str();
-  cmd->add_option("--methods", o->methods, "Methods: none, certify-gnc, async-gnc, async-gnc-mpi")->delimiter(',')->capture_default_str();
+  cmd->add_option("--methods", o->methods, "Methods: none, certify-gnc, async-gnc, async-gnc-mpi, gtsam-gnc")->delimiter(',')->capture_default_str();
   cmd->add_option("--robots", o->robots, "Team size of the solve methods (graphs with symbol keys: one per letter)")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
@@ -462,6 +477,8 @@ void RegisterBenchOutliersCommand(CLI::App& bench, CommandBody& body) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd->add_option("--mpiexec", o->mpiexec, "MPI launcher of async-gnc-mpi")->capture_default_str();
+  cmd->add_option("--python", o->python, "Python interpreter of gtsam-gnc (needs the gtsam package)")->capture_default_str();
+  cmd->add_option("--gtsam-peer", o->gtsam_peer, "The peer script of gtsam-gnc")->capture_default_str();
   cmd->add_flag("--keep-runs", o->keep_runs, "Keep the corrupted graphs and each run's outputs under DIR/work");
   cmd->add_flag("--no-plots", o->no_plots, "Write CSVs and Markdown only");
   cmd->callback([o, &body] { body = [o] { return RunOutlierBench(*o); }; });

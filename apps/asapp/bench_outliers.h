@@ -27,6 +27,10 @@ struct OutlierBenchOptions {
   /// (Open MPI's oversubscription and, as root, run-as-root are allowed through its environment
   /// variables unless already set).
   std::string mpiexec = "mpiexec";
+  /// gtsam-gnc: the Python interpreter and the peer script (scripts/gtsam-gnc-peer.py), run as
+  /// `PYTHON PEER G --out DIR`; a missing gtsam package makes the runs 'unsupported'.
+  std::string python = "python3";
+  std::string gtsam_peer = "scripts/gtsam-gnc-peer.py";
   bool keep_runs = false;             ///< keep planted graphs and run directories under DIR/work
   bool no_plots = false;
 };

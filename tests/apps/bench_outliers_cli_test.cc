@@ -151,6 +151,33 @@ TEST(BenchOutliersCli, AsyncGncIsRecordedWhetherOrNotSolveSupportsIt) {
   }
 }
 
+// The GTSAM peer (scripts/gtsam-gnc-peer.py): scored like the others where python3 has the gtsam
+// package, 'unsupported' (the script exits 2 naming the package) where it does not.
+TEST(BenchOutliersCli, GtsamPeerIsScoredOrUnsupported) {
+  const std::string dir = TempDir(), graphs = MakeGraphFolder(dir), out = dir + "/out";
+  const std::string peer = std::string(ASAPP_SOURCE_DIR) + "/scripts/gtsam-gnc-peer.py";
+  const auto r = RunCli({"bench", "outliers", "--datasets", graphs, "--graphs", "chain", "--fractions", "0.2", "--seeds",
+                         "1", "--methods", "gtsam-gnc", "--gtsam-peer", peer, "--out", out, "--no-plots"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::vector<Row> rows = ReadCsv(out + "/outliers.csv");
+  ASSERT_EQ(rows.size(), 1u);
+  const Row& row = rows[0];
+  EXPECT_EQ(row.at("robots"), "1") << "a centralized peer";
+  if (row.at("status") == "unsupported") {
+    EXPECT_EQ(row.at("exit_code"), "2");
+    EXPECT_EQ(row.at("recall"), "");
+  } else {
+    EXPECT_EQ(row.at("status"), "ok") << r.err;
+    EXPECT_EQ(row.at("planted"), "9");
+    EXPECT_GE(Number(row, "recall"), 0.0);
+    Number(row, "translation_rmse_m");
+  }
+  const auto missing = RunCli({"bench", "outliers", "--datasets", graphs, "--graphs", "chain", "--methods", "gtsam-gnc",
+                               "--gtsam-peer", dir + "/no_such_peer.py", "--out", out});
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.err.find("--gtsam-peer"), std::string::npos) << missing.err;
+}
+
 TEST(BenchOutliersCli, RefusesBadFlagsAndEmptyFolders) {
   const std::string dir = TempDir(), graphs = MakeGraphFolder(dir), out = dir + "/out";
   const auto method = RunCli({"bench", "outliers", "--datasets", graphs, "--methods", "none,bogus", "--out", out});
