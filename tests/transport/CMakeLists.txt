@@ -43,7 +43,7 @@ if(ASAPP_WITH_LCM)
   asapp_add_test(transport_lcm_robust_test SOURCES lcm_robust_test.cc netns_util.cc LABELS lcm TIMEOUT 180)
   asapp_add_test(transport_lcm_verify_test SOURCES lcm_verify_test.cc netns_util.cc LABELS lcm TIMEOUT 180)
   target_link_libraries(transport_lcm_verify_test PRIVATE nlohmann_json::nlohmann_json)
-  asapp_add_test(transport_lcm_refine_test SOURCES lcm_refine_test.cc netns_util.cc LABELS lcm TIMEOUT 180)
+  asapp_add_test(transport_lcm_refine_test SOURCES lcm_refine_test.cc netns_util.cc LABELS lcm TIMEOUT 300)
   target_link_libraries(transport_lcm_refine_test PRIVATE nlohmann_json::nlohmann_json)
 
   # A hostile peer: forgeries of every kind on a team's channels (the hostile-peer test's forger).

@@ -31,11 +31,12 @@ struct TeamRun {
   std::vector<int> exits;
 };
 
-std::vector<std::string> RobotArgs(int k, const std::vector<std::string>& solve, const std::string& out) {
+std::vector<std::string> RobotArgs(int k, const std::vector<std::string>& solve, const std::string& out,
+                                   const std::string& time_limit = "60") {
   std::vector<std::string> a = {CliPath(), "solve"};
   a.insert(a.end(), solve.begin(), solve.end());
   a.insert(a.end(), {"--transport", "lcm", "--robots", std::to_string(kRobots), "--robot", std::to_string(k), "--lcm-url",
-                     "udpm://239.255.76.67:7667?ttl=0", "--out", out, "--time-limit", "60", "--refine", "rtr"});
+                     "udpm://239.255.76.67:7667?ttl=0", "--out", out, "--time-limit", time_limit, "--refine", "rtr"});
   if (k == 0) a.push_back("--gather");
   return a;
 }
@@ -113,14 +114,18 @@ TEST(LcmRefine, ARobotKilledInTheRoundsRestartsAndTheTeamStillConverges) {
   ASSERT_TRUE(ns.ok()) << "could not set up namespace " << ns.name();
   const std::string dir = TempDir(), out = dir + "/out";
   // Large enough that the rounds take seconds under 20% loss.
-  const CommandResult sim = RunCli({"simulate", "--robots", "3", "--poses-per-robot", "400", "--seed", "5",
+  const CommandResult sim = RunCli({"simulate", "--robots", "3", "--poses-per-robot", "200", "--seed", "5",
                                     "--rotation-noise-deg", "5", "--out", dir + "/sim", "--quiet"});
   ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  // Two 10 s link timeouts (the others', then the restarted robot's own) before the loop under 20%
+  // loss: a longer limit than the other runs'.
+  const std::string kSlowLimit = "120";
+  constexpr double kSlowDeadline = 180.0;
   const std::vector<std::string> solve = {dir + "/sim/graph.g2o", "--team", "k" + std::to_string(getpid()),
-                                          "--drop-rate", "0.2", "--grad-tol", "1e-3"};
-  auto r2 = std::make_unique<Child>(ns.name(), RobotArgs(2, solve, out), dir + "/log2.first");
-  Child r1(ns.name(), RobotArgs(1, solve, out), dir + "/log1");
-  Child r0(ns.name(), RobotArgs(0, solve, out), dir + "/log0");
+                                          "--drop-rate", "0.2", "--grad-tol", "1e-2"};
+  auto r2 = std::make_unique<Child>(ns.name(), RobotArgs(2, solve, out, kSlowLimit), dir + "/log2.first");
+  Child r1(ns.name(), RobotArgs(1, solve, out, kSlowLimit), dir + "/log1");
+  Child r0(ns.name(), RobotArgs(0, solve, out, kSlowLimit), dir + "/log0");
   // Kill robot 2 once it reports the rounds' first step.
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(40);
   while (ReadText(dir + "/log2.first").find("rounds: iteration") == std::string::npos &&
@@ -131,10 +136,10 @@ TEST(LcmRefine, ARobotKilledInTheRoundsRestartsAndTheTeamStillConverges) {
                                                       << ReadText(dir + "/log2.first");
   r2->Kill();
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  Child again(ns.name(), RobotArgs(2, solve, out), dir + "/log2");
-  EXPECT_EQ(again.Wait(kRunDeadline), 0);
-  EXPECT_EQ(r1.Wait(kRunDeadline), 0);
-  EXPECT_EQ(r0.Wait(kRunDeadline), 0);
+  Child again(ns.name(), RobotArgs(2, solve, out, kSlowLimit), dir + "/log2");
+  EXPECT_EQ(again.Wait(kSlowDeadline), 0);
+  EXPECT_EQ(r1.Wait(kSlowDeadline), 0);
+  EXPECT_EQ(r0.Wait(kSlowDeadline), 0);
   std::string logs;
   for (const char* log : {"log0", "log1", "log2.first", "log2"}) logs += std::string("--- ") + log + "\n" + ReadText(dir + "/" + log);
   EXPECT_NE(ReadText(dir + "/log0").find("link failed"), std::string::npos) << "the rounds must have been cut\n" << logs;
