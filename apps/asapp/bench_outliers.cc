@@ -96,16 +96,25 @@ std::string FindExecutable(const std::string& name) {
   return "";
 }
 
+// `name` resolved as FindExecutable does, or InvalidInput naming `flag` and what needs it.
+std::string RequireExecutable(const std::string& name, const std::string& flag, const std::string& needed_by) {
+  const std::string found = FindExecutable(name);
+  if (found.empty())
+    throw InvalidInput(flag + ": '" + QuoteInput(name) + "' is not an executable (nor on PATH); " + needed_by);
+  return found;
+}
+
 void CheckOptions(const OutlierBenchOptions& o) {
   for (double f : o.fractions)
     if (!(f >= 0.0 && f <= 1.0)) throw InvalidInput("--fractions: expected values in [0, 1], found '" + Fmt(f, "%g") + "'");
   if (o.fractions.empty()) throw InvalidInput("--fractions: expected at least one fraction");
-  if (o.methods.empty())
-    throw InvalidInput("--methods: expected at least one of none, certify-gnc, async-gnc, async-gnc-mpi, gtsam-gnc");
+  const std::vector<std::string> known = {"none", "certify-gnc", "async-gnc", "async-gnc-mpi", "gtsam-gnc"};
+  std::string names;
+  for (const std::string& k : known) names += (names.empty() ? "" : ", ") + k;
+  if (o.methods.empty()) throw InvalidInput("--methods: expected at least one of " + names);
   for (const std::string& m : o.methods)
-    if (m != "none" && m != "certify-gnc" && m != "async-gnc" && m != "async-gnc-mpi" && m != "gtsam-gnc")
-      throw InvalidInput("--methods: expected none, certify-gnc, async-gnc, async-gnc-mpi or gtsam-gnc, found '" +
-                         QuoteInput(m) + "'");
+    if (std::find(known.begin(), known.end(), m) == known.end())
+      throw InvalidInput("--methods: expected one of " + names + ", found '" + QuoteInput(m) + "'");
   if (o.graphs.empty()) throw InvalidInput("--graphs: expected at least one graph name");
 }
 
@@ -383,22 +392,15 @@ int RunOutlierBench(OutlierBenchOptions& o) {
   if (o.out.empty()) o.out = "asapp-bench/outliers";
   CheckOptions(o);
   if (std::find(o.methods.begin(), o.methods.end(), "gtsam-gnc") != o.methods.end()) {
-    const std::string python = FindExecutable(o.python);
-    if (python.empty())
-      throw InvalidInput("--python: '" + QuoteInput(o.python) + "' is not an executable (nor on PATH); gtsam-gnc runs "
-                         "the peer script with it");
-    o.python = python;
+    o.python = RequireExecutable(o.python, "--python", "gtsam-gnc runs the peer script with it");
     if (!fs::is_regular_file(o.gtsam_peer))
       throw InvalidInput("--gtsam-peer: no such file '" + QuoteInput(o.gtsam_peer) +
                          "' (the repository's scripts/gtsam-gnc-peer.py; run from the repository or give its path)");
     o.gtsam_peer = fs::absolute(o.gtsam_peer).string();
   }
   if (std::find(o.methods.begin(), o.methods.end(), "async-gnc-mpi") != o.methods.end()) {
-    const std::string launcher = FindExecutable(o.mpiexec);
-    if (launcher.empty())
-      throw InvalidInput("--mpiexec: '" + QuoteInput(o.mpiexec) + "' is not an executable (nor on PATH); async-gnc-mpi "
-                         "needs an MPI launcher (Debian: apt-get install openmpi-bin)");
-    o.mpiexec = launcher;
+    o.mpiexec = RequireExecutable(o.mpiexec, "--mpiexec",
+                                  "async-gnc-mpi needs an MPI launcher (Debian: apt-get install openmpi-bin)");
     // Open MPI on one workstation: more ranks than cores, the shared-memory RMA component, and
     // (as root, e.g. in a container) run-as-root; a launcher of another MPI ignores them, and a
     // value the user set wins.

@@ -54,6 +54,7 @@ class LcmTeam : public TeamCollectives {
   /// prints its own), at most once per progress period; robot 0 also keeps them, at most once
   /// per trace period, for the gathered trace (no poses travel for them).
   void RoundSample(const SolveProgress& sample) override;
+  bool ClosesInLoop() const override { return true; }
 
   /// After Gather: robot 0's anchor [Y_a p_a] (empty if never heard), and whether it is final.
   const Matrix& anchor() const { return anchor_; }

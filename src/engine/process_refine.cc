@@ -204,10 +204,9 @@ bool RefineThenLoop(TeamCollectives& team, Agent& agent, const PoseGraph& own_gr
     if (initialised.team_ready) loop->termination = TerminationReason::kTimeLimit;
     return true;
   }
-  // On lcm a converged team still runs a closing loop: the end of an lcm run (done statuses,
-  // the trace snapshots robot 0 judges gathered final sets by, docs/SECURITY.md) lives there;
-  // it starts converged, so it ends after its linger.
-  const bool closing_loop = options.executor == ExecutorKind::kLcm && rounds.end == TerminationReason::kConverged;
+  // A team whose end lives in the loop (lcm, TeamCollectives::ClosesInLoop) still runs one after
+  // converged rounds; it starts converged, so it ends after its linger.
+  const bool closing_loop = team.ClosesInLoop() && rounds.end == TerminationReason::kConverged;
   if (RoundsEndTheRun(rounds.end, options) && !closing_loop) {
     // Converged, or stopped by the team's agreed verdict: no loop after the rounds.
     loop->termination = *rounds.end;

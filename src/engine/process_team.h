@@ -83,6 +83,9 @@ class TeamCollectives {
   /// robot knows, no poses travel): robot 0 adds it to the trace and the progress lines, at most
   /// once per trace period, timed and counted by the executor. Every robot may call it.
   virtual void RoundSample(const SolveProgress& /*sample*/) {}
+  /// Whether the end of a run lives in the loop (lcm: done statuses, the trace snapshots robot 0
+  /// judges gathered final sets by), so that a team the rounds converged still runs a closing loop.
+  virtual bool ClosesInLoop() const { return false; }
 };
 
 /// Relative rise over the team's last evaluated snapshot cost above which robot 0 refuses a
